@@ -1,0 +1,45 @@
+# tapcell: the `lmp` executable (Debian's LIGGGHTS 3.8 plus the project's styles)
+# and the C++ unit tests of the styles' pure logic.
+cmake_minimum_required(VERSION 3.16)
+project(tapcell CXX)
+
+set(CMAKE_CXX_STANDARD 11)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+find_path(LIGGGHTS_INCLUDE_DIR lammps.h PATH_SUFFIXES liggghts REQUIRED
+          HINTS /usr/include)
+find_library(LIGGGHTS_LIBRARY liggghts REQUIRED)
+
+# The physics and bookkeeping of the styles, without LIGGGHTS: unit-tested alone.
+add_library(tapcell_core STATIC
+  fix_tap/tap_logic.cpp)
+target_include_directories(tapcell_core PUBLIC fix_tap)
+target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
+set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(lmp
+  liggghts_src/main.cpp
+  liggghts_src/tapcell_styles.cpp
+  liggghts_src/private_access.cpp
+  fix_tap/fix_tap.cpp)
+target_include_directories(lmp PRIVATE liggghts_src ${LIGGGHTS_INCLUDE_DIR})
+# Never define SUPERQUADRIC_ACTIVE_FLAG or NONSPHERICAL_ACTIVE_FLAG: the Debian
+# library was built without them and they change class layouts.
+target_link_libraries(lmp PRIVATE tapcell_core ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
+install(TARGETS lmp RUNTIME DESTINATION bin)
+
+option(TAPCELL_TESTS "Build the C++ unit tests (GoogleTest)" ON)
+if(TAPCELL_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_executable(test_tap_logic tests/cpp/test_tap_logic.cpp)
+  target_link_libraries(test_tap_logic PRIVATE tapcell_core GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(test_tap_logic)
+endif()

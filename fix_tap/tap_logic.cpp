@@ -1,0 +1,201 @@
+/* tapcell: the physics and bookkeeping of `fix tap`, free of LIGGGHTS. */
+
+#include "tap_logic.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+namespace tapcell {
+
+namespace {
+
+double parse_number(const std::string &keyword, const std::string &text)
+{
+  const char *begin = text.c_str();
+  char *end = nullptr;
+  errno = 0;
+  double value = std::strtod(begin, &end);
+  if (end == begin || *end != '\0' || errno == ERANGE || !std::isfinite(value))
+    throw TapArgumentError("'" + keyword + "' expects a number, got '" + text + "'");
+  return value;
+}
+
+long parse_integer(const std::string &keyword, const std::string &text)
+{
+  const char *begin = text.c_str();
+  char *end = nullptr;
+  errno = 0;
+  long value = std::strtol(begin, &end, 10);
+  if (end == begin || *end != '\0' || errno == ERANGE)
+    throw TapArgumentError("'" + keyword + "' expects an integer, got '" + text + "'");
+  return value;
+}
+
+double positive_number(const std::string &keyword, const std::string &text)
+{
+  double value = parse_number(keyword, text);
+  if (!(value > 0.0))
+    throw TapArgumentError("'" + keyword + "' must be > 0, got " + text);
+  return value;
+}
+
+long positive_integer(const std::string &keyword, const std::string &text)
+{
+  long value = parse_integer(keyword, text);
+  if (value < 1) throw TapArgumentError("'" + keyword + "' must be >= 1, got " + text);
+  return value;
+}
+
+bool yes_no(const std::string &keyword, const std::string &text)
+{
+  if (text == "yes") return true;
+  if (text == "no") return false;
+  throw TapArgumentError("'" + keyword + "' expects yes or no, got '" + text + "'");
+}
+
+}  // namespace
+
+TapSettings parse_tap_arguments(const std::vector<std::string> &args)
+{
+  TapSettings settings;
+  bool have_energy = false, have_taps = false;
+  size_t i = 0;
+  // Every keyword takes one value except `compute`, which takes one ID per use
+  // and may be repeated, and `restart`, which takes two.
+  auto value_of = [&](const std::string &keyword) -> const std::string & {
+    if (i + 1 >= args.size()) throw TapArgumentError("'" + keyword + "' needs a value");
+    return args[++i];
+  };
+  for (; i < args.size(); ++i) {
+    const std::string &keyword = args[i];
+    if (keyword == "energy") {
+      settings.energy = positive_number(keyword, value_of(keyword));
+      have_energy = true;
+    } else if (keyword == "taps") {
+      settings.taps = positive_integer(keyword, value_of(keyword));
+      have_taps = true;
+    } else if (keyword == "threshold") {
+      settings.threshold = positive_number(keyword, value_of(keyword));
+    } else if (keyword == "hold") {
+      settings.hold = positive_integer(keyword, value_of(keyword));
+    } else if (keyword == "max_steps") {
+      settings.max_steps = positive_integer(keyword, value_of(keyword));
+    } else if (keyword == "gravity") {
+      settings.gravity = positive_number(keyword, value_of(keyword));
+    } else if (keyword == "settle") {
+      settings.settle_first = yes_no(keyword, value_of(keyword));
+    } else if (keyword == "file") {
+      settings.file = value_of(keyword);
+    } else if (keyword == "compute") {
+      settings.computes.push_back(value_of(keyword));
+    } else if (keyword == "dump") {
+      settings.dump_id = value_of(keyword);
+    } else if (keyword == "restart") {
+      settings.restart_every = parse_integer(keyword, value_of(keyword));
+      if (settings.restart_every < 0)
+        throw TapArgumentError("'restart' must be >= 0 (0: no restart files), got " +
+                               std::to_string(settings.restart_every));
+      settings.restart_file = value_of(keyword);
+    } else {
+      throw TapArgumentError("unknown keyword '" + keyword + "'");
+    }
+  }
+  if (!have_energy) throw TapArgumentError("missing required keyword 'energy'");
+  if (!have_taps) throw TapArgumentError("missing required keyword 'taps'");
+  if (settings.hold >= settings.max_steps)
+    throw TapArgumentError("'hold' (" + std::to_string(settings.hold) +
+                           ") must be smaller than 'max_steps' (" +
+                           std::to_string(settings.max_steps) + ")");
+  return settings;
+}
+
+double lift_speed(double energy_mgd, double gravity, double diameter)
+{
+  return std::sqrt(2.0 * gravity * energy_mgd * diameter);
+}
+
+double flight_time(double speed, double gravity)
+{
+  return 2.0 * speed / gravity;
+}
+
+double energy_in_mgd(double energy_per_grain, double mass, double gravity, double diameter)
+{
+  return energy_per_grain / (mass * gravity * diameter);
+}
+
+TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first)
+    : taps_(taps), threshold_(threshold), hold_(hold), max_steps_(max_steps),
+      settle_first_(settle_first)
+{
+}
+
+bool TapCycle::wants_lift_now() const
+{
+  if (phase_ != TapPhase::Settling || lifted_) return false;
+  // Either this jammed state is recorded already (a run resumed from a restart
+  // written after the last tap), or the run starts with a lift instead of a settle.
+  return recorded_tap_ == taps_done_ || (!settle_first_ && recorded_tap_ < 0);
+}
+
+TapEvent TapCycle::advance(double ke_per_grain_mgd)
+{
+  if (phase_ == TapPhase::Done) return TapEvent::None;
+  ++steps_in_tap_;
+  if (phase_ == TapPhase::Flight) {
+    // The jam test stays off until the grains are back at the release height.
+    if (steps_in_tap_ < flight_steps_) return TapEvent::None;
+    phase_ = TapPhase::Settling;
+  }
+  steps_below_ = ke_per_grain_mgd < threshold_ ? steps_below_ + 1 : 0;
+  if (steps_below_ >= hold_) return record(TapEvent::Record);
+  if (steps_in_tap_ >= max_steps_) return record(TapEvent::RecordTimedOut);
+  return TapEvent::None;
+}
+
+TapEvent TapCycle::record(TapEvent event)
+{
+  if (lifted_) ++taps_done_;
+  lifted_ = false;
+  recorded_tap_ = taps_done_;
+  if (taps_done_ >= taps_) phase_ = TapPhase::Done;
+  return event;
+}
+
+void TapCycle::start_flight()
+{
+  phase_ = TapPhase::Flight;
+  lifted_ = true;
+  steps_in_tap_ = 0;
+  steps_below_ = 0;
+}
+
+void TapCycle::save(double *state) const
+{
+  state[0] = static_cast<double>(phase_);
+  state[1] = static_cast<double>(taps_done_);
+  state[2] = static_cast<double>(recorded_tap_);
+  state[3] = static_cast<double>(steps_in_tap_);
+  state[4] = static_cast<double>(steps_below_);
+  state[5] = lifted_ ? 1.0 : 0.0;
+}
+
+void TapCycle::load(const double *state)
+{
+  phase_ = static_cast<TapPhase>(static_cast<int>(state[0]));
+  taps_done_ = static_cast<long>(state[1]);
+  recorded_tap_ = static_cast<long>(state[2]);
+  steps_in_tap_ = static_cast<long>(state[3]);
+  steps_below_ = static_cast<long>(state[4]);
+  lifted_ = state[5] != 0.0;
+  // A resumed run may ask for more or fewer taps than the one that wrote the restart.
+  if (taps_done_ >= taps_) {
+    phase_ = TapPhase::Done;
+    lifted_ = false;
+  } else if (phase_ == TapPhase::Done) {
+    phase_ = TapPhase::Settling;
+  }
+}
+
+}  // namespace tapcell

@@ -1,0 +1,113 @@
+/* tapcell: the physics and bookkeeping of `fix tap`, free of LIGGGHTS.
+
+   Everything here is plain C++ so that it can be unit-tested without a LAMMPS
+   instance; fix_tap.cpp is the thin LIGGGHTS glue around it.
+
+   Units: energies per grain are in units of m g d_p (m: grain mass, g: gravity,
+   d_p: grain diameter), the paper's unit for the agitation energy (Methods, "Discrete
+   Element Method simulations": 3 to 100 m g d_p). */
+
+#ifndef TAPCELL_TAP_LOGIC_H
+#define TAPCELL_TAP_LOGIC_H
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tapcell {
+
+// Thrown by parse_tap_arguments; the message names the offending argument.
+class TapArgumentError : public std::runtime_error {
+ public:
+  explicit TapArgumentError(const std::string &what) : std::runtime_error(what) {}
+};
+
+struct TapSettings {
+  double energy = 0.0;          // lift energy per grain, m g d_p (required)
+  long taps = 0;                // number of taps S (required)
+  double threshold = 1.0e-5;    // jammed: translational KE per grain below this, m g d_p
+  long hold = 500;              // ... for this many consecutive steps
+  long max_steps = 2000000;     // steps per tap after which the state is recorded anyway
+  double gravity = 0.0;         // m/s^2; 0 means "read it from fix gravity"
+  bool settle_first = true;     // record the settled initial pile as tap 0 before tapping
+  std::string file;             // per-tap table ("" = none)
+  std::vector<std::string> computes;  // global computes whose values go into the table
+  std::string dump_id;          // dump written at every jammed state ("" = none)
+  long restart_every = 0;       // write a restart file every this many taps (0 = never)
+  std::string restart_file;     // its name; '*' is replaced by the tap number
+};
+
+// Parses the arguments after "fix ID group tap".  Throws TapArgumentError.
+TapSettings parse_tap_arguments(const std::vector<std::string> &args);
+
+// Lift speed for a rigid lift that gives each grain the potential energy
+// energy * m g d_p at the apex: m g h = E m g d_p and v0 = sqrt(2 g h).
+double lift_speed(double energy_mgd, double gravity, double diameter);
+
+// Ballistic time from release to return to the release height, 2 v0 / g.
+double flight_time(double lift_speed, double gravity);
+
+// Kinetic energy per grain in units of m g d_p.
+double energy_in_mgd(double energy_per_grain, double mass, double gravity, double diameter);
+
+enum class TapPhase { Settling = 0, Flight = 1, Done = 2 };
+
+// What one timestep of the cycle asks the fix to do.
+enum class TapEvent {
+  None,       // keep integrating
+  Record,     // the current state is a jammed state: record it, then ...
+  RecordTimedOut,  // ... or the settling took max_steps: record it marked as not jammed
+};
+
+// The tap cycle: settle (wait for jam) -> record -> lift -> flight -> settle ...
+// One call of advance() per timestep.  After a Record event the caller asks
+// finished(); if false it lifts the grains and calls start_flight().
+class TapCycle {
+ public:
+  TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first);
+
+  // Sets the number of timesteps of the ballistic flight, during which the jam
+  // test is off (at the apex every grain is at rest for an instant).
+  void set_flight_steps(long steps) { flight_steps_ = steps; }
+
+  TapEvent advance(double ke_per_grain_mgd);
+  void start_flight();
+  // True when the state just recorded was the last one.
+  bool finished() const { return phase_ == TapPhase::Done; }
+
+  TapPhase phase() const { return phase_; }
+  long taps_done() const { return taps_done_; }       // lifts whose jam was recorded
+  long recorded_tap() const { return recorded_tap_; }  // tap number of the last record
+  long steps_in_tap() const { return steps_in_tap_; }
+  long steps_below() const { return steps_below_; }
+  // True when the grains should be lifted before the next timestep: the current
+  // jammed state is recorded already (a resumed run), or the run starts with a
+  // lift (settle_first off).
+  bool wants_lift_now() const;
+
+  // Restart state: a fixed-size list of numbers.
+  static const int kStateSize = 6;
+  void save(double *state) const;
+  void load(const double *state);
+
+ private:
+  long taps_;
+  double threshold_;
+  long hold_;
+  long max_steps_;
+  bool settle_first_;
+  long flight_steps_ = 0;
+
+  TapPhase phase_ = TapPhase::Settling;
+  long taps_done_ = 0;
+  long recorded_tap_ = -1;
+  long steps_in_tap_ = 0;
+  long steps_below_ = 0;
+  bool lifted_ = false;  // a lift happened since the last record
+
+  TapEvent record(TapEvent event);
+};
+
+}  // namespace tapcell
+
+#endif
