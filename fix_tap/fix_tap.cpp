@@ -56,7 +56,7 @@ FixTap::FixTap(LAMMPS *lmp, int narg, char **arg)
       cycle_(settings_.taps, settings_.threshold, settings_.hold, settings_.max_steps,
              settings_.settle_first),
       gravity_(0.0), grain_mass_(0.0), grain_diameter_(0.0), floor_(0.0), ngrains_(0),
-      ke_trans_(0.0), ke_rot_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
+      sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
       requested_quit_(false), wall_at_last_record_(0.0), wall_at_start_(0.0),
       taps_at_start_(0)
 {
@@ -193,6 +193,8 @@ void FixTap::setup(int)
 
 void FixTap::end_of_step()
 {
+  // LIGGGHTS 3.8 restarts its clock at read_restart; the fix keeps its own.
+  sim_time_ += update->dt;
   measure_energies();
   const tapcell::TapEvent event = cycle_.advance(ke_trans_);
   if (event == tapcell::TapEvent::None) return;
@@ -319,7 +321,7 @@ void FixTap::record(bool jammed)
   if (comm->me == 0) {
     if (table_) {
       fprintf(table_, "%ld " BIGINT_FORMAT " %.10g %d %ld %.8g %.8g %.6g %.6g %.4g", tap,
-              update->ntimestep, update->get_cur_time(), jammed ? 1 : 0,
+              update->ntimestep, sim_time_, jammed ? 1 : 0,
               cycle_.steps_in_tap(), height, top, ke_trans_, ke_rot_, wall);
       for (size_t k = 0; k < values.size(); ++k) fprintf(table_, " %.10g", values[k]);
       fprintf(table_, "\n");
@@ -372,7 +374,7 @@ void FixTap::write_table_header()
 {
   fprintf(table_,
           "# fix tap %s: one row per jammed state; height and top in d_p, energies per grain "
-          "in m g d_p, time in s, wall = wall-clock seconds of the tap\n",
+          "in m g d_p, time in s since the fix started, wall = wall-clock seconds of the tap\n",
           id);
   fprintf(table_, "tap step time jammed steps height top ke_trans ke_rot wall");
   for (size_t k = 0; k < settings_.computes.size(); ++k) {
@@ -456,16 +458,20 @@ double FixTap::compute_vector(int n)
 
 void FixTap::write_restart(FILE *fp)
 {
-  double state[tapcell::TapCycle::kStateSize];
+  const int n = tapcell::TapCycle::kStateSize + 1;
+  double state[n];
   cycle_.save(state);
+  state[n - 1] = sim_time_;
   if (comm->me == 0) {
-    int size = tapcell::TapCycle::kStateSize * sizeof(double);
+    int size = n * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(state, sizeof(double), tapcell::TapCycle::kStateSize, fp);
+    fwrite(state, sizeof(double), n, fp);
   }
 }
 
 void FixTap::restart(char *buf)
 {
-  cycle_.load(reinterpret_cast<double *>(buf));
+  const double *state = reinterpret_cast<double *>(buf);
+  cycle_.load(state);
+  sim_time_ = state[tapcell::TapCycle::kStateSize];
 }

@@ -48,6 +48,7 @@ class FixTap : public Fix {
   double floor_;            // height origin: lower box bound along g
   bigint ngrains_;
 
+  double sim_time_;         // simulated time since the fix started, s (kept over restarts)
   double ke_trans_;         // translational KE per grain, m g d_p (this step)
   double ke_rot_;           // rotational KE per grain, m g d_p (reported only)
 

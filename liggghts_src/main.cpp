@@ -9,6 +9,7 @@
 #include "input.h"
 #include "lammps.h"
 #include "signal_handling.h"
+#include "universe.h"
 
 #include "tapcell_styles.h"
 
@@ -34,6 +35,12 @@ int main(int argc, char **argv)
 
   MPI_Init(&argc, &argv);
   LAMMPS *lammps = new LAMMPS(argc, argv, MPI_COMM_WORLD);
+  // Error::all of the PUBLIC build appends a joke line built from a destroyed
+  // std::string (error_special.h): undefined behaviour that prints garbage after
+  // every ERROR line.  It is skipped when the version string lacks "PUBLIC".
+  // The string keeps the library's format "Version NAME MAJOR.MINOR.PATCH", which
+  // read_restart parses; the buffer has 100 characters to spare.
+  strcpy(lammps->universe->version, "Version LIGGGHTS-Debian+tapcell 3.8.0");
   tapcell::register_tapcell_styles(lammps);
   lammps->input->file();
   delete lammps;

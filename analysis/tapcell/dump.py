@@ -1,0 +1,55 @@
+"""Reading the per-tap dumps (one frame per jammed state) with MDAnalysis.
+
+The decks write ``dump custom`` frames with ``id type radius x y z vx vy vz``.
+MDAnalysis's LAMMPSDUMP reader shifts positions by the box's lower corner; this
+reader undoes that, so positions are in the deck's own frame (SI units)."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class JammedState:
+    step: int
+    ids: np.ndarray          # (n,)
+    positions: np.ndarray    # (n, 3), m, deck frame
+    velocities: np.ndarray   # (n, 3), m/s
+    radii: np.ndarray        # (n,), m
+    box_lo: np.ndarray       # (3,)
+    box_hi: np.ndarray       # (3,)
+
+
+def _box_bounds(path):
+    """Lower and upper box bounds of every frame, read from the dump's text."""
+    bounds = []
+    with open(path) as handle:
+        for line in handle:
+            if line.startswith("ITEM: BOX BOUNDS"):
+                rows = [next(handle).split() for _ in range(3)]
+                bounds.append(np.array([[float(a), float(b)] for a, b, *_ in rows]))
+    return bounds
+
+
+def read_jammed_states(path) -> list[JammedState]:
+    """All frames of a per-tap dump, in the deck's frame, float64."""
+    import MDAnalysis as mda
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # masses and dt are not in a dump
+        universe = mda.Universe(str(path), format="LAMMPSDUMP",
+                                topology_format="LAMMPSDUMP",
+                                additional_columns=["radius", "vx", "vy", "vz"])
+    bounds = _box_bounds(path)
+    states = []
+    for frame, ts in enumerate(universe.trajectory):
+        lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]
+        velocities = np.column_stack([ts.data["vx"], ts.data["vy"], ts.data["vz"]])
+        states.append(JammedState(
+            step=int(ts.data["step"]), ids=universe.atoms.ids.copy(),
+            positions=ts.positions.astype(float) + lo, velocities=velocities.astype(float),
+            radii=np.asarray(ts.data["radius"], dtype=float), box_lo=lo, box_hi=hi))
+    return states

@@ -1,0 +1,49 @@
+"""Shared fixtures: the repository's paths, and a runner for `lmp`."""
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _lmp_executable() -> str:
+    exe = os.environ.get("TAPCELL_LMP") or shutil.which("lmp")
+    if not exe:
+        pytest.fail("no `lmp` on PATH (run scripts/setup.sh) and TAPCELL_LMP not set")
+    return exe
+
+
+def mpi_env() -> dict:
+    env = dict(os.environ)
+    # Open MPI refuses to run as root without these; CI runs as root.
+    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+    return env
+
+
+def run_lmp(deck, variables=None, ranks=1, cwd=None, timeout=900):
+    """Runs `lmp -in deck -var k v ...`; returns (exit code, screen output)."""
+    cmd = [_lmp_executable(), "-in", str(deck)]
+    for key, value in (variables or {}).items():
+        cmd += ["-var", key, str(value)]
+    if ranks > 1:
+        cmd = ["mpirun", "-np", str(ranks)] + cmd
+    proc = subprocess.run(cmd, cwd=cwd, env=mpi_env(), capture_output=True, text=True, errors="replace",
+                          timeout=timeout, stdin=subprocess.DEVNULL)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def lmp():
+    """The runner: lmp(deck, variables, ranks=1, cwd=None) -> (code, output)."""
+    _lmp_executable()
+    return run_lmp

@@ -1,0 +1,93 @@
+"""Every bad argument of `fix tap` ends with a LIGGGHTS ERROR line naming it."""
+
+import pytest
+
+# A minimal granular deck: a few grains on a floor; {gravity} and {tap} vary.
+DECK = """
+atom_style granular
+atom_modify map array
+boundary p f f
+newton off
+communicate single vel yes
+units si
+region box block 0 0.01 0 0.0026 0 0.02 units box
+create_box 1 box
+create_atoms 1 single 0.002 0.0013 0.002 units box
+create_atoms 1 single 0.005 0.0013 0.002 units box
+set group all diameter 0.002 density 2500
+region nowhere block 0 0.001 0 0.001 0.015 0.016 units box
+group none region nowhere
+fix m1 all property/global youngsModulus peratomtype 5e6
+fix m2 all property/global poissonsRatio peratomtype 0.45
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.1
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 6e-6
+fix bottom all wall/gran model hertz tangential history primitive type 1 zplane 0
+fix integrate all nve/sphere
+{gravity}
+{tap}
+run 200000
+"""
+GRAVITY = "fix gravity all gravity 9.81 vector 0 0 -1"
+
+
+def run_deck(lmp, tmp_path, tap, gravity=GRAVITY, ranks=1):
+    deck = tmp_path / "deck.in"
+    deck.write_text(DECK.format(gravity=gravity, tap=tap))
+    return lmp(deck, cwd=tmp_path, ranks=ranks, timeout=300)
+
+
+@pytest.mark.parametrize("tap, needle", [
+    ("fix t all tap taps 3", "'energy'"),
+    ("fix t all tap energy 3", "'taps'"),
+    ("fix t all tap energy -3 taps 3", "'energy'"),
+    ("fix t all tap energy 3 taps -1", "'taps'"),
+    ("fix t all tap energy 3 taps 0", "'taps'"),
+    ("fix t all tap energy 3 taps 3 threshold 0", "'threshold'"),
+    ("fix t all tap energy 3 taps 3 hold 0", "'hold'"),
+    ("fix t all tap energy 3 taps 3 max_steps x", "'max_steps'"),
+    ("fix t all tap energy 3 taps 3 gravity -1", "'gravity'"),
+    ("fix t all tap energy 3 taps 3 wobble 2", "'wobble'"),
+    ("fix t all tap energy 3 taps 3 compute nosuch", "'nosuch'"),
+    ("fix t all tap energy 3 taps 3 dump nosuch", "'nosuch'"),
+    ("fix t none tap energy 3 taps 3", "group 'none' has no grains"),
+])
+def test_bad_argument_is_named(lmp, tmp_path, tap, needle):
+    code, output = run_deck(lmp, tmp_path, tap)
+    assert code != 0
+    errors = [line for line in output.splitlines() if line.startswith("ERROR")]
+    assert errors, output[-2000:]
+    assert needle in errors[0], errors[0]
+
+
+def test_deck_without_gravity_is_refused(lmp, tmp_path):
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 3 taps 2", gravity="")
+    assert code != 0
+    assert "ERROR: Fix tap needs a 'fix gravity'" in output
+
+
+def test_gravity_keyword_replaces_fix_gravity_for_the_lift(lmp, tmp_path):
+    # The keyword sets g for the lift and the energy unit; fix gravity still makes
+    # the grains fall.  Here: the keyword is accepted and the cycle runs through.
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 1 taps 1 gravity 9.81",
+                            gravity=GRAVITY)
+    assert code == 0, output[-2000:]
+    assert "fix tap: tap 1 of 1 jammed" in output
+
+
+def test_error_text_reaches_a_pipe_on_two_ranks(lmp, tmp_path):
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 3 taps -1", ranks=2)
+    assert code != 0
+    assert "ERROR: Illegal fix tap command: 'taps' must be >= 1" in output
+
+
+def test_styles_survive_clear(lmp, tmp_path):
+    one = DECK.format(gravity=GRAVITY, tap="fix t all tap energy 1 taps 1").replace(
+        "run 200000", "run 200000\nclear")
+    deck = tmp_path / "deck.in"
+    deck.write_text(one + one)
+    code, output = lmp(deck, cwd=tmp_path, timeout=300)
+    assert code == 0, output[-2000:]
+    assert output.count("fix tap: tap 1 of 1 jammed") == 2
