@@ -218,7 +218,8 @@ void FixTap::end_of_step()
   lift();
   cycle_.start_flight();
   // Written after the lift, so that a resumed run continues with this very flight.
-  if (settings_.restart_every > 0 && cycle_.taps_done() % settings_.restart_every == 0)
+  if (settings_.restart_every > 0 && cycle_.taps_done() > 0 &&
+      cycle_.taps_done() % settings_.restart_every == 0)
     write_restart_file(cycle_.recorded_tap());
 }
 

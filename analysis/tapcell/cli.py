@@ -30,9 +30,150 @@ def _cmd_stepwall(args) -> dict:
             "x_steps": list(cell.x_steps), "w_mid": cell.w_mid, "w_out": cell.w_out}
 
 
+def _cmd_taps(args) -> dict:
+    from .taptable import TapTableError, read_tap_table
+    from .tapseries import plot_height, summarize_taps
+    try:
+        table = read_tap_table(args.table)
+    except (OSError, TapTableError) as err:
+        raise UsageError(str(err)) from None
+    result = summarize_taps(table)
+    if args.plot:
+        plot_height(table, args.plot)
+        result["plot"] = args.plot
+    return result
+
+
+def _check_delta(delta):
+    from .model import DELTA_MAX
+    if not (0.0 < delta < DELTA_MAX):
+        raise UsageError(f"--delta must satisfy 0 < delta < {DELTA_MAX}, got {delta}")
+
+
+def _check_model_args(args):
+    if args.M < 1:
+        raise UsageError(f"--M must be a positive integer, got {args.M}")
+    if not args.L > 0:
+        raise UsageError(f"--L must be > 0, got {args.L}")
+
+
+def _cmd_cij(args) -> dict:
+    from .configurations import GROUPS
+    from .pair_counts import pair_counts
+    C = pair_counts()
+    return {"groups": list(GROUPS), "C": C.tolist(), "sum": int(C.sum()),
+            "row_sums": C.sum(axis=1).tolist()}
+
+
+def _ensemble_result(ens) -> dict:
+    from .edwards import rho_dict
+    r = ens.results
+    return {"delta": r.delta, "X": r.X, "M": r.M, "L": r.L, "model": r.model,
+            "rho": rho_dict(r.rho), "A": rho_dict(r.mean_areas),
+            "A_min": rho_dict(r.minimal_areas), "V_f": r.free_volume,
+            "V_f_per_grain": r.free_volume_per_grain}
+
+
+def _cmd_edwards(args) -> dict:
+    from .edwards import EdwardsEnsemble, grand_canonical
+    _check_delta(args.delta)
+    _check_model_args(args)
+    if not args.X > 0:
+        raise UsageError(f"--X must be > 0, got {args.X}")
+    ens = EdwardsEnsemble(args.delta, M=args.M, L=args.L, model=args.model).compute(args.X)
+    result = _ensemble_result(ens)
+    if args.grand:
+        g = grand_canonical(args.delta, args.X, M=args.M, L=args.L, model=args.model)
+        result["grand"] = {"mean_N": g.mean_N, "most_probable_N": g.most_probable_N,
+                           "N_range": [float(g.rows[0]), float(g.rows[-1])]}
+    return result
+
+
+def _fit_one(delta, rho_a, args) -> dict:
+    from .edwards import PAPER_FIT_TOLERANCE, FitError, fit_compactivity
+    kwargs = {"M": args.M, "L": args.L, "model": args.model}
+    try:
+        X = fit_compactivity(delta, rho_a, **kwargs)
+        X_halving = fit_compactivity(delta, rho_a, tolerance=PAPER_FIT_TOLERANCE, **kwargs)
+    except FitError as err:
+        raise UsageError(str(err)) from None
+    return {"delta": delta, "rho_a": rho_a, "X": X, "X_halving": X_halving,
+            "halving_tolerance": PAPER_FIT_TOLERANCE}
+
+
+def _cmd_fit(args) -> dict:
+    _check_delta(args.delta)
+    _check_model_args(args)
+    if args.table is None:
+        if args.rho_a is None:
+            raise UsageError("give --rho-a R or a per-tap TABLE with --column")
+        if not 0 < args.rho_a < 1:
+            raise UsageError(f"--rho-a must be in (0, 1), got {args.rho_a}")
+        result = _fit_one(args.delta, args.rho_a, args)
+        result["model"] = args.model
+        return result
+    return _fit_table(args)
+
+
+def _fit_table(args) -> dict:
+    """X per window of taps from the rho_a column of a per-tap table."""
+    from .taptable import TapTableError, read_tap_table
+    try:
+        table = read_tap_table(args.table)
+    except (OSError, TapTableError) as err:
+        raise UsageError(str(err)) from None
+    if args.column not in table:
+        raise UsageError(f"--column '{args.column}' is not in {args.table} "
+                         f"(columns: {' '.join(table)})")
+    if args.window < 1:
+        raise UsageError(f"--window must be >= 1, got {args.window}")
+    taps, values = table["tap"], table[args.column]
+    tapped = taps > 0
+    taps, values = taps[tapped], values[tapped]
+    windows = []
+    for start in range(0, len(taps), args.window):
+        chunk = slice(start, start + args.window)
+        mean = float(values[chunk].mean())
+        entry = {"first_tap": int(taps[chunk][0]), "last_tap": int(taps[chunk][-1]),
+                 "rho_a": mean}
+        try:
+            entry.update(_fit_one(args.delta, mean, args))
+        except UsageError as err:
+            entry["error"] = str(err)
+        windows.append(entry)
+    return {"table": args.table, "column": args.column, "model": args.model,
+            "windows": windows}
+
+
+def _cmd_calibrate(args) -> dict:
+    from .calibrate import DataFileError, calibrate, read_triples, write_preset
+    try:
+        triples = read_triples(args.data)
+    except (OSError, DataFileError) as err:
+        raise UsageError(str(err)) from None
+    result = calibrate(triples, M=args.M, L=args.L)
+    if args.write_preset:
+        write_preset(result, args.write_preset,
+                     source=f"tapcell calibrate {args.data} --M {args.M} --L {args.L}")
+        result["preset_file"] = args.write_preset
+    return result
+
+
+def _format(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, dict):
+        return "  ".join(f"{k}={_format(v)}" for k, v in value.items())
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        return "\n  " + "\n  ".join(_format(v) for v in value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_format(v) for v in value) + "]"
+    return str(value)
+
+
 def _print_plain(result: dict) -> None:
     for key, value in result.items():
-        print(f"{key}: {value}")
+        print(f"{key}: {_format(value)}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,6 +189,49 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="STL file to write")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_stepwall)
+
+    p = sub.add_parser("cij", help="the pair-count matrix C_ij (SM Sec. III), computed")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_cij)
+
+    def model_options(p):
+        p.add_argument("--model", default="paper", choices=["paper", "text"],
+                       help="model conventions (default: paper, calibrated; text: literal)")
+        p.add_argument("--M", type=int, default=6000, help="number of grains (6000)")
+        p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
+        p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("edwards", help="<rho_i>, <A_i>, <V_f> of the pure cell at X")
+    p.add_argument("--delta", type=float, required=True)
+    p.add_argument("--X", type=float, required=True, help="compactivity")
+    p.add_argument("--grand", action="store_true",
+                   help="also sum Z(N) over grains per row N and report <N>")
+    model_options(p)
+    p.set_defaults(func=_cmd_edwards)
+
+    p = sub.add_parser("fit", help="compactivity X for a measured rho_a")
+    p.add_argument("--delta", type=float, required=True)
+    p.add_argument("--rho-a", type=float, dest="rho_a")
+    p.add_argument("table", nargs="?", help="a per-tap table instead of --rho-a")
+    p.add_argument("--column", default="rho_a",
+                   help="the table's column holding rho_a (default rho_a)")
+    p.add_argument("--window", type=int, default=10, help="taps per window (10)")
+    model_options(p)
+    p.set_defaults(func=_cmd_fit)
+
+    p = sub.add_parser("calibrate", help="fit s and lambda to (delta, X, rho_a) triples")
+    p.add_argument("data", help="file of 'delta X rho_a [S]' rows")
+    p.add_argument("--M", type=int, default=6000)
+    p.add_argument("--L", type=float, default=69.0)
+    p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser("taps", help="summarise a per-tap table written by fix tap")
+    p.add_argument("table", help="the table file (fix tap ... file PATH)")
+    p.add_argument("--plot", help="write height against tap number to this PNG")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_taps)
     return parser
 
 

@@ -1,0 +1,152 @@
+"""The Edwards volume ensemble of the pure cell, as a compute object, and the
+compactivity fit (paper, "Calculations according to the canonical ensemble")."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .configurations import GROUPS
+from .model import LogWeight, check_delta, convention, free_volume, mean_areas, minimal_areas
+from .partition import exact_sum, fast_sum
+from .results import NotComputedError, Results
+
+#: The paper fits X "by interval halving ... until precision +-0.005 is reached on
+#: the order parameter" (paper, "Calculations according to the canonical ensemble").
+PAPER_FIT_TOLERANCE = 0.005
+
+#: Compactivity standing in for X -> infinity (lambda V_f / X below 1e-3 for M = 6000).
+X_INFINITE = 1.0e9
+
+
+class EdwardsEnsemble:
+    """Canonical Edwards ensemble of one pure cell.
+
+    ens = EdwardsEnsemble(delta=0.3).compute(X=0.2)
+    ens.results.rho      # <rho_a..rho_e>
+    """
+
+    def __init__(self, delta: float, M: int = 6000, L: float = 69, model="paper",
+                 method: str = "fast"):
+        self.delta = check_delta(delta)
+        if method not in ("fast", "exact"):
+            raise ValueError(f"method must be fast or exact, got '{method}'")
+        self.M, self.L, self.method = int(M), float(L), method
+        self.convention = convention(model)
+        self._results = None
+
+    def weight(self, X: float) -> LogWeight:
+        return LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention)
+
+    def compute(self, X: float, check: bool = False) -> "EdwardsEnsemble":
+        weight = self.weight(X)
+        summed = exact_sum(weight) if self.method == "exact" else fast_sum(weight, check=check)
+        rho = summed.mean_n / self.M
+        vf = float(free_volume(summed.mean_n, self.delta))
+        self._results = Results(
+            X=float(X), delta=self.delta, M=self.M, L=self.L, model=self.convention.name,
+            method=self.method, rho=rho, mean_areas=mean_areas(rho, self.delta),
+            minimal_areas=minimal_areas(self.delta), free_volume=vf,
+            free_volume_per_grain=vf / self.M, ln_z=summed.ln_z, points=summed.points,
+            refinement_change=summed.refinement_change)
+        return self
+
+    @property
+    def results(self) -> Results:
+        if self._results is None:
+            raise NotComputedError("call compute(X) before reading results")
+        return self._results
+
+    @property
+    def rho(self) -> np.ndarray:
+        return self.results.rho
+
+
+def rho_a(delta: float, X: float, **kwargs) -> float:
+    return float(EdwardsEnsemble(delta, **kwargs).compute(X).rho[0])
+
+
+class FitError(ValueError):
+    """The measured order parameter is outside the model's range."""
+
+
+def order_parameter_range(delta: float, **kwargs) -> tuple[float, float]:
+    """rho_a at X -> infinity (the smallest the model gives) and the largest, 1."""
+    return rho_a(delta, X_INFINITE, **kwargs), 1.0
+
+
+def _bracket(delta, target, kwargs):
+    low_limit, _ = order_parameter_range(delta, **kwargs)
+    if not (low_limit < target < 1.0):
+        raise FitError(f"rho_a = {target} is outside the model's range "
+                       f"({low_limit:.4f}, 1) at delta = {delta}")
+    lo, hi = 1e-3, 1.0   # rho_a(lo) > target > rho_a(hi) wanted; lo/hi in X
+    while rho_a(delta, lo, **kwargs) <= target:
+        lo /= 4.0
+        if lo < 1e-12:
+            raise FitError(f"no compactivity gives rho_a = {target} at delta = {delta}")
+    while rho_a(delta, hi, **kwargs) >= target:
+        hi *= 4.0
+        if hi > X_INFINITE:
+            raise FitError(f"no compactivity gives rho_a = {target} at delta = {delta}")
+    return lo, hi
+
+
+def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None = None,
+                     **kwargs) -> float:
+    """X with <rho_a>(X) = target.  tolerance=None solves to full precision (brentq);
+    a number halves the interval in log X until |rho_a - target| <= tolerance, as the
+    paper does (PAPER_FIT_TOLERANCE)."""
+    check_delta(delta)
+    if not (0.0 < target_rho_a < 1.0):
+        raise FitError(f"rho_a must be in (0, 1), got {target_rho_a}")
+    lo, hi = _bracket(delta, target_rho_a, kwargs)
+    if tolerance is None:
+        return float(math.exp(brentq(lambda t: rho_a(delta, math.exp(t), **kwargs)
+                                     - target_rho_a, math.log(lo), math.log(hi),
+                                     xtol=1e-12, rtol=1e-10)))
+    while True:
+        mid = math.sqrt(lo * hi)
+        value = rho_a(delta, mid, **kwargs)
+        if abs(value - target_rho_a) <= tolerance:
+            return mid
+        if value > target_rho_a:
+            lo = mid
+        else:
+            hi = mid
+
+
+def rho_dict(rho) -> dict:
+    return {g: float(v) for g, v in zip(GROUPS, rho)}
+
+
+def grand_canonical(delta: float, X: float, M: int = 6000, L: float = 69, model="paper",
+                    rows=None) -> Results:
+    """<N> = sum_N N Z(N) / sum_N Z(N) (paper, Eq. for <N>) over grains per row N.
+
+    Z(N) is the canonical sum with K = M/N rows: Eq. Vf gains the free volume
+    (sqrt3/2)(1 + delta) M (L/N - 1), which enters g_s and e^{V_f/X}.  By default N
+    runs from L/2 to the largest N with any positive free volume."""
+    check_delta(delta)
+    conv = convention(model)
+    if rows is None:
+        from .model import area_equilateral, area_isosceles
+        gap = area_equilateral() - area_isosceles(delta)
+        n_max = int(math.floor(L / (1.0 - 12.0 * gap / math.sqrt(3.0)) - 1e-9))
+        rows = np.arange(max(1, int(math.ceil(L / 2))), n_max + 1)
+    rows = np.asarray(rows, dtype=float)
+    ln_z = []
+    for N in rows:
+        weight = LogWeight(delta, X, M=M, L=L, model=conv, row_length=N)
+        try:
+            ln_z.append(fast_sum(weight).ln_z)
+        except ArithmeticError:
+            ln_z.append(-np.inf)
+    ln_z = np.array(ln_z)
+    share = np.exp(ln_z - ln_z.max())
+    share /= share.sum()
+    return Results(rows=rows, ln_z=ln_z, mean_N=float(share @ rows),
+                   most_probable_N=float(rows[np.argmax(ln_z)]), L=float(L),
+                   X=float(X), delta=float(delta), model=conv.name)

@@ -1,0 +1,191 @@
+"""The Edwards volume ensemble of the pure cell: conventions, areas, log weights.
+
+Paper, "Edwards volume ensemble" and "Calculations according to the canonical
+ensemble".  Lengths are in units of d_p.  For a composition n = (n_a..n_e) of M
+grains (n_i = M rho_i) in a row-canonical cell (N = L grains per row):
+
+    ln w(n) = ln M! - sum_i ln n_i!                      g_c
+            + p * sum_ij (n_i n_j / M) ln C_ij           pair factor (3M pairs: p = 3)
+            - p * s * sum_i n_i ln R_i                   R_i = row sums of C
+            + G * ln(V_f / V_f(all a))                   g_s
+            + lambda * V_f / X                           Boltzmann-like factor (+ sign)
+
+with V_f = M (1 + delta)(A1 - A2) sum_i rho_i c_i (from Eq. Vf with K = M/L rows).
+The four conventions (p, s, G, lambda) are named; see PRESETS.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+
+from .pair_counts import pair_counts
+
+#: c_i of the minimal areas A_i = c_i A2 + (6 - c_i) A1, groups a..e (paper,
+#: "Introduction of configuration groups": A_a = 6 A2, A_b = 4.5 A2 + 1.5 A1,
+#: A_c = 3.8 A2 + 2.2 A1, A_d = 3 A2 + 3 A1, A_e = 1.5 A2 + 4.5 A1)
+AREA_COEFFICIENTS = np.array([6.0, 4.5, 3.8, 3.0, 1.5])
+
+#: Voronoi share of the free space around a grain (paper, "Edwards volume
+#: ensemble": the Voronoi cell is larger than its minimum by V_f (sqrt3 - 1/3)/(1 + sqrt3/2))
+VORONOI_SHARE = (math.sqrt(3.0) - 1.0 / 3.0) / (1.0 + math.sqrt(3.0) / 2.0)
+
+DELTA_MAX = 0.45   # the thin-cell regime 0 < delta < 0.45 (paper, Introduction)
+
+
+def check_delta(delta: float) -> float:
+    if not (0.0 < delta < DELTA_MAX):
+        raise ValueError(f"delta must satisfy 0 < delta < {DELTA_MAX}, got {delta}")
+    return float(delta)
+
+
+def area_equilateral() -> float:
+    """A1 = sqrt(3)/12: a third of the equilateral triangle of same-wall grains."""
+    return math.sqrt(3.0) / 12.0
+
+
+def area_isosceles(delta: float) -> float:
+    """A2 = sqrt(3 - 4 delta^2)/12: one grain of the triangle on the other wall."""
+    return math.sqrt(3.0 - 4.0 * delta * delta) / 12.0
+
+
+def minimal_areas(delta: float) -> np.ndarray:
+    """The paper's approximations A_a..A_e of the groups' minimal Voronoi areas."""
+    a1, a2 = area_equilateral(), area_isosceles(check_delta(delta))
+    return AREA_COEFFICIENTS * a2 + (6.0 - AREA_COEFFICIENTS) * a1
+
+
+def free_volume(n, delta: float) -> np.ndarray:
+    """V_f = (1 + delta)(A1 - A2) sum_i n_i c_i of compositions n (..., 5)."""
+    gap = area_equilateral() - area_isosceles(delta)
+    return (1.0 + delta) * gap * (np.asarray(n, dtype=float) @ AREA_COEFFICIENTS)
+
+
+def mean_areas(rho, delta: float) -> np.ndarray:
+    """<A_i>: minimal area plus the Voronoi share of the mean free space per grain.
+
+    The free space per grain is <V_f>/M, as a volume; divided by the width
+    (1 + delta) it is an area in the x-z plane, the same for every group."""
+    extra = free_volume(rho, delta) / (1.0 + delta) * VORONOI_SHARE
+    return minimal_areas(delta) + extra
+
+
+@dataclass(frozen=True)
+class Convention:
+    """The four conventions of ln w(n) (see the module docstring).
+
+    gs_exponent is a number, or "L" (the text's exponent N, the grains per row, which
+    is L in the canonical cell) or "M" (the grain count)."""
+
+    name: str
+    pair_power: float          # p
+    row_sum_power: float       # s
+    gs_exponent: object        # G: float, "L" or "M"
+    volume_factor: float       # lambda
+    source: str = ""
+
+    def gs_value(self, M: int, L: float) -> float:
+        if self.gs_exponent == "L":
+            return float(L)
+        if self.gs_exponent == "M":
+            return float(M)
+        return float(self.gs_exponent)
+
+
+#: The paper's text read literally: 3M pairs, no row-sum normalisation,
+#: g_s = (V_f/V_f(a))^N with N = L, and e^{V_f/X}.
+TEXT = Convention("text", 3.0, 0.0, "L", 1.0,
+                  source="paper, Eqs. for g_s, g_c, the pair factor and Z, read literally")
+
+PRESET_FILE = "paper_preset.json"
+
+
+@lru_cache(maxsize=1)
+def paper_convention() -> Convention:
+    """The convention calibrated on the paper's DEM triples (tapcell calibrate)."""
+    text = resources.files("tapcell").joinpath("data", PRESET_FILE).read_text()
+    data = json.loads(text)
+    return Convention("paper", data["p"], data["s"], data["G"], data["lambda"],
+                      source=data["source"])
+
+
+def convention(name) -> Convention:
+    """A convention by preset name ("paper", the default, or "text"), or itself."""
+    if isinstance(name, Convention):
+        return name
+    if name == "text":
+        return TEXT
+    if name == "paper":
+        return paper_convention()
+    raise ValueError(f"unknown model '{name}' (choose paper or text)")
+
+
+class LogWeight:
+    """ln w(n) for one (delta, M, L, convention, X), evaluated on many compositions.
+
+    ln n! is scipy's gammaln(n + 1), so the same formula serves the integer sums
+    and the continuous forms of the saddle point and the quadrature."""
+
+    def __init__(self, delta, X, M=6000, L=69, model="paper", row_length=None):
+        self.delta = check_delta(delta)
+        if not (X > 0 and math.isfinite(X)):
+            raise ValueError(f"X must be > 0, got {X}")
+        if int(M) != M or M < 1:
+            raise ValueError(f"M must be a positive integer, got {M}")
+        if not L > 0:
+            raise ValueError(f"L must be > 0, got {L}")
+        self.X, self.M, self.L = float(X), int(M), float(L)
+        self.convention = convention(model)
+        conv = self.convention
+        C = pair_counts().astype(float)
+        self.pair_matrix = conv.pair_power / self.M * np.log(C)          # (p/M) ln C
+        row_sums = C.sum(axis=1)
+        # N grains per row (K = M/N rows): N = L is the canonical cell.  Eq. Vf then
+        # has the extra free volume (sqrt3/2)(1 + delta) M (L/N - 1), counted here in
+        # units of vf_per_c as an offset of sum_i n_i c_i.
+        N = self.L if row_length is None else float(row_length)
+        if not N > 0:
+            raise ValueError(f"row_length must be > 0, got {row_length}")
+        self.N = N
+        self.G = float(N) if conv.gs_exponent == "L" else conv.gs_value(self.M, self.L)
+        self.vf_per_c = (1.0 + self.delta) * (area_equilateral() - area_isosceles(self.delta))
+        self.c_offset = (math.sqrt(3.0) / 2.0 * (1.0 + self.delta) * self.M
+                         * (self.L / N - 1.0) / self.vf_per_c)
+        self.linear = (-conv.pair_power * conv.row_sum_power * np.log(row_sums)
+                       + conv.volume_factor * self.vf_per_c * AREA_COEFFICIENTS / self.X)
+        self.constant = conv.volume_factor * self.vf_per_c * self.c_offset / self.X
+
+    def __call__(self, n: np.ndarray) -> np.ndarray:
+        """ln w for compositions n (K, 5), each summing to M; integer or not (ln n!
+        is ln Gamma(n + 1))."""
+        from scipy.special import gammaln
+        nf = np.asarray(n, dtype=float)
+        value = gammaln(self.M + 1.0) - gammaln(nf + 1.0).sum(axis=1)
+        value += np.einsum("ki,ij,kj->k", nf, self.pair_matrix, nf)
+        value += nf @ self.linear + self.constant
+        with np.errstate(invalid="ignore", divide="ignore"):
+            # V_f <= 0 (too many grains per row) has no weight.
+            u = nf @ AREA_COEFFICIENTS + self.c_offset
+            value += np.where(u > 0, self.G * np.log(np.maximum(u, 1e-300) / (6.0 * self.M)),
+                              -np.inf)
+        return value
+
+    def continuous(self, n: np.ndarray):
+        """ln w, its gradient and Hessian (5-D) at a continuous composition n (5,)."""
+        from scipy.special import gammaln, polygamma
+        n = np.asarray(n, dtype=float)
+        nc = n @ AREA_COEFFICIENTS + self.c_offset
+        if nc <= 0:   # no free volume: no weight
+            return -math.inf, np.full(5, np.nan), np.full((5, 5), np.nan)
+        value = (gammaln(self.M + 1.0) - gammaln(n + 1.0).sum() + n @ self.pair_matrix @ n
+                 + n @ self.linear + self.constant + self.G * math.log(nc / (6.0 * self.M)))
+        grad = (-polygamma(0, n + 1.0) + 2.0 * self.pair_matrix @ n + self.linear
+                + self.G * AREA_COEFFICIENTS / nc)
+        hess = (np.diag(-polygamma(1, n + 1.0)) + 2.0 * self.pair_matrix
+                - self.G * np.outer(AREA_COEFFICIENTS, AREA_COEFFICIENTS) / nc**2)
+        return value, grad, hess

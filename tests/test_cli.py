@@ -1,0 +1,87 @@
+"""The `tapcell` command line: JSON output and one-line errors with exit code 2."""
+
+import json
+
+import pytest
+
+from tapcell.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cij_json(capsys):
+    code, out, _ = run(capsys, "cij", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["groups"] == ["a", "b", "c", "d", "e"]
+    assert data["sum"] == 6 * 2**19
+
+
+def test_edwards_json_keys(capsys):
+    code, out, _ = run(capsys, "edwards", "--delta", "0.3", "--X", "0.2", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert set(data["rho"]) == set("abcde") and set(data["A"]) == set("abcde")
+    assert sum(data["rho"].values()) == pytest.approx(1.0)
+    assert data["model"] == "paper" and data["V_f"] > 0
+
+
+def test_fit_json_inverts_edwards(capsys):
+    _, out, _ = run(capsys, "edwards", "--delta", "0.2", "--X", "0.1", "--json")
+    target = json.loads(out)["rho"]["a"]
+    code, out, _ = run(capsys, "fit", "--delta", "0.2", "--rho-a", str(target), "--json")
+    assert code == 0 and json.loads(out)["X"] == pytest.approx(0.1, rel=1e-5)
+
+
+def test_fit_per_tap_windows(capsys, tmp_path):
+    table = tmp_path / "taps.txt"
+    rows = ["# fix tap t", "tap step time jammed steps height top ke_trans ke_rot wall rho_a"]
+    rows += [f"{k} {1000 * k} {0.01 * k} 1 1000 70 71 1e-6 1e-6 1 {0.55 + 0.001 * k}"
+             for k in range(0, 21)]
+    table.write_text("\n".join(rows) + "\n")
+    code, out, _ = run(capsys, "fit", "--delta", "0.3", str(table), "--window", "10", "--json")
+    data = json.loads(out)
+    assert code == 0 and len(data["windows"]) == 2
+    assert data["windows"][0]["first_tap"] == 1 and data["windows"][1]["last_tap"] == 20
+    assert data["windows"][1]["X"] < data["windows"][0]["X"]   # more order, smaller X
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["edwards", "--delta", "0.5", "--X", "0.2"], "--delta"),
+    (["edwards", "--delta", "0", "--X", "0.2"], "--delta"),
+    (["edwards", "--delta", "0.3", "--X", "0"], "--X"),
+    (["fit", "--delta", "0.3", "--rho-a", "1.5"], "--rho-a"),
+    (["fit", "--delta", "0.3", "--rho-a", "0"], "--rho-a"),
+    (["fit", "--delta", "0.3", "--rho-a", "0.01"], "outside the model's range"),
+    (["fit", "--delta", "0.3", "/no/such/table"], "No such file"),
+    (["edwards", "--delta", "0.3", "--X", "0.2", "--M", "0"], "--M"),
+])
+def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and needle in err
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("0.2 0.1\n", "expected 'delta X rho_a [S]'"),
+    ("0.2 abc 0.5\n", "not a number"),
+    ("0.7 0.1 0.5\n", "delta"),
+    ("0.2 -0.1 0.5\n", "X must be > 0"),
+    ("0.2 0.1 1.5\n", "rho_a must be in (0, 1)"),
+    ("# only a comment\n", "no data rows"),
+])
+def test_malformed_calibration_data(capsys, tmp_path, content, needle):
+    path = tmp_path / "triples.txt"
+    path.write_text(content)
+    code, out, err = run(capsys, "calibrate", str(path))
+    assert code == 2 and needle in err
+
+
+def test_stepwall_refuses_a_wide_middle(capsys, tmp_path):
+    code, _, err = run(capsys, "stepwall", "--length", "0.138", "--height", "0.2", "--dp",
+                       "0.002", "--delta1", "0.3", "--delta2", "0.2", "--out",
+                       str(tmp_path / "w.stl"))
+    assert code == 2 and "delta_mid" in err

@@ -1,0 +1,139 @@
+"""The Edwards ensemble of the pure cell: exact versus fast, limits, fit, calibration."""
+
+import numpy as np
+import pytest
+
+from tapcell.calibrate import calibrate, convention_for, model_rho_a, read_triples
+from tapcell.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError,
+                             fit_compactivity, grand_canonical, rho_a)
+from tapcell.model import (TEXT, LogWeight, area_equilateral, area_isosceles, mean_areas,
+                           minimal_areas, paper_convention)
+from tapcell.partition import exact_sum, fast_sum
+from tapcell.results import NotComputedError
+
+
+@pytest.mark.parametrize("M, X, delta, model", [
+    (30, 0.05, 0.3, "text"), (40, 0.4, 0.2, "text"), (50, 0.01, 0.35, "text"),
+    (40, 0.2, 0.3, "paper"), (60, 2.0, 0.2, "paper"), (24, 0.005, 0.1, "paper"),
+])
+def test_fast_sum_agrees_with_exact_sum(M, X, delta, model):
+    weight = LogWeight(delta, X, M=M, L=69, model=model)
+    exact, fast = exact_sum(weight), fast_sum(weight)
+    np.testing.assert_allclose(fast.mean_n / M, exact.mean_n / M, atol=2e-5)
+    assert abs(fast.ln_z - exact.ln_z) < 1e-4
+
+
+@pytest.mark.parametrize("X", [0.02, 0.1, 0.3, 3.0])
+def test_fast_sum_is_converged_under_step_refinement(X):
+    result = fast_sum(LogWeight(0.3, X, M=6000, model="paper"), check=True)
+    assert result.refinement_change < 1e-6
+
+
+def test_fractions_sum_to_one():
+    for delta, X in [(0.2, 0.1), (0.3, 0.3), (0.4, 5.0)]:
+        assert EdwardsEnsemble(delta).compute(X).rho.sum() == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("model", ["paper", "text"])
+def test_small_compactivity_orders_the_cell(model):
+    assert rho_a(0.3, 1e-4, model=model) > 0.999
+
+
+@pytest.mark.parametrize("model", ["paper", "text"])
+def test_large_compactivity_reaches_an_X_independent_limit(model):
+    far = EdwardsEnsemble(0.3, model=model).compute(1e7).rho
+    farther = EdwardsEnsemble(0.3, model=model).compute(1e9).rho
+    np.testing.assert_allclose(far, farther, atol=1e-5)
+    moderate = EdwardsEnsemble(0.3, model=model).compute(0.05).rho
+    assert abs(moderate[0] - far[0]) > 1e-3
+
+
+def test_order_parameter_falls_with_compactivity():
+    values = [rho_a(0.3, X) for X in (0.05, 0.1, 0.2, 0.4, 1.0)]
+    assert all(a > b for a, b in zip(values, values[1:]))
+
+
+def test_intensive_at_large_M():
+    a = EdwardsEnsemble(0.3, M=3000).compute(0.2).rho
+    b = EdwardsEnsemble(0.3, M=6000).compute(0.2).rho
+    np.testing.assert_allclose(a, b, atol=2e-3)
+
+
+def test_areas_follow_the_paper():
+    a1, a2 = area_equilateral(), area_isosceles(0.3)
+    A = minimal_areas(0.3)
+    assert A[0] == pytest.approx(6 * a2)
+    assert A[4] == pytest.approx(1.5 * a2 + 4.5 * a1)
+    assert 6 * a1 == pytest.approx(np.sqrt(3) / 2)
+    rho = np.array([0.5, 0.3, 0.2, 0.0, 0.0])
+    extra = mean_areas(rho, 0.3) - A
+    np.testing.assert_allclose(extra, extra[0])  # the same Voronoi share for every group
+    assert extra[0] > 0
+
+
+@pytest.mark.parametrize("delta, X", [(0.2, 0.1), (0.3, 0.2355), (0.3, 0.05)])
+def test_fit_inverts_edwards(delta, X):
+    target = rho_a(delta, X)
+    assert fit_compactivity(delta, target) == pytest.approx(X, rel=1e-6)
+    halved = fit_compactivity(delta, target, tolerance=PAPER_FIT_TOLERANCE)
+    assert abs(rho_a(delta, halved) - target) <= PAPER_FIT_TOLERANCE
+
+
+def test_fit_refuses_targets_outside_the_model():
+    with pytest.raises(FitError, match="outside the model's range"):
+        fit_compactivity(0.3, 0.01)
+    with pytest.raises(FitError):
+        fit_compactivity(0.3, 1.2)
+
+
+def test_bad_parameters_are_named():
+    with pytest.raises(ValueError, match="delta"):
+        EdwardsEnsemble(0.5)
+    with pytest.raises(ValueError, match="X"):
+        LogWeight(0.3, -1.0)
+    with pytest.raises(NotComputedError):
+        EdwardsEnsemble(0.3).results
+
+
+def test_calibration_recovers_known_conventions():
+    s, lam = 0.6, 4.0
+    pairs = np.array([[0.2, 0.08], [0.3, 0.2], [0.3, 0.12], [0.25, 0.15]])
+    rho = model_rho_a(np.column_stack([pairs, np.zeros(len(pairs))]), s, lam, 6000, 69)
+    triples = np.column_stack([pairs, rho])
+    fitted = calibrate(triples)
+    assert fitted["s"] == pytest.approx(s, abs=1e-4)
+    assert fitted["lambda"] == pytest.approx(lam, rel=1e-4)
+
+
+def test_paper_preset_is_the_calibration_of_its_data_file():
+    from importlib import resources
+    path = resources.files("tapcell").joinpath("data", "paper_dem_triples.txt")
+    triples = read_triples(path)
+    conv = paper_convention()
+    assert (conv.pair_power, conv.gs_exponent) == (3.0, "M")
+    fitted = calibrate(triples)
+    assert fitted["s"] == pytest.approx(conv.row_sum_power, abs=1e-4)
+    assert fitted["lambda"] == pytest.approx(conv.volume_factor, rel=1e-4)
+    # And the preset reproduces the published triples within the paper's fit tolerance.
+    model = model_rho_a(triples, conv.row_sum_power, conv.volume_factor, 6000, 69)
+    assert np.abs(model - triples[:, 2]).max() < PAPER_FIT_TOLERANCE
+
+
+def test_text_reading_misses_the_published_compactivities():
+    # At the published X the literal reading gives almost no order (issue's remark).
+    assert rho_a(0.3, 0.2355, model=TEXT) < 0.05
+
+
+def test_grand_canonical_sum_runs_and_reports_where_it_peaks():
+    result = grand_canonical(0.3, 0.2355)
+    assert result.rows[0] <= 69 <= result.rows[-1]
+    assert np.all(np.isfinite(result.ln_z[result.rows <= 69]))
+    assert result.rows[0] <= result.mean_N <= result.rows[-1]
+
+
+def test_row_length_L_is_the_canonical_weight():
+    n = np.array([[3000, 1500, 1000, 400, 100]])
+    a = LogWeight(0.3, 0.2, row_length=69)(n)
+    b = LogWeight(0.3, 0.2)(n)
+    np.testing.assert_allclose(a, b)
+    assert convention_for(0.5, 2.0).gs_exponent == "M"
