@@ -54,11 +54,11 @@ FixTap::FixTap(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
       settings_(parse_settings(error, narg, arg)),
       cycle_(settings_.taps, settings_.threshold, settings_.hold, settings_.max_steps,
-             settings_.settle_first),
+             settings_.settle_first, settings_.every),
       gravity_(0.0), grain_mass_(0.0), grain_diameter_(0.0), floor_(0.0), ngrains_(0),
       sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
       requested_quit_(false), wall_at_last_record_(0.0), wall_at_start_(0.0),
-      taps_at_start_(0)
+      wall_at_start_of_taps_(0.0), wall_in_fix_(0.0), steps_this_run_(0), taps_at_start_(0)
 {
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag)
     error->all(FLERR, "Fix tap requires atom_style granular (radius, rmass, omega)");
@@ -174,7 +174,9 @@ void FixTap::setup(int)
   if (dump_index_ >= 0) output->last_dump[dump_index_] = update->ntimestep;
   if (!table_ready_) open_table();
 
-  wall_at_start_ = wall_at_last_record_ = MPI_Wtime();
+  wall_at_start_ = wall_at_last_record_ = wall_at_start_of_taps_ = MPI_Wtime();
+  wall_in_fix_ = 0.0;
+  steps_this_run_ = 0;
   taps_at_start_ = cycle_.taps_done();
   measure_energies();
 
@@ -193,9 +195,17 @@ void FixTap::setup(int)
 
 void FixTap::end_of_step()
 {
+  const double entered = MPI_Wtime();
+  advance_one_step();
+  wall_in_fix_ += MPI_Wtime() - entered;
+  ++steps_this_run_;
+}
+
+void FixTap::advance_one_step()
+{
   // LIGGGHTS 3.8 restarts its clock at read_restart; the fix keeps its own.
   sim_time_ += update->dt;
-  measure_energies();
+  if (cycle_.needs_sample()) measure_energies();
   const tapcell::TapEvent event = cycle_.advance(ke_trans_);
   if (event == tapcell::TapEvent::None) return;
 
@@ -227,6 +237,13 @@ void FixTap::end_of_step()
 
 void FixTap::post_run()
 {
+  // The fix's own cost, for the benchmark: its end_of_step (energy sums, the cycle,
+  // and the records with their I/O) against the whole run loop.
+  const double loop = MPI_Wtime() - wall_at_start_;
+  if (comm->me == 0 && screen && steps_this_run_ > 0)
+    fprintf(screen, "fix tap: %.3f s in fix tap over %ld steps (%.2f us per step, %.2f%% of "
+            "the run)\n", wall_in_fix_, steps_this_run_, 1e6 * wall_in_fix_ / steps_this_run_,
+            loop > 0 ? 100.0 * wall_in_fix_ / loop : 0.0);
   if (requested_quit_) {
     // Let the input script go on after the run that fix tap ended.
     SignalHandler::request_quit = false;
@@ -329,9 +346,14 @@ void FixTap::record(bool jammed)
       fflush(table_);
     }
     if (screen) {
+      // Time left from the mean of this run's taps (the initial settle excluded).
+      if (tap == 0 || cycle_.taps_done() == taps_at_start_) {
+        wall_at_start_of_taps_ = now;
+        taps_at_start_ = cycle_.taps_done();
+      }
       const long done_here = cycle_.taps_done() - taps_at_start_;
       const long left = settings_.taps - cycle_.taps_done();
-      const double per_tap = done_here > 0 ? (now - wall_at_start_) / done_here : wall;
+      const double per_tap = done_here > 0 ? (now - wall_at_start_of_taps_) / done_here : wall;
       fprintf(screen,
               "fix tap: tap %ld of %ld %s at step " BIGINT_FORMAT
               " after %ld steps: height %.3f d_p, KE %.2e m g d_p, %.1f s wall, ~%.0f s left\n",
@@ -442,8 +464,10 @@ double FixTap::compute_vector(int n)
     case TAPS_DONE: return static_cast<double>(cycle_.taps_done());
     case PHASE: return static_cast<double>(static_cast<int>(cycle_.phase()));
     case STEPS_IN_TAP: return static_cast<double>(cycle_.steps_in_tap());
-    case KE_TRANS: return ke_trans_;
-    case KE_ROT: return ke_rot_;
+    case KE_TRANS:
+    case KE_ROT:
+      measure_energies();   // the cycle samples only every few steps
+      return n == KE_TRANS ? ke_trans_ : ke_rot_;
     case HEIGHT:
     case TOP: {
       double height, top;

@@ -59,8 +59,12 @@ class FixTap : public Fix {
   bool requested_quit_;     // this fix set SignalHandler::request_quit
   double wall_at_last_record_;
   double wall_at_start_;
+  double wall_at_start_of_taps_;  // for the time-left estimate
+  double wall_in_fix_;      // wall time spent in end_of_step during this run
+  long steps_this_run_;
   long taps_at_start_;
 
+  void advance_one_step();
   void measure_energies();
   void measure_height(double &height, double &top);
   void lift();

@@ -79,6 +79,8 @@ TapSettings parse_tap_arguments(const std::vector<std::string> &args)
       settings.threshold = positive_number(keyword, value_of(keyword));
     } else if (keyword == "hold") {
       settings.hold = positive_integer(keyword, value_of(keyword));
+    } else if (keyword == "every") {
+      settings.every = positive_integer(keyword, value_of(keyword));
     } else if (keyword == "max_steps") {
       settings.max_steps = positive_integer(keyword, value_of(keyword));
     } else if (keyword == "gravity") {
@@ -125,10 +127,19 @@ double energy_in_mgd(double energy_per_grain, double mass, double gravity, doubl
   return energy_per_grain / (mass * gravity * diameter);
 }
 
-TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first)
+TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first,
+                   long every)
     : taps_(taps), threshold_(threshold), hold_(hold), max_steps_(max_steps),
-      settle_first_(settle_first)
+      settle_first_(settle_first), every_(every < 1 ? 1 : every)
 {
+}
+
+bool TapCycle::needs_sample() const
+{
+  if (phase_ == TapPhase::Done) return false;
+  const long next = steps_in_tap_ + 1;
+  if (phase_ == TapPhase::Flight && next < flight_steps_) return false;
+  return next % every_ == 0;
 }
 
 bool TapCycle::wants_lift_now() const
@@ -148,8 +159,14 @@ TapEvent TapCycle::advance(double ke_per_grain_mgd)
     if (steps_in_tap_ < flight_steps_) return TapEvent::None;
     phase_ = TapPhase::Settling;
   }
-  steps_below_ = ke_per_grain_mgd < threshold_ ? steps_below_ + 1 : 0;
-  if (steps_below_ >= hold_) return record(TapEvent::Record);
+  if (steps_in_tap_ % every_ == 0) {
+    if (ke_per_grain_mgd >= threshold_) {
+      quiet_since_ = -1;
+    } else {
+      if (quiet_since_ < 0) quiet_since_ = steps_in_tap_;
+      if (steps_in_tap_ - quiet_since_ + 1 >= hold_) return record(TapEvent::Record);
+    }
+  }
   if (steps_in_tap_ >= max_steps_) return record(TapEvent::RecordTimedOut);
   return TapEvent::None;
 }
@@ -168,7 +185,7 @@ void TapCycle::start_flight()
   phase_ = TapPhase::Flight;
   lifted_ = true;
   steps_in_tap_ = 0;
-  steps_below_ = 0;
+  quiet_since_ = -1;
 }
 
 void TapCycle::save(double *state) const
@@ -177,7 +194,7 @@ void TapCycle::save(double *state) const
   state[1] = static_cast<double>(taps_done_);
   state[2] = static_cast<double>(recorded_tap_);
   state[3] = static_cast<double>(steps_in_tap_);
-  state[4] = static_cast<double>(steps_below_);
+  state[4] = static_cast<double>(quiet_since_);
   state[5] = lifted_ ? 1.0 : 0.0;
 }
 
@@ -187,7 +204,7 @@ void TapCycle::load(const double *state)
   taps_done_ = static_cast<long>(state[1]);
   recorded_tap_ = static_cast<long>(state[2]);
   steps_in_tap_ = static_cast<long>(state[3]);
-  steps_below_ = static_cast<long>(state[4]);
+  quiet_since_ = static_cast<long>(state[4]);
   lifted_ = state[5] != 0.0;
   // A resumed run may ask for more or fewer taps than the one that wrote the restart.
   if (taps_done_ >= taps_) {

@@ -27,6 +27,7 @@ struct TapSettings {
   long taps = 0;                // number of taps S (required)
   double threshold = 1.0e-5;    // jammed: translational KE per grain below this, m g d_p
   long hold = 500;              // ... for this many consecutive steps
+  long every = 10;              // sample the kinetic energy every this many steps
   long max_steps = 2000000;     // steps per tap after which the state is recorded anyway
   double gravity = 0.0;         // m/s^2; 0 means "read it from fix gravity"
   bool settle_first = true;     // record the settled initial pile as tap 0 before tapping
@@ -64,13 +65,20 @@ enum class TapEvent {
 // finished(); if false it lifts the grains and calls start_flight().
 class TapCycle {
  public:
-  TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first);
+  TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first,
+           long every = 1);
 
   // Sets the number of timesteps of the ballistic flight, during which the jam
   // test is off (at the apex every grain is at rest for an instant).
   void set_flight_steps(long steps) { flight_steps_ = steps; }
 
+  // One timestep.  The energy is read only on sampling steps (needs_sample()); on
+  // the others any value may be passed.
   TapEvent advance(double ke_per_grain_mgd);
+  // True when the next advance() reads the kinetic energy: a settling step whose
+  // number in the tap is a multiple of `every` (the jam test samples, the allreduce
+  // behind it is skipped on the other steps and during the flight).
+  bool needs_sample() const;
   void start_flight();
   // True when the state just recorded was the last one.
   bool finished() const { return phase_ == TapPhase::Done; }
@@ -79,7 +87,8 @@ class TapCycle {
   long taps_done() const { return taps_done_; }       // lifts whose jam was recorded
   long recorded_tap() const { return recorded_tap_; }  // tap number of the last record
   long steps_in_tap() const { return steps_in_tap_; }
-  long steps_below() const { return steps_below_; }
+  // Steps since the first of the consecutive below-threshold samples (0: none).
+  long steps_below() const { return quiet_since_ < 0 ? 0 : steps_in_tap_ - quiet_since_ + 1; }
   // True when the grains should be lifted before the next timestep: the current
   // jammed state is recorded already (a resumed run), or the run starts with a
   // lift (settle_first off).
@@ -96,13 +105,14 @@ class TapCycle {
   long hold_;
   long max_steps_;
   bool settle_first_;
+  long every_;
   long flight_steps_ = 0;
 
   TapPhase phase_ = TapPhase::Settling;
   long taps_done_ = 0;
   long recorded_tap_ = -1;
   long steps_in_tap_ = 0;
-  long steps_below_ = 0;
+  long quiet_since_ = -1;  // step (in the tap) of the first quiet sample of the run
   bool lifted_ = false;  // a lift happened since the last record
 
   TapEvent record(TapEvent event);

@@ -56,6 +56,7 @@ TEST(ParseTapArguments, RequiredAndDefaults)
   EXPECT_GT(s.hold, 0);
   EXPECT_GT(s.max_steps, s.hold);
   EXPECT_EQ(s.gravity, 0.0);
+  EXPECT_EQ(s.every, 10);
   EXPECT_TRUE(s.settle_first);
   EXPECT_TRUE(s.file.empty());
   EXPECT_TRUE(s.computes.empty());
@@ -64,12 +65,13 @@ TEST(ParseTapArguments, RequiredAndDefaults)
 TEST(ParseTapArguments, AllKeywords)
 {
   TapSettings s = parse_tap_arguments(
-      words("taps 5 energy 2.5 threshold 1e-6 hold 200 max_steps 90000 gravity 19.62 "
+      words("taps 5 energy 2.5 threshold 1e-6 hold 200 every 5 max_steps 90000 gravity 19.62 "
             "settle no file out/taps.txt compute cg compute ke dump d1 restart 10 out/r.*"));
   EXPECT_EQ(s.taps, 5);
   EXPECT_DOUBLE_EQ(s.energy, 2.5);
   EXPECT_DOUBLE_EQ(s.threshold, 1e-6);
   EXPECT_EQ(s.hold, 200);
+  EXPECT_EQ(s.every, 5);
   EXPECT_EQ(s.max_steps, 90000);
   EXPECT_DOUBLE_EQ(s.gravity, 19.62);
   EXPECT_FALSE(s.settle_first);
@@ -93,6 +95,7 @@ TEST(ParseTapArguments, ErrorsNameTheArgument)
   EXPECT_NE(parse_error("energy 3 taps 10 threshold -1").find("'threshold'"),
             std::string::npos);
   EXPECT_NE(parse_error("energy 3 taps 10 hold 0").find("'hold'"), std::string::npos);
+  EXPECT_NE(parse_error("energy 3 taps 10 every 0").find("'every'"), std::string::npos);
   EXPECT_NE(parse_error("energy 3 taps 10 gravity -9.81").find("'gravity'"),
             std::string::npos);
   EXPECT_NE(parse_error("energy 3 taps 10 settle maybe").find("'settle'"), std::string::npos);
@@ -243,4 +246,46 @@ TEST(TapCycle, ResumingAFinishedRunWithMoreTapsLiftsWithoutRepeating)
   TapCycle same(2, 1e-3, 3, 1000, true);
   same.load(state);
   EXPECT_TRUE(same.finished());
+}
+
+TEST(TapCycle, SamplingEveryKStepsJamsAtASampleAfterHoldSteps)
+{
+  const long every = 10, hold = 50;
+  TapCycle cycle(1, 1e-3, hold, 100000, true, every);
+  cycle.set_flight_steps(25);
+  // Settling from the start: samples at steps 10, 20, ...; quiet from step 1 on.
+  long step = 0;
+  TapEvent e = TapEvent::None;
+  while (e == TapEvent::None) {
+    const bool sampled = cycle.needs_sample();
+    EXPECT_EQ(sampled, (step + 1) % every == 0);
+    // A loud value on non-sampling steps must not matter.
+    e = cycle.advance(sampled ? 0.0 : 1.0);
+    ++step;
+  }
+  EXPECT_EQ(e, TapEvent::Record);
+  EXPECT_EQ(step, 60);  // first quiet sample at 10, 10..60 spans 51 >= 50 steps
+  cycle.start_flight();
+  for (long s = 1; s < 25; ++s) {
+    EXPECT_FALSE(cycle.needs_sample());  // no allreduce during the flight
+    cycle.advance(0.0);
+  }
+}
+
+TEST(TapCycle, ALoudSampleRestartsTheHold)
+{
+  TapCycle cycle(1, 1e-3, 30, 100000, true, 10);
+  std::vector<double> samples = {0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0};
+  long step = 0;
+  for (double value : samples) {
+    for (int k = 0; k < 10; ++k) {
+      ++step;
+      TapEvent e = cycle.advance(value);
+      if (e == TapEvent::Record) {
+        EXPECT_EQ(step, 70);  // quiet again from step 40: 40..70 is 31 steps
+        return;
+      }
+    }
+  }
+  FAIL() << "never jammed";
 }
