@@ -58,6 +58,8 @@ def main():
     parser.add_argument("--grains", type=int, default=6000)
     parser.add_argument("--taps", type=int, default=3)
     parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--no-coupled", dest="coupled", action="store_false",
+                        help="skip the coupled-against-pure cost per step")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_tap_"))
     pure, loop = REPO / "inputs" / "tap_pure.in", REPO / "benchmarks" / "tap_loop.in"
@@ -98,6 +100,19 @@ def main():
     for r in rows:
         print(f"{r[0]:>5} | {r[1]:>8.0f} {r[2]:>8.2f} {r[3]:>5.2f}% {r[4]:>6.1f} {r[5]:>9.0f} "
               f"{r[6]:>8.2f} | {r[7]:>8.0f} {r[8]:>6.1f} {r[9]:>9.0f} {r[10]:>8.2f}")
+    if args.coupled:
+        # Cost per step of the coupled cell (stepped STL rear wall) against the pure
+        # cell: both from their own filling, settle plus the same number of taps.
+        rates = {}
+        for name in ("pure", "coupled"):
+            out, _ = lmp(REPO / "inputs" / f"tap_{name}.in",
+                         {"ngrains": args.grains, "taps": args.taps, "restart_every": 0,
+                          "out": work / f"cost_{name}"}, 2, work)
+            t, _ = loop_time(out)
+            rates[name] = last_step(out) / t
+        print(f"coupled / pure cost per step (2 ranks, settle + {args.taps} taps): "
+              f"{rates['pure'] / rates['coupled']:.2f} "
+              f"({rates['coupled']:.0f} against {rates['pure']:.0f} steps/s)")
     print("us/step and share: wall time inside fix tap's end_of_step per step and as a share "
           "of the run, measured by the fix itself")
     print("(s/tap from LIGGGHTS loop times; taps/min from the whole command's wall time, "

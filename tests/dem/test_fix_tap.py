@@ -129,3 +129,17 @@ def test_coupled_cell_keeps_every_grain_inside(lmp, repo, tmp_path):
         assert rear < 3 * front + 1e-3
         narrow = (x >= cell.x_steps[0]) & (x < cell.x_steps[1])
         assert narrow.sum() > 0.3 * SMALL
+
+
+def test_stripe_filling_settles_into_stripes(lmp, repo, tmp_path):
+    code, output = lmp(repo / "inputs" / "tap_pure.in",
+                       {"ngrains": SMALL, "taps": 1, "fill": "stripes", "out": tmp_path,
+                        "restart_every": 0})
+    check_ok(code, output)
+    settled = read_jammed_states(tmp_path / "jammed.dump")[0]
+    z, y = settled.positions[:, 2] / DP, settled.positions[:, 1] / DP
+    rear = y > 0.5 * 1.3          # nearer the rear wall than the front
+    row = np.rint((z - z.min()) / (np.sqrt(3) / 2)).astype(int)
+    # Ordered stripes: rows alternate between the walls (paper's filling ii).
+    agree = np.mean(rear == (row % 2 == 1))
+    assert max(agree, 1 - agree) > 0.9

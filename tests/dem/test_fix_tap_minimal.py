@@ -1,5 +1,7 @@
-"""Every bad argument of `fix tap` ends with a LIGGGHTS ERROR line naming it."""
+"""fix tap on a minimal two-grain deck: every bad argument ends with a LIGGGHTS ERROR
+line naming it; time-outs, computes in the table, the vector in thermo, `clear`."""
 
+import numpy as np
 import pytest
 
 # A minimal granular deck: a few grains on a floor; {gravity} and {tap} vary.
@@ -91,3 +93,48 @@ def test_styles_survive_clear(lmp, tmp_path):
     code, output = lmp(deck, cwd=tmp_path, timeout=300)
     assert code == 0, output[-2000:]
     assert output.count("fix tap: tap 1 of 1 jammed") == 2
+
+
+def test_timeout_warns_and_goes_on(lmp, tmp_path):
+    # max_steps shorter than any settling: every state is recorded as not jammed.
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 1 taps 2 hold 400 "
+                            "max_steps 600 file taps.txt")
+    assert code == 0, output[-2000:]
+    assert output.count("WARNING: Fix tap: tap") == 3   # taps 0, 1, 2
+    assert "did not jam within max_steps = 600" in output
+    from tapcell.taptable import read_tap_table
+    table = read_tap_table(tmp_path / "taps.txt")
+    assert list(table["tap"]) == [0, 1, 2]
+    assert list(table["jammed"]) == [0, 0, 0]
+    assert list(table["steps"]) == [600, 600, 600]
+
+
+def test_named_computes_land_in_the_table(lmp, tmp_path):
+    tap = ("compute cke all ke\n"
+           "compute zs all reduce max z min z\n"
+           "fix t all tap energy 1 taps 2 file taps.txt compute cke compute zs")
+    code, output = run_deck(lmp, tmp_path, tap)
+    assert code == 0, output[-2000:]
+    from tapcell.taptable import read_tap_table
+    table = read_tap_table(tmp_path / "taps.txt")
+    assert {"c_cke", "c_zs[1]", "c_zs[2]"} <= set(table)
+    mass = 2500 * 3.141592653589793 / 6 * 0.002**3
+    # The compute's total KE, per grain in m g d_p, is the fix's own ke_trans.
+    ke_mgd = table["c_cke"] / 2 / (mass * 9.81 * 0.002)
+    np.testing.assert_allclose(ke_mgd, table["ke_trans"], rtol=1e-4)
+    # Two grains resting on the floor: both at z = r.
+    assert abs(table["c_zs[1]"] - 0.001).max() < 1e-5
+    assert abs(table["c_zs[2]"] - 0.001).max() < 1e-5
+
+
+def test_thermo_reads_the_fix_vector(lmp, tmp_path):
+    tap = ("fix t all tap energy 1 taps 1\n"
+           "variable done equal f_t[1]\n"
+           "thermo_style custom step f_t[1] f_t[2] f_t[4] f_t[6]\n"
+           "thermo 1000")
+    deck = DECK.format(gravity=GRAVITY, tap=tap) + 'print "taps done: ${done}"\n'
+    path = tmp_path / "deck.in"
+    path.write_text(deck)
+    code, output = lmp(path, cwd=tmp_path, timeout=300)
+    assert code == 0, output[-2000:]
+    assert "taps done: 1" in output
