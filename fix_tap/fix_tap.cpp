@@ -169,7 +169,15 @@ void FixTap::setup(int)
 
   const double speed = tapcell::lift_speed(settings_.energy, gravity_, grain_diameter_);
   const double flight = tapcell::flight_time(speed, gravity_);
-  cycle_.set_flight_steps(static_cast<long>(ceil(flight / update->dt)));
+  const long flight_steps = static_cast<long>(ceil(flight / update->dt));
+  if (flight_steps >= settings_.max_steps) {
+    char message[256];
+    snprintf(message, sizeof(message),
+             "Fix tap 'max_steps' (%ld) must exceed the flight of %ld steps of a lift with "
+             "'energy' %g", settings_.max_steps, flight_steps, settings_.energy);
+    error->all(FLERR, message);
+  }
+  cycle_.set_flight_steps(flight_steps);
 
   if (dump_index_ >= 0) output->last_dump[dump_index_] = update->ntimestep;
   if (!table_ready_) open_table();

@@ -139,7 +139,9 @@ def test_stripe_filling_settles_into_stripes(lmp, repo, tmp_path):
     settled = read_jammed_states(tmp_path / "jammed.dump")[0]
     z, y = settled.positions[:, 2] / DP, settled.positions[:, 1] / DP
     rear = y > 0.5 * 1.3          # nearer the rear wall than the front
-    row = np.rint((z - z.min()) / (np.sqrt(3) / 2)).astype(int)
+    # Rows of 69 grains, counted upwards (row spacing shrinks in the striped state).
+    row = np.empty(len(z), dtype=int)
+    row[np.argsort(z)] = np.arange(len(z)) // 69
     # Ordered stripes: rows alternate between the walls (paper's filling ii).
     agree = np.mean(rear == (row % 2 == 1))
     assert max(agree, 1 - agree) > 0.9

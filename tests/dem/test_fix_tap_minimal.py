@@ -96,22 +96,30 @@ def test_styles_survive_clear(lmp, tmp_path):
 
 
 def test_timeout_warns_and_goes_on(lmp, tmp_path):
-    # max_steps shorter than any settling: every state is recorded as not jammed.
-    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 1 taps 2 hold 400 "
-                            "max_steps 600 file taps.txt")
+    # A lift of 1 m g d_p flies 6731 steps; max_steps 7000 with hold 6900 can never
+    # be met (nor by the initial drop): every state is recorded as not jammed.
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 1 taps 2 hold 6900 "
+                            "max_steps 7000 file taps.txt")
     assert code == 0, output[-2000:]
     assert output.count("WARNING: Fix tap: tap") == 3   # taps 0, 1, 2
-    assert "did not jam within max_steps = 600" in output
+    assert "did not jam within max_steps = 7000" in output
     from tapcell.taptable import read_tap_table
     table = read_tap_table(tmp_path / "taps.txt")
     assert list(table["tap"]) == [0, 1, 2]
     assert list(table["jammed"]) == [0, 0, 0]
-    assert list(table["steps"]) == [600, 600, 600]
+    assert list(table["steps"]) == [7000, 7000, 7000]
+
+
+def test_max_steps_shorter_than_the_flight_is_refused(lmp, tmp_path):
+    code, output = run_deck(lmp, tmp_path, "fix t all tap energy 1 taps 2 hold 100 "
+                            "max_steps 5000")
+    assert code != 0
+    assert "ERROR: Fix tap 'max_steps' (5000) must exceed the flight of 6731 steps" in output
 
 
 def test_named_computes_land_in_the_table(lmp, tmp_path):
     tap = ("compute cke all ke\n"
-           "compute zs all reduce max z min z\n"
+           "compute zs all reduce max z x\n"
            "fix t all tap energy 1 taps 2 file taps.txt compute cke compute zs")
     code, output = run_deck(lmp, tmp_path, tap)
     assert code == 0, output[-2000:]
@@ -122,9 +130,9 @@ def test_named_computes_land_in_the_table(lmp, tmp_path):
     # The compute's total KE, per grain in m g d_p, is the fix's own ke_trans.
     ke_mgd = table["c_cke"] / 2 / (mass * 9.81 * 0.002)
     np.testing.assert_allclose(ke_mgd, table["ke_trans"], rtol=1e-4)
-    # Two grains resting on the floor: both at z = r.
+    # Two grains resting on the floor: the highest centre at z = r, the last at x = 5 mm.
     assert abs(table["c_zs[1]"] - 0.001).max() < 1e-5
-    assert abs(table["c_zs[2]"] - 0.001).max() < 1e-5
+    assert abs(table["c_zs[2]"] - 0.005).max() < 1e-4
 
 
 def test_thermo_reads_the_fix_vector(lmp, tmp_path):
