@@ -18,8 +18,10 @@ find_library(LIGGGHTS_LIBRARY liggghts REQUIRED)
 
 # The physics and bookkeeping of the styles, without LIGGGHTS: unit-tested alone.
 add_library(tapcell_core STATIC
-  fix_tap/tap_logic.cpp)
-target_include_directories(tapcell_core PUBLIC fix_tap)
+  fix_tap/tap_logic.cpp
+  compute_config/config_geometry.cpp
+  compute_config/config_settings.cpp)
+target_include_directories(tapcell_core PUBLIC fix_tap compute_config)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -27,7 +29,8 @@ add_executable(lmp
   liggghts_src/main.cpp
   liggghts_src/tapcell_styles.cpp
   liggghts_src/private_access.cpp
-  fix_tap/fix_tap.cpp)
+  fix_tap/fix_tap.cpp
+  compute_config/compute_configgroups.cpp)
 target_include_directories(lmp PRIVATE liggghts_src ${LIGGGHTS_INCLUDE_DIR})
 # Never define SUPERQUADRIC_ACTIVE_FLAG or NONSPHERICAL_ACTIVE_FLAG: the Debian
 # library was built without them and they change class layouts.
@@ -38,8 +41,10 @@ option(TAPCELL_TESTS "Build the C++ unit tests (GoogleTest)" ON)
 if(TAPCELL_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
-  add_executable(test_tap_logic tests/cpp/test_tap_logic.cpp)
-  target_link_libraries(test_tap_logic PRIVATE tapcell_core GTest::gtest_main)
   include(GoogleTest)
-  gtest_discover_tests(test_tap_logic)
+  foreach(name test_tap_logic test_config_geometry)
+    add_executable(${name} tests/cpp/${name}.cpp)
+    target_link_libraries(${name} PRIVATE tapcell_core GTest::gtest_main)
+    gtest_discover_tests(${name})
+  endforeach()
 endif()

@@ -7,6 +7,7 @@
 #include "modify.h"
 #include "private_access.h"
 
+#include "compute_configgroups.h"
 #include "fix_tap.h"
 
 namespace tapcell {
@@ -19,9 +20,16 @@ LAMMPS_NS::Fix *create_fix(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg)
   return new T(lmp, narg, arg);
 }
 
+template <typename T>
+LAMMPS_NS::Compute *create_compute(LAMMPS_NS::LAMMPS *lmp, int iarg, int narg, char **arg)
+{
+  return new T(lmp, iarg, narg, arg);
+}
+
 void add_styles_to_modify(LAMMPS_NS::Modify *modify)
 {
   access::fix_map(modify)["tap"] = &create_fix<LAMMPS_NS::FixTap>;
+  access::compute_map(modify)["configgroups"] = &create_compute<LAMMPS_NS::ComputeConfigGroups>;
 }
 
 // `clear` destroys Modify and builds a fresh one from the library's own style list,
@@ -61,7 +69,8 @@ void register_tapcell_styles(LAMMPS_NS::LAMMPS *lmp)
 
 bool tapcell_styles_registered(LAMMPS_NS::LAMMPS *lmp)
 {
-  return access::fix_map(lmp->modify).count("tap") == 1;
+  return access::fix_map(lmp->modify).count("tap") == 1 &&
+         access::compute_map(lmp->modify).count("configgroups") == 1;
 }
 
 }  // namespace tapcell

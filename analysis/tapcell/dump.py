@@ -23,7 +23,7 @@ class JammedState:
     box_hi: np.ndarray       # (3,)
 
 
-def _box_bounds(path):
+def dump_box_bounds(path):
     """Lower and upper box bounds of every frame, read from the dump's text."""
     bounds = []
     with open(path) as handle:
@@ -43,7 +43,7 @@ def read_jammed_states(path) -> list[JammedState]:
         universe = mda.Universe(str(path), format="LAMMPSDUMP",
                                 topology_format="LAMMPSDUMP",
                                 additional_columns=["radius", "vx", "vy", "vz"])
-    bounds = _box_bounds(path)
+    bounds = dump_box_bounds(path)
     states = []
     for frame, ts in enumerate(universe.trajectory):
         lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]

@@ -1,0 +1,290 @@
+/* tapcell: compute configgroups.  The geometry is in config_geometry.cpp; this file
+   gathers the in-plane candidates of every grain and reduces the results. */
+
+#include "compute_configgroups.h"
+
+#include <math.h>
+#include <mpi.h>
+#include <string.h>
+
+#include <algorithm>
+#include <string>
+
+#include "atom.h"
+#include "comm.h"
+#include "config_geometry.h"
+#include "domain.h"
+#include "error.h"
+#include "group.h"
+#include "memory.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+
+namespace {
+
+enum Column { CONFIG, GROUP, SIDE, AREA_SI, AREA_DP2, NEIGHBOURS, NCOLUMNS };
+
+tapcell::ConfigSettings parse_settings(Error *error, int iarg, int narg, char **arg)
+{
+  std::vector<std::string> args(arg + iarg, arg + narg);
+  try {
+    return tapcell::parse_config_arguments(args);
+  } catch (const tapcell::ConfigArgumentError &e) {
+    std::string message = std::string("Illegal compute configgroups command: ") + e.what();
+    error->all(FLERR, message.c_str());
+  }
+  return tapcell::ConfigSettings();
+}
+
+}  // namespace
+
+ComputeConfigGroups::ComputeConfigGroups(LAMMPS *lmp, int &iarg, int narg, char **arg)
+    : Compute(lmp, iarg, narg, arg),
+      settings_(parse_settings(error, iarg, narg, arg)),
+      dp_(0.0), nmax_(0), result_(NULL)
+{
+  if (!atom->radius_flag)
+    error->all(FLERR, "Compute configgroups requires atom_style granular (radius)");
+  peratom_flag = 1;
+  size_peratom_cols = NCOLUMNS;
+  vector_flag = 1;
+  size_vector = tapcell::VectorLayout::size(settings_.stripes,
+                                            static_cast<int>(settings_.xranges.size()));
+  extvector = 0;
+  vector = new double[size_vector];
+  for (int k = 0; k < size_vector; ++k) vector[k] = 0.0;
+  if (!settings_.have_walls) {
+    settings_.yfront = domain->boxlo[1];
+    settings_.yrear = domain->boxhi[1];
+  }
+}
+
+ComputeConfigGroups::~ComputeConfigGroups()
+{
+  memory->destroy(result_);
+  delete[] vector;
+}
+
+void ComputeConfigGroups::init()
+{
+  double local[2] = {0.0, 0.0}, total[2];
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit) {
+      local[0] += 2.0 * atom->radius[i];
+      local[1] += 1.0;
+    }
+  MPI_Allreduce(local, total, 2, MPI_DOUBLE, MPI_SUM, world);
+  if (total[1] == 0.0) {
+    std::string message = std::string("Compute configgroups group '") + group->names[igroup] +
+                          "' has no grains";
+    error->all(FLERR, message.c_str());
+  }
+  dp_ = total[0] / total[1];
+}
+
+double ComputeConfigGroups::rear_wall_at(double x) const
+{
+  // The last matching step wins, so that later keywords refine earlier ones.
+  const double period = domain->xprd;
+  const double wrapped = domain->boxlo[0] + fmod(fmod(x - domain->boxlo[0], period) + period, period);
+  double yrear = settings_.yrear;
+  for (size_t k = 0; k < settings_.rear_steps.size(); ++k)
+    if (settings_.rear_steps[k].range.contains(wrapped)) yrear = settings_.rear_steps[k].yrear;
+  return yrear;
+}
+
+void ComputeConfigGroups::check_ghost_cutoff()
+{
+  // Ghost atoms must cover every candidate within `reach`; LIGGGHTS 3.8 sets the
+  // ghost cut-off with `communicate single vel yes cutoff C`.
+  const double needed = settings_.reach * dp_;
+  if (comm->cutghost[0] < needed || comm->cutghost[2] < needed) {
+    char message[256];
+    snprintf(message, sizeof(message),
+             "Compute configgroups needs ghost atoms within reach = %g d_p = %g m, the ghost "
+             "cut-off is %g m: use 'communicate single vel yes cutoff %g'",
+             settings_.reach, needed, std::min(comm->cutghost[0], comm->cutghost[2]),
+             1.05 * needed);
+    error->all(FLERR, message);
+  }
+}
+
+void ComputeConfigGroups::compute_peratom()
+{
+  invoked_peratom = update->ntimestep;
+  check_ghost_cutoff();
+  const int nlocal = atom->nlocal, nall = atom->nlocal + atom->nghost;
+  if (atom->nmax > nmax_) {
+    memory->destroy(result_);
+    nmax_ = atom->nmax;
+    memory->create(result_, nmax_, NCOLUMNS, "configgroups:result");
+    array_atom = result_;
+  }
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
+  const int *tag = atom->tag;
+
+  // Side of every grain, ghosts included: the nearer wall, split at the mid-plane
+  // of the local gap (the rear wall may be stepped).
+  side_.assign(nall, 0);
+  touching_.assign(nlocal, 0);
+  const double touch = settings_.touch * dp_;
+  for (int i = 0; i < nall; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double yrear = rear_wall_at(x[i][0]);
+    side_[i] = x[i][1] > 0.5 * (settings_.yfront + yrear) ? 1 : 0;
+    if (i < nlocal)
+      touching_[i] = (x[i][1] - radius[i] - settings_.yfront <= touch) ||
+                     (yrear - x[i][1] - radius[i] <= touch);
+  }
+
+  // Bins in the x-z plane over local and ghost grains.
+  const double reach = settings_.reach * dp_;
+  double xmin = 1e300, xmax = -1e300, zmin = 1e300, zmax = -1e300;
+  for (int i = 0; i < nall; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    xmin = std::min(xmin, x[i][0]);
+    xmax = std::max(xmax, x[i][0]);
+    zmin = std::min(zmin, x[i][2]);
+    zmax = std::max(zmax, x[i][2]);
+  }
+  const int nbx = std::max(1, static_cast<int>((xmax - xmin) / reach) + 1);
+  const int nbz = std::max(1, static_cast<int>((zmax - zmin) / reach) + 1);
+  std::vector<int> head(static_cast<size_t>(nbx) * nbz, -1), next(nall, -1);
+  std::vector<int> bin_of(nall, -1);
+  for (int i = 0; i < nall; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const int bx = std::min(nbx - 1, static_cast<int>((x[i][0] - xmin) / reach));
+    const int bz = std::min(nbz - 1, static_cast<int>((x[i][2] - zmin) / reach));
+    bin_of[i] = bx * nbz + bz;
+    next[i] = head[bin_of[i]];
+    head[bin_of[i]] = i;
+  }
+
+  struct Candidate {
+    int tag;
+    double dx, dz;
+    int index;
+    bool operator<(const Candidate &o) const
+    {
+      if (tag != o.tag) return tag < o.tag;
+      if (dx != o.dx) return dx < o.dx;
+      return dz < o.dz;
+    }
+  };
+  std::vector<Candidate> candidates;
+  std::vector<tapcell::Point2> points;
+  std::vector<int> sides;
+  const double reach2 = reach * reach;
+  for (int i = 0; i < nlocal; ++i) {
+    for (int c = 0; c < NCOLUMNS; ++c) result_[i][c] = 0.0;
+    if (!(mask[i] & groupbit)) continue;
+    result_[i][SIDE] = side_[i];
+    candidates.clear();
+    const int bx = bin_of[i] / nbz, bz = bin_of[i] % nbz;
+    for (int ix = std::max(0, bx - 1); ix <= std::min(nbx - 1, bx + 1); ++ix)
+      for (int iz = std::max(0, bz - 1); iz <= std::min(nbz - 1, bz + 1); ++iz)
+        for (int j = head[ix * nbz + iz]; j >= 0; j = next[j]) {
+          if (j == i) continue;
+          const double dx = x[j][0] - x[i][0], dz = x[j][2] - x[i][2];
+          if (dx * dx + dz * dz < reach2) candidates.push_back({tag[j], dx, dz, j});
+        }
+    // A fixed order makes the arithmetic, and so the result, the same on any
+    // number of ranks.
+    std::sort(candidates.begin(), candidates.end());
+    points.resize(candidates.size());
+    for (size_t k = 0; k < candidates.size(); ++k)
+      points[k] = {candidates[k].dx / dp_, candidates[k].dz / dp_};
+    const tapcell::VoronoiCell cell =
+        tapcell::voronoi_cell(points, settings_.reach, settings_.min_edge);
+    if (!cell.closed) continue;
+    result_[i][AREA_DP2] = cell.area;
+    result_[i][AREA_SI] = cell.area * dp_ * dp_;
+    result_[i][NEIGHBOURS] = static_cast<double>(cell.neighbours.size());
+    sides.clear();
+    for (size_t k = 0; k < cell.neighbours.size(); ++k)
+      sides.push_back(side_[candidates[cell.neighbours[k]].index]);
+    const int configuration = tapcell::classify(side_[i], sides);
+    result_[i][CONFIG] = configuration;
+    result_[i][GROUP] = tapcell::group_of_configuration(configuration);
+  }
+}
+
+void ComputeConfigGroups::compute_vector()
+{
+  invoked_vector = update->ntimestep;
+  if (invoked_peratom != update->ntimestep) compute_peratom();
+
+  const int nlocal = atom->nlocal;
+  const int *mask = atom->mask;
+  double **x = atom->x;
+
+  // Height range of the group, for the horizontal stripes.
+  double zlo = 1e300, zhi = -1e300;
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit) {
+      zlo = std::min(zlo, x[i][2]);
+      zhi = std::max(zhi, x[i][2]);
+    }
+  double zrange[2] = {-zlo, zhi}, zall[2];
+  MPI_Allreduce(zrange, zall, 2, MPI_DOUBLE, MPI_MAX, world);
+  zlo = -zall[0];
+  zhi = zall[1];
+
+  // Local sums in the vector's own layout (counts and area sums), reduced once.
+  const int nstripes = settings_.stripes, nranges = static_cast<int>(settings_.xranges.size());
+  std::vector<double> sums(size_vector, 0.0), total(size_vector, 0.0);
+  const double period = domain->xprd;
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    sums[13] += 1.0;                              // grains
+    sums[11] += result_[i][SIDE];                 // on the rear wall
+    sums[12] += touching_[i] ? 0.0 : 1.0;         // touching neither wall
+    const int g = static_cast<int>(result_[i][GROUP]);
+    if (g == 0) continue;
+    const double area = result_[i][AREA_DP2];
+    sums[0] += 1.0;
+    sums[g] += 1.0;
+    sums[5 + g] += area;
+    int s = zhi > zlo ? static_cast<int>(nstripes * (x[i][2] - zlo) / (zhi - zlo)) : 0;
+    s = std::min(nstripes - 1, std::max(0, s));
+    const int so = tapcell::VectorLayout::stripe(s);
+    sums[so] += 1.0;
+    sums[so + g] += 1.0;
+    const double xw =
+        domain->boxlo[0] + fmod(fmod(x[i][0] - domain->boxlo[0], period) + period, period);
+    for (int r = 0; r < nranges; ++r) {
+      if (!settings_.xranges[r].contains(xw)) continue;
+      const int ro = tapcell::VectorLayout::range(nstripes, r);
+      sums[ro] += 1.0;
+      sums[ro + g] += 1.0;
+      sums[ro + 5 + g] += area;
+    }
+  }
+  MPI_Allreduce(&sums[0], &total[0], size_vector, MPI_DOUBLE, MPI_SUM, world);
+
+  // Counts -> fractions, area sums -> means.
+  auto finish = [&](int offset, bool with_areas) {
+    const double n = total[offset];
+    vector[offset] = n;
+    for (int g = 1; g <= 5; ++g) {
+      const double count = total[offset + g];
+      vector[offset + g] = n > 0 ? count / n : 0.0;
+      if (with_areas) vector[offset + 5 + g] = count > 0 ? total[offset + 5 + g] / count : 0.0;
+    }
+  };
+  finish(0, true);
+  const double grains = total[13];
+  vector[11] = grains > 0 ? total[11] / grains : 0.0;
+  vector[12] = grains > 0 ? total[12] / grains : 0.0;
+  vector[13] = grains;
+  for (int s = 0; s < nstripes; ++s) finish(tapcell::VectorLayout::stripe(s), false);
+  for (int r = 0; r < nranges; ++r) finish(tapcell::VectorLayout::range(nstripes, r), true);
+}
+
+double ComputeConfigGroups::memory_usage()
+{
+  return static_cast<double>(nmax_) * NCOLUMNS * sizeof(double);
+}

@@ -1,0 +1,54 @@
+/* tapcell: the arguments of `compute configgroups`, parsed without LIGGGHTS. */
+
+#ifndef TAPCELL_CONFIG_SETTINGS_H
+#define TAPCELL_CONFIG_SETTINGS_H
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tapcell {
+
+class ConfigArgumentError : public std::runtime_error {
+ public:
+  explicit ConfigArgumentError(const std::string &what) : std::runtime_error(what) {}
+};
+
+// An interval of x; xlo > xhi means it wraps through the periodic boundary.
+struct XRange {
+  double xlo, xhi;
+  bool contains(double x) const { return xlo <= xhi ? (x >= xlo && x < xhi) : (x >= xlo || x < xhi); }
+};
+
+struct RearStep {
+  XRange range;
+  double yrear;
+};
+
+struct ConfigSettings {
+  bool have_walls = false;
+  double yfront = 0.0, yrear = 0.0;   // m; default: the box's y bounds
+  std::vector<RearStep> rear_steps;   // the rear wall elsewhere, per x-range
+  double touch = 0.02;                // touching a wall: gap below this, d_p
+  double reach = 2.5;                 // Voronoi candidates within this, d_p
+  double min_edge = 1e-6;             // shorter Voronoi edges do not make neighbours, d_p
+  int stripes = 9;                    // horizontal stripes (paper SM Sec. II)
+  std::vector<XRange> xranges;        // per-range statistics
+};
+
+// Parses the arguments after "compute ID group configgroups".
+ConfigSettings parse_config_arguments(const std::vector<std::string> &args);
+
+// Length of the global vector and where its parts start (0-based).
+struct VectorLayout {
+  static const int kHead = 14;   // classified, rho a..e, A a..e, rear, neither, grains
+  static const int kPerStripe = 6;
+  static const int kPerRange = 11;
+  static int size(int stripes, int ranges) { return kHead + kPerStripe * stripes + kPerRange * ranges; }
+  static int stripe(int s) { return kHead + kPerStripe * s; }
+  static int range(int stripes, int r) { return kHead + kPerStripe * stripes + kPerRange * r; }
+};
+
+}  // namespace tapcell
+
+#endif

@@ -1,0 +1,148 @@
+// Unit tests of compute configgroups' geometry: bracelets, groups, the 2-D Voronoi
+// cell, periodic images.
+
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "config_geometry.h"
+
+using namespace tapcell;
+
+namespace {
+
+std::vector<Point2> triangular_shell(double a, double angle0)
+{
+  std::vector<Point2> points;
+  for (int k = 0; k < 6; ++k) {
+    const double phi = angle0 + k * M_PI / 3.0;
+    points.push_back({a * std::cos(phi), a * std::sin(phi)});
+  }
+  return points;
+}
+
+// Points of a triangular lattice (spacing a) within radius r of the origin, origin excluded.
+std::vector<Point2> triangular_lattice(double a, double r)
+{
+  std::vector<Point2> points;
+  for (int i = -10; i <= 10; ++i)
+    for (int j = -10; j <= 10; ++j) {
+      const double x = a * (i + 0.5 * j), z = a * j * std::sqrt(3.0) / 2.0;
+      if ((i || j) && std::hypot(x, z) < r) points.push_back({x, z});
+    }
+  return points;
+}
+
+}  // namespace
+
+TEST(Bracelets, ThirteenConfigurationsWithThePaperMultiplicities)
+{
+  std::set<int> configurations;
+  int per_group[6] = {0, 0, 0, 0, 0, 0};
+  for (int code = 0; code < 64; ++code) {
+    const int c = configuration_of_ring(code);
+    ASSERT_GE(c, 1);
+    ASSERT_LE(c, 13);
+    configurations.insert(c);
+    per_group[group_of_configuration(c)]++;
+  }
+  EXPECT_EQ(configurations.size(), 13u);
+  EXPECT_EQ(per_group[0], 0);
+  EXPECT_EQ(per_group[1], 9);   // a
+  EXPECT_EQ(per_group[2], 14);  // b
+  EXPECT_EQ(per_group[3], 18);  // c
+  EXPECT_EQ(per_group[4], 15);  // d
+  EXPECT_EQ(per_group[5], 8);   // e
+  EXPECT_EQ(group_of_configuration(0), 0);
+}
+
+TEST(Bracelets, RotationAndMirrorInvariance)
+{
+  for (int code = 0; code < 64; ++code) {
+    int rotated = ((code << 1) | (code >> 5)) & 63;
+    int mirrored = 0;
+    for (int k = 0; k < 6; ++k)
+      if (code & (1 << k)) mirrored |= 1 << ((6 - k) % 6);
+    EXPECT_EQ(canonical_ring(rotated), canonical_ring(code));
+    EXPECT_EQ(canonical_ring(mirrored), canonical_ring(code));
+  }
+}
+
+TEST(Classify, KnownRings)
+{
+  // Neighbours in angular order; side 0 = the centre's wall.
+  EXPECT_EQ(classify(0, {0, 1, 1, 0, 1, 1}), 5);   // straight stripe SOOSOO
+  EXPECT_EQ(classify(0, {0, 1, 0, 1, 1, 1}), 4);   // zigzag SOSOOO
+  EXPECT_EQ(classify(1, {1, 1, 1, 1, 1, 1}), 13);  // all on one wall
+  EXPECT_EQ(classify(1, {0, 0, 0, 0, 0, 0}), 1);
+  EXPECT_EQ(classify(0, {1, 0, 1, 1, 0, 1}), classify(1, {0, 1, 0, 0, 1, 0}));  // exchange
+  EXPECT_EQ(classify(0, {0, 1, 1, 0, 1}), 0);      // not 6 neighbours
+}
+
+TEST(Voronoi, PerfectTriangularLatticeHasAreaSqrt3Over2)
+{
+  const VoronoiCell cell = voronoi_cell(triangular_lattice(1.0, 2.5), 2.5, 1e-9);
+  EXPECT_TRUE(cell.closed);
+  EXPECT_NEAR(cell.area, std::sqrt(3.0) / 2.0, 1e-12);
+  EXPECT_EQ(cell.neighbours.size(), 6u);
+}
+
+TEST(Voronoi, NeighboursComeInAngularOrder)
+{
+  const std::vector<Point2> shell = triangular_shell(1.0, 0.3);
+  // Give them in a scrambled order.
+  const std::vector<Point2> scrambled = {shell[3], shell[0], shell[5], shell[1], shell[4],
+                                         shell[2]};
+  const VoronoiCell cell = voronoi_cell(scrambled, 2.5, 1e-9);
+  ASSERT_EQ(cell.neighbours.size(), 6u);
+  double previous = -10.0;
+  int wraps = 0;
+  for (int index : cell.neighbours) {
+    const double phi = std::atan2(scrambled[index].z, scrambled[index].x);
+    if (phi < previous) ++wraps;
+    previous = phi;
+  }
+  EXPECT_LE(wraps, 1);  // counter-clockwise, one wrap through -pi at most
+}
+
+TEST(Voronoi, SquareLatticeDropsZeroLengthDiagonalEdges)
+{
+  std::vector<Point2> square;
+  for (int i = -2; i <= 2; ++i)
+    for (int j = -2; j <= 2; ++j)
+      if (i || j) square.push_back({double(i), double(j)});
+  const VoronoiCell cell = voronoi_cell(square, 2.5, 1e-9);
+  EXPECT_TRUE(cell.closed);
+  EXPECT_NEAR(cell.area, 1.0, 1e-12);
+  EXPECT_EQ(cell.neighbours.size(), 4u);
+}
+
+TEST(Voronoi, GrainOnTheFloorOrSurfaceIsOpen)
+{
+  // Only the upper half of the lattice: like a grain in the floor row.
+  std::vector<Point2> upper;
+  for (const Point2 &p : triangular_lattice(1.0, 2.5))
+    if (p.z >= -1e-12) upper.push_back(p);
+  EXPECT_FALSE(voronoi_cell(upper, 2.5, 1e-9).closed);
+  EXPECT_FALSE(voronoi_cell({}, 2.5, 1e-9).closed);
+}
+
+TEST(Voronoi, DistortedCellAreaByShoelace)
+{
+  // A rectangle lattice 1 x 0.8: cell area 0.8.
+  std::vector<Point2> rect;
+  for (int i = -2; i <= 2; ++i)
+    for (int j = -2; j <= 2; ++j)
+      if (i || j) rect.push_back({1.0 * i, 0.8 * j});
+  EXPECT_NEAR(voronoi_cell(rect, 2.5, 1e-9).area, 0.8, 1e-12);
+}
+
+TEST(Periodic, MinimumImage)
+{
+  EXPECT_NEAR(minimum_image(0.3, 1.0), 0.3, 1e-15);
+  EXPECT_NEAR(minimum_image(0.7, 1.0), -0.3, 1e-15);
+  EXPECT_NEAR(minimum_image(-0.7, 1.0), 0.3, 1e-15);
+  EXPECT_NEAR(minimum_image(68.5, 69.0), -0.5, 1e-12);
+}
