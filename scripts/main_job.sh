@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The main job: sets everything up, taps the coupled cell (6000 grains, 10 taps, two
-# MPI ranks), and analyses the run.  Output in out/main (override: OUT=dir).
+# MPI ranks), and analyses the run: compaction, and the configuration groups of every
+# jammed state (classified again in Python, independently of the DEM's compute).
+# Output in out/main (override: OUT=dir).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bash "$here/scripts/setup.sh"
@@ -16,3 +18,8 @@ mpirun -np "$ranks" lmp -in "$here/inputs/tap_coupled.in" \
 grep "^fix tap:" "$out/screen.txt" || true
 echo "main job: DEM took $(( $(date +%s) - start )) s"
 tapcell taps "$out/taps.txt" --plot "$out/height.png"
+# The coupled cell's geometry as in inputs/tap_coupled.in (defaults): d_p = 2 mm,
+# L = 69 d_p, the narrow half (delta1 = 0.2) at L/4 <= x < 3L/4, delta2 = 0.3 outside.
+tapcell classify "$out/jammed.dump" --walls 0 0.0026 --rear 0.0345 0.1035 0.0024 \
+  --xrange 0.0345 0.1035 --xrange 0.1035 0.0345 \
+  --plot-state "$out/state.png" --plot-rho "$out/rho.png" | tee "$out/classify.txt"

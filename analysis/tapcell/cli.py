@@ -10,6 +10,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 
 class UsageError(Exception):
     """Bad input that the user can fix: printed as one line, exit code 2."""
@@ -171,6 +173,73 @@ def _format(value) -> str:
     return str(value)
 
 
+def _cmd_classify(args) -> dict:
+    from .classify import CellWalls
+    from .configanalysis import ConfigGroupAnalysis
+    from .configurations import GROUPS
+    from .dump import dump_box_bounds
+    try:
+        bounds = dump_box_bounds(args.dump)
+    except OSError as err:
+        raise UsageError(str(err)) from None
+    if not bounds:
+        raise UsageError(f"{args.dump} has no dump frames")
+    if not args.dp > 0:
+        raise UsageError(f"--dp must be > 0, got {args.dp}")
+    yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
+    if not yrear > yfront:
+        raise UsageError(f"--walls needs yfront < yrear, got {yfront} {yrear}")
+    walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
+    try:
+        ana = ConfigGroupAnalysis(args.dump, walls, args.dp, stripes=args.stripes,
+                                  xranges=[tuple(r) for r in args.xrange or []]).run()
+    except (ValueError, EOFError) as err:
+        raise UsageError(str(err)) from None
+    r = ana.results
+    taps = list(range(len(r.step)))
+    result = {"dump": args.dump, "frames": len(taps), "taps": [
+        {"frame": k, "step": int(r.step[k]), "classified": int(r.classified[k]),
+         "rho": {g: float(v) for g, v in zip(GROUPS, r.rho[k])},
+         "A": {g: float(v) for g, v in zip(GROUPS, r.area[k])},
+         "rear_fraction": float(r.rear_fraction[k]),
+         "stripes": [{g: float(v) for g, v in zip(GROUPS, s)} for s in r.stripe_rho[k]],
+         "ranges": [{"rho": {g: float(v) for g, v in zip(GROUPS, rr)}}
+                    for rr in r.range_rho[k]]}
+        for k in taps]}
+    if args.plot_state or args.plot_rho:
+        from .plots import plot_fractions, plot_state
+        from .classify import classify_state
+        from .dump import read_jammed_states
+        if args.plot_state:
+            states = read_jammed_states(args.dump)
+            frame = args.frame if args.frame >= 0 else len(states) + args.frame
+            if not 0 <= frame < len(states):
+                raise UsageError(f"--frame {args.frame} is not in 0..{len(states) - 1}")
+            s = states[frame]
+            c = classify_state(s.positions, walls, s.box_hi[0] - s.box_lo[0], args.dp,
+                               xlo=s.box_lo[0])
+            plot_state(s.positions, s.radii, c.side, c.group, args.plot_state, dp=args.dp,
+                       title=f"{args.dump}: frame {frame} (step {s.step})")
+            result["plot_state"] = args.plot_state
+        if args.plot_rho:
+            plot_fractions(np.arange(len(taps)), r.rho, args.plot_rho,
+                           title=f"{args.dump}: group fractions per jammed state")
+            result["plot_rho"] = args.plot_rho
+    return result
+
+
+def _print_classify(result: dict) -> None:
+    print(f"{result['dump']}: {result['frames']} jammed states")
+    print(f"{'frame':>5} {'step':>9} {'classified':>10} " +
+          " ".join(f"{'rho_' + g:>7}" for g in "abcde") + f" {'rear':>6}")
+    for t in result["taps"]:
+        print(f"{t['frame']:>5} {t['step']:>9} {t['classified']:>10} " +
+              " ".join(f"{t['rho'][g]:>7.4f}" for g in "abcde") + f" {t['rear_fraction']:>6.3f}")
+    for key in ("plot_state", "plot_rho"):
+        if key in result:
+            print(f"{key}: {result[key]}")
+
+
 def _print_plain(result: dict) -> None:
     for key, value in result.items():
         print(f"{key}: {_format(value)}")
@@ -227,6 +296,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_calibrate)
 
+    p = sub.add_parser("classify", help="configurations of every jammed state of a dump")
+    p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")
+    p.add_argument("--dp", type=float, default=0.002, help="grain diameter, m (0.002)")
+    p.add_argument("--walls", type=float, nargs=2, metavar=("YFRONT", "YREAR"),
+                   help="wall positions, m (default: the dump's y bounds)")
+    p.add_argument("--rear", type=float, nargs=3, action="append",
+                   metavar=("XLO", "XHI", "YREAR"), help="rear wall in an x-range (repeat)")
+    p.add_argument("--xrange", type=float, nargs=2, action="append", metavar=("XLO", "XHI"),
+                   help="measure this x-range on its own (repeat; XLO > XHI wraps)")
+    p.add_argument("--stripes", type=int, default=9)
+    p.add_argument("--plot-state", help="PNG of a jammed state (see --frame)")
+    p.add_argument("--frame", type=int, default=-1, help="frame for --plot-state (-1: last)")
+    p.add_argument("--plot-rho", help="PNG of rho_i against tap")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_classify, printer=_print_classify)
+
     p = sub.add_parser("taps", help="summarise a per-tap table written by fix tap")
     p.add_argument("table", help="the table file (fix tap ... file PATH)")
     p.add_argument("--plot", help="write height against tap number to this PNG")
@@ -246,7 +331,7 @@ def main(argv=None) -> int:
     if getattr(args, "json", False):
         print(json.dumps(result, indent=1))
     else:
-        _print_plain(result)
+        getattr(args, "printer", _print_plain)(result)
     return 0
 
 

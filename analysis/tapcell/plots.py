@@ -1,0 +1,67 @@
+"""Figures: a jammed state in two shades (the paper's snapshots, SM Fig. S2) and
+coloured by configuration group, and the group fractions against tap number."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .configurations import GROUPS
+
+GROUP_COLOURS = ["#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd"]
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_state(positions, radii, side, group, path, dp=0.002, title="jammed state"):
+    """Grains in the x-z plane: front and rear in two shades (left), and by group
+    (right; unclassified grains white)."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+    plt = _pyplot()
+    xz = positions[:, [0, 2]] / dp
+    r = radii / dp
+    width = np.ptp(xz[:, 0]) + 1
+    height = np.ptp(xz[:, 1]) + 1
+    fig, axes = plt.subplots(1, 2, figsize=(2 * 0.09 * width + 1.5,
+                                            max(3.0, 0.09 * height + 1.6)), dpi=110)
+    shades = np.where(np.asarray(side) == 1, "#bbbbbb", "#333333")
+    colours = np.array(["#ffffff"] + GROUP_COLOURS)[np.asarray(group, dtype=int)]
+    for ax, faces, label in ((axes[0], shades, "front (dark) / rear (light)"),
+                             (axes[1], colours, "groups a b c d e")):
+        patches = [Circle((x, z), rr) for (x, z), rr in zip(xz, r)]
+        ax.add_collection(PatchCollection(patches, facecolors=faces, edgecolors="#555555",
+                                          linewidths=0.2))
+        ax.set_xlim(xz[:, 0].min() - 1, xz[:, 0].max() + 1)
+        ax.set_ylim(xz[:, 1].min() - 1, xz[:, 1].max() + 1)
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"$x/d_p$")
+        ax.set_title(label, fontsize=9)
+    axes[0].set_ylabel(r"$z/d_p$")
+    handles = [plt.Line2D([], [], marker="o", ls="", color=c, label=g)
+               for g, c in zip(GROUPS, GROUP_COLOURS)]
+    axes[1].legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18),
+                   fontsize=7, ncol=5, frameon=False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_fractions(taps, rho, path, title="configuration groups"):
+    """rho_a..rho_e against tap number."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
+    for k, g in enumerate(GROUPS):
+        ax.plot(taps, rho[:, k], "o-", ms=3, color=GROUP_COLOURS[k], label=rf"$\rho_{g}$")
+    ax.set_xlabel("tap")
+    ax.set_ylabel("fraction")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.22))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
