@@ -20,8 +20,9 @@ find_library(LIGGGHTS_LIBRARY liggghts REQUIRED)
 add_library(tapcell_core STATIC
   fix_tap/tap_logic.cpp
   compute_config/config_geometry.cpp
-  compute_config/config_settings.cpp)
-target_include_directories(tapcell_core PUBLIC fix_tap compute_config)
+  compute_config/config_settings.cpp
+  liggghts_src/style_arguments.cpp)
+target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

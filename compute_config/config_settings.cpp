@@ -2,33 +2,9 @@
 
 #include "config_settings.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 
 namespace tapcell {
-
-namespace {
-
-double number(const std::string &keyword, const std::string &text)
-{
-  const char *begin = text.c_str();
-  char *end = nullptr;
-  errno = 0;
-  const double value = std::strtod(begin, &end);
-  if (end == begin || *end != '\0' || errno == ERANGE || !std::isfinite(value))
-    throw ConfigArgumentError("'" + keyword + "' expects a number, got '" + text + "'");
-  return value;
-}
-
-double positive(const std::string &keyword, const std::string &text)
-{
-  const double value = number(keyword, text);
-  if (!(value > 0.0)) throw ConfigArgumentError("'" + keyword + "' must be > 0, got " + text);
-  return value;
-}
-
-}  // namespace
 
 ConfigSettings parse_config_arguments(const std::vector<std::string> &args)
 {
@@ -46,32 +22,32 @@ ConfigSettings parse_config_arguments(const std::vector<std::string> &args)
     const std::string keyword = args[i];
     if (keyword == "walls") {
       std::vector<std::string> v = take(keyword, 2);
-      s.yfront = number(keyword, v[0]);
-      s.yrear = number(keyword, v[1]);
+      s.yfront = parse_number(keyword, v[0]);
+      s.yrear = parse_number(keyword, v[1]);
       if (!(s.yrear > s.yfront))
         throw ConfigArgumentError("'walls' needs yfront < yrear, got " + v[0] + " " + v[1]);
       s.have_walls = true;
     } else if (keyword == "rear") {
       std::vector<std::string> v = take(keyword, 3);
-      RearStep step{{number(keyword, v[0]), number(keyword, v[1])}, number(keyword, v[2])};
+      RearStep step{{parse_number(keyword, v[0]), parse_number(keyword, v[1])}, parse_number(keyword, v[2])};
       if (step.range.xlo == step.range.xhi)
         throw ConfigArgumentError("'rear' needs xlo != xhi");
       s.rear_steps.push_back(step);
     } else if (keyword == "touch") {
-      s.touch = positive(keyword, take(keyword, 1)[0]);
+      s.touch = positive_number(keyword, take(keyword, 1)[0]);
     } else if (keyword == "reach") {
-      s.reach = positive(keyword, take(keyword, 1)[0]);
+      s.reach = positive_number(keyword, take(keyword, 1)[0]);
       if (s.reach < 1.5) throw ConfigArgumentError("'reach' must be >= 1.5 d_p");
     } else if (keyword == "min_edge") {
-      s.min_edge = positive(keyword, take(keyword, 1)[0]);
+      s.min_edge = positive_number(keyword, take(keyword, 1)[0]);
     } else if (keyword == "stripes") {
-      const double n = number(keyword, take(keyword, 1)[0]);
+      const double n = parse_number(keyword, take(keyword, 1)[0]);
       if (n < 1 || n != std::floor(n) || n > 1000)
         throw ConfigArgumentError("'stripes' must be an integer from 1 to 1000");
       s.stripes = static_cast<int>(n);
     } else if (keyword == "xrange") {
       std::vector<std::string> v = take(keyword, 2);
-      XRange r{number(keyword, v[0]), number(keyword, v[1])};
+      XRange r{parse_number(keyword, v[0]), parse_number(keyword, v[1])};
       if (r.xlo == r.xhi) throw ConfigArgumentError("'xrange' needs xlo != xhi");
       s.xranges.push_back(r);
     } else {

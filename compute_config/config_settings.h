@@ -3,16 +3,15 @@
 #ifndef TAPCELL_CONFIG_SETTINGS_H
 #define TAPCELL_CONFIG_SETTINGS_H
 
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "style_arguments.h"
+
 namespace tapcell {
 
-class ConfigArgumentError : public std::runtime_error {
- public:
-  explicit ConfigArgumentError(const std::string &what) : std::runtime_error(what) {}
-};
+// Thrown by parse_config_arguments; the message names the offending argument.
+typedef ArgumentError ConfigArgumentError;
 
 // An interval of x; xlo > xhi means it wraps through the periodic boundary.
 struct XRange {

@@ -2,59 +2,11 @@
 
 #include "tap_logic.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
+
+#include "style_arguments.h"
 
 namespace tapcell {
-
-namespace {
-
-double parse_number(const std::string &keyword, const std::string &text)
-{
-  const char *begin = text.c_str();
-  char *end = nullptr;
-  errno = 0;
-  double value = std::strtod(begin, &end);
-  if (end == begin || *end != '\0' || errno == ERANGE || !std::isfinite(value))
-    throw TapArgumentError("'" + keyword + "' expects a number, got '" + text + "'");
-  return value;
-}
-
-long parse_integer(const std::string &keyword, const std::string &text)
-{
-  const char *begin = text.c_str();
-  char *end = nullptr;
-  errno = 0;
-  long value = std::strtol(begin, &end, 10);
-  if (end == begin || *end != '\0' || errno == ERANGE)
-    throw TapArgumentError("'" + keyword + "' expects an integer, got '" + text + "'");
-  return value;
-}
-
-double positive_number(const std::string &keyword, const std::string &text)
-{
-  double value = parse_number(keyword, text);
-  if (!(value > 0.0))
-    throw TapArgumentError("'" + keyword + "' must be > 0, got " + text);
-  return value;
-}
-
-long positive_integer(const std::string &keyword, const std::string &text)
-{
-  long value = parse_integer(keyword, text);
-  if (value < 1) throw TapArgumentError("'" + keyword + "' must be >= 1, got " + text);
-  return value;
-}
-
-bool yes_no(const std::string &keyword, const std::string &text)
-{
-  if (text == "yes") return true;
-  if (text == "no") return false;
-  throw TapArgumentError("'" + keyword + "' expects yes or no, got '" + text + "'");
-}
-
-}  // namespace
 
 TapSettings parse_tap_arguments(const std::vector<std::string> &args)
 {

@@ -10,17 +10,15 @@
 #ifndef TAPCELL_TAP_LOGIC_H
 #define TAPCELL_TAP_LOGIC_H
 
-#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "style_arguments.h"
 
 namespace tapcell {
 
 // Thrown by parse_tap_arguments; the message names the offending argument.
-class TapArgumentError : public std::runtime_error {
- public:
-  explicit TapArgumentError(const std::string &what) : std::runtime_error(what) {}
-};
+typedef ArgumentError TapArgumentError;
 
 struct TapSettings {
   double energy = 0.0;          // lift energy per grain, m g d_p (required)

@@ -38,7 +38,7 @@ def test_fit_json_inverts_edwards(capsys):
 
 def test_fit_per_tap_windows(capsys, tmp_path):
     table = tmp_path / "taps.txt"
-    rows = ["# fix tap t", "tap step time jammed steps height top ke_trans ke_rot wall rho_a"]
+    rows = ["# fix tap t", "tap step time jammed steps height top ke_trans ke_rot wall c_cg[2]"]
     rows += [f"{k} {1000 * k} {0.01 * k} 1 1000 70 71 1e-6 1e-6 1 {0.55 + 0.001 * k}"
              for k in range(0, 21)]
     table.write_text("\n".join(rows) + "\n")
@@ -85,3 +85,56 @@ def test_stepwall_refuses_a_wide_middle(capsys, tmp_path):
                        "0.002", "--delta1", "0.3", "--delta2", "0.2", "--out",
                        str(tmp_path / "w.stl"))
     assert code == 2 and "delta_mid" in err
+
+
+def write_lattice_dump(path, frames):
+    """A LAMMPS dump of triangular lattices in SI units (d_p = 2 mm, W = 1.3 d_p),
+    one frame per side pattern; x periodic over 12 d_p."""
+    import numpy as np
+    dp, columns, rows = 0.002, 12, 8
+    lines = []
+    for step, side_of in frames:
+        atoms = []
+        for j in range(rows):
+            for i in range(columns):
+                x = dp * (i + 0.5 * (j % 2))
+                z = dp * (0.5 + j * np.sqrt(3) / 2)
+                y = 0.5 * dp if side_of(i, j) == 0 else 0.8 * dp
+                atoms.append((len(atoms) + 1, x, y, z))
+        lines += ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(atoms)),
+                  "ITEM: BOX BOUNDS pp ff ff", f"0 {columns * dp}", f"0 {1.3 * dp}",
+                  f"0 {rows * dp}", "ITEM: ATOMS id type radius x y z"]
+        lines += [f"{a} 1 0.001 {x:.12g} {y:.12g} {z:.12g}" for a, x, y, z in atoms]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_classify_reads_a_dump_and_draws(capsys, tmp_path):
+    dump = tmp_path / "lattice.dump"
+    write_lattice_dump(dump, [(100, lambda i, j: j % 2), (200, lambda i, j: i % 2),
+                              (300, lambda i, j: 0)])
+    state, rho = tmp_path / "state.png", tmp_path / "rho.png"
+    code, out, _ = run(capsys, "classify", str(dump), "--json", "--plot-state", str(state),
+                       "--plot-rho", str(rho), "--frame", "0")
+    data = json.loads(out)
+    assert code == 0 and data["frames"] == 3
+    stripes, zigzag, one_wall = data["taps"]
+    assert stripes["step"] == 100 and stripes["rho"]["a"] == 1.0   # configuration 5
+    assert zigzag["rho"]["a"] == 1.0                                 # configuration 4
+    assert one_wall["rho"]["e"] == 1.0                               # configuration 13
+    assert stripes["classified"] == 12 * 6
+    # A unit triangular lattice of 2 mm grains: every cell sqrt(3)/2 d_p^2.
+    assert stripes["A"]["a"] == pytest.approx(0.5 * 3 ** 0.5, rel=1e-6)
+    assert state.stat().st_size > 1000 and rho.stat().st_size > 1000
+    assert len(stripes["stripes"]) == 9
+
+
+def test_classify_errors(capsys, tmp_path):
+    code, _, err = run(capsys, "classify", str(tmp_path / "none.dump"))
+    assert code == 2 and "No such file" in err
+    dump = tmp_path / "lattice.dump"
+    write_lattice_dump(dump, [(100, lambda i, j: j % 2)])
+    code, _, err = run(capsys, "classify", str(dump), "--walls", "0.003", "0.001")
+    assert code == 2 and "--walls" in err
+    code, _, err = run(capsys, "classify", str(dump), "--plot-state", str(tmp_path / "s.png"),
+                       "--frame", "5")
+    assert code == 2 and "--frame" in err

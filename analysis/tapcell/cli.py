@@ -282,8 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--delta", type=float, required=True)
     p.add_argument("--rho-a", type=float, dest="rho_a")
     p.add_argument("table", nargs="?", help="a per-tap table instead of --rho-a")
-    p.add_argument("--column", default="rho_a",
-                   help="the table's column holding rho_a (default rho_a)")
+    p.add_argument("--column", default="c_cg[2]",
+                   help="the table's column holding rho_a (default c_cg[2]: the decks' "
+                        "compute configgroups, whose 2nd value is rho_a)")
     p.add_argument("--window", type=int, default=10, help="taps per window (10)")
     model_options(p)
     p.set_defaults(func=_cmd_fit)

@@ -11,6 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# A dump has no time step; MDAnalysis says so at every frame.  The steps are read
+# from the dump itself.
+warnings.filterwarnings("ignore", message="Reader has no dt information")
+
 
 @dataclass
 class JammedState:
@@ -34,20 +38,35 @@ def dump_box_bounds(path):
     return bounds
 
 
+def dump_columns(path) -> list[str]:
+    """Column names of the dump's first frame."""
+    with open(path) as handle:
+        for line in handle:
+            if line.startswith("ITEM: ATOMS"):
+                return line.split()[2:]
+    return []
+
+
 def read_jammed_states(path) -> list[JammedState]:
-    """All frames of a per-tap dump, in the deck's frame, float64."""
+    """All frames of a per-tap dump, in the deck's frame, float64.  Velocities are
+    zero where the dump has none."""
     import MDAnalysis as mda
 
+    columns = dump_columns(path)
+    if "radius" not in columns:
+        raise ValueError(f"{path}: the dump needs a radius column")
+    has_v = all(c in columns for c in ("vx", "vy", "vz"))
+    extra = ["radius"] + (["vx", "vy", "vz"] if has_v else [])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # masses and dt are not in a dump
         universe = mda.Universe(str(path), format="LAMMPSDUMP",
-                                topology_format="LAMMPSDUMP",
-                                additional_columns=["radius", "vx", "vy", "vz"])
+                                topology_format="LAMMPSDUMP", additional_columns=extra)
     bounds = dump_box_bounds(path)
     states = []
     for frame, ts in enumerate(universe.trajectory):
         lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]
-        velocities = np.column_stack([ts.data["vx"], ts.data["vy"], ts.data["vz"]])
+        velocities = (np.column_stack([ts.data["vx"], ts.data["vy"], ts.data["vz"]])
+                      if has_v else np.zeros((len(ts.positions), 3)))
         states.append(JammedState(
             step=int(ts.data["step"]), ids=universe.atoms.ids.copy(),
             positions=ts.positions.astype(float) + lo, velocities=velocities.astype(float),

@@ -44,10 +44,9 @@ def plot_state(positions, radii, side, group, path, dp=0.002, title="jammed stat
     axes[0].set_ylabel(r"$z/d_p$")
     handles = [plt.Line2D([], [], marker="o", ls="", color=c, label=g)
                for g, c in zip(GROUPS, GROUP_COLOURS)]
-    axes[1].legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18),
-                   fontsize=7, ncol=5, frameon=False)
+    fig.legend(handles=handles, loc="lower center", fontsize=8, ncol=5, frameon=False)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(path)
     plt.close(fig)
 

@@ -146,3 +146,50 @@ TEST(Periodic, MinimumImage)
   EXPECT_NEAR(minimum_image(-0.7, 1.0), 0.3, 1e-15);
   EXPECT_NEAR(minimum_image(68.5, 69.0), -0.5, 1e-12);
 }
+
+#include "config_settings.h"
+
+namespace {
+
+std::string settings_error(const std::vector<std::string> &args)
+{
+  try {
+    parse_config_arguments(args);
+  } catch (const ConfigArgumentError &e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(ConfigSettings, KeywordsAndDefaults)
+{
+  ConfigSettings s = parse_config_arguments({});
+  EXPECT_FALSE(s.have_walls);
+  EXPECT_EQ(s.stripes, 9);
+  EXPECT_DOUBLE_EQ(s.reach, 2.5);
+  s = parse_config_arguments({"walls", "0", "0.0026", "rear", "0.0345", "0.1035", "0.0024",
+                              "xrange", "0.1035", "0.0345", "stripes", "4", "touch", "0.05"});
+  EXPECT_TRUE(s.have_walls);
+  ASSERT_EQ(s.rear_steps.size(), 1u);
+  EXPECT_TRUE(s.rear_steps[0].range.contains(0.05));
+  EXPECT_FALSE(s.rear_steps[0].range.contains(0.11));
+  ASSERT_EQ(s.xranges.size(), 1u);
+  EXPECT_TRUE(s.xranges[0].contains(0.12));   // wraps through the periodic boundary
+  EXPECT_TRUE(s.xranges[0].contains(0.01));
+  EXPECT_FALSE(s.xranges[0].contains(0.05));
+  EXPECT_EQ(s.stripes, 4);
+  EXPECT_EQ(VectorLayout::size(9, 2), 14 + 54 + 22);
+}
+
+TEST(ConfigSettings, ErrorsNameTheArgument)
+{
+  EXPECT_NE(settings_error({"walls", "1", "0"}).find("'walls'"), std::string::npos);
+  EXPECT_NE(settings_error({"walls", "0"}).find("'walls'"), std::string::npos);
+  EXPECT_NE(settings_error({"stripes", "2.5"}).find("'stripes'"), std::string::npos);
+  EXPECT_NE(settings_error({"reach", "abc"}).find("'reach'"), std::string::npos);
+  EXPECT_NE(settings_error({"touch", "0"}).find("'touch'"), std::string::npos);
+  EXPECT_NE(settings_error({"rear", "1", "1", "0.002"}).find("'rear'"), std::string::npos);
+  EXPECT_NE(settings_error({"bogus"}).find("'bogus'"), std::string::npos);
+}
