@@ -7,6 +7,7 @@ numbers as a JSON object.  Bad input ends with a one-line error and exit code 2.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import json
 import sys
 
@@ -219,11 +220,11 @@ def _cmd_classify(args) -> dict:
             c = classify_state(s.positions, walls, s.box_hi[0] - s.box_lo[0], args.dp,
                                xlo=s.box_lo[0])
             plot_state(s.positions, s.radii, c.side, c.group, args.plot_state, dp=args.dp,
-                       title=f"{args.dump}: frame {frame} (step {s.step})")
+                       title=f"{Path(args.dump).name}: frame {frame} (step {s.step})")
             result["plot_state"] = args.plot_state
         if args.plot_rho:
             plot_fractions(np.arange(len(taps)), r.rho, args.plot_rho,
-                           title=f"{args.dump}: group fractions per jammed state")
+                           title=f"{Path(args.dump).name}: group fractions per jammed state")
             result["plot_rho"] = args.plot_rho
     return result
 
