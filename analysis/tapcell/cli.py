@@ -241,6 +241,51 @@ def _print_classify(result: dict) -> None:
             print(f"{key}: {result[key]}")
 
 
+def _cmd_mc(args) -> dict:
+    from .montecarlo import flip_statistics, order_parameter_curve, plot_curves
+    for delta in args.delta:
+        _check_delta(delta)
+    if args.size < 3:
+        raise UsageError(f"--size must be >= 3, got {args.size}")
+    if args.runs < 1:
+        raise UsageError(f"--runs must be >= 1, got {args.runs}")
+    if len(args.dA) == 3 and args.dA_range:
+        lo, hi, step = args.dA
+        if not step > 0 or hi < lo:
+            raise UsageError("--dA-range needs LO HI STEP with STEP > 0 and HI >= LO")
+        thresholds = list(np.arange(lo, hi + step / 2, step))
+    else:
+        thresholds = args.dA
+    curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
+                                    seed=args.seed) for d in args.delta]
+    result = {"curves": curves}
+    if args.flips:
+        # In random states (every neighbourhood equally likely: the "average
+        # neighbourhood") and in states relaxed at dA = 0 for 50 sweeps.
+        result["flip_change_per_group"] = [
+            {"delta": d, "state": state, **dict(zip("abcde", flip_statistics(
+                d, size=args.size, seed=args.seed, sweeps=sweeps)["mean_change"]))}
+            for d in args.delta for state, sweeps in (("random", 0.0), ("relaxed dA=0", 50.0))]
+    if args.plot:
+        plot_curves(curves, args.plot)
+        result["plot"] = args.plot
+    return result
+
+
+def _print_mc(result: dict) -> None:
+    for curve in result["curves"]:
+        print(f"delta = {curve['delta']}: {curve['runs']} runs on {curve['size']}^2 grains")
+        print(f"{'dA/(A1-A2)':>11} {'rho_a':>8} {'std':>8} {'sweeps':>7}")
+        for row in zip(curve["dA"], curve["rho_a"], curve["rho_a_std"], curve["sweeps"]):
+            print(f"{row[0]:>11.3f} {row[1]:>8.4f} {row[2]:>8.4f} {row[3]:>7.0f}")
+    for flips in result.get("flip_change_per_group", []):
+        print(f"mean area change of a flip (A1 - A2), delta {flips['delta']}, "
+              f"{flips['state']} states: " +
+              "  ".join(f"{g}={flips[g]:+.3f}" for g in "abcde"))
+    if "plot" in result:
+        print(f"plot: {result['plot']}")
+
+
 def _print_plain(result: dict) -> None:
     for key, value in result.items():
         print(f"{key}: {_format(value)}")
@@ -297,6 +342,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser("mc", help="Monte Carlo spin model: rho_a against dA (Fig. 5)")
+    p.add_argument("--delta", type=float, nargs="+", default=[0.2, 0.3])
+    p.add_argument("--dA", type=float, nargs="+", default=[-2, -1, -0.5, 0, 0.5, 1, 1.5, 2],
+                   help="thresholds in units of A1 - A2 (or LO HI STEP with --dA-range)")
+    p.add_argument("--dA-range", action="store_true")
+    p.add_argument("--runs", type=int, default=10)
+    p.add_argument("--size", type=int, default=120, help="lattice of size x size grains")
+    p.add_argument("--seed", type=int, default=15485863)
+    p.add_argument("--flips", action="store_true",
+                   help="also the mean area change of a flip per group")
+    p.add_argument("--plot", help="PNG of rho_a against dA")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_mc, printer=_print_mc)
 
     p = sub.add_parser("classify", help="configurations of every jammed state of a dump")
     p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")

@@ -1,0 +1,230 @@
+"""The Monte Carlo spin model of the paper ("Incompatible domain structure can be
+described by Monte Carlo simulations"; Methods, "Monte Carlo model").
+
+Grains on a periodic triangular lattice are two-state spins (front/rear wall).  The
+energy is the total area: the sum over grains of the minimal area of each grain's
+configuration.  The elementary step is one grain switching sides; instead of a
+temperature, a step is accepted when the change of total area is below dA (in units
+of A1 - A2): dA < 0 accepts only steps that reduce the area by more than |dA|,
+dA > 0 also accepts slightly unfavourable ones.
+
+The kernel keeps every grain's 6-bit ring code (bit k: neighbour k on the grain's
+own wall), so a flip changes 7 codes and the area change is 7 table look-ups.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
+from .model import area_equilateral, area_isosceles, minimal_areas
+
+try:
+    from numba import njit
+except ImportError:  # the kernel then runs (slowly) as plain Python
+    def njit(*args, **kwargs):
+        def wrap(f):
+            return f
+        return wrap(args[0]) if args and callable(args[0]) else wrap
+
+# Axial steps of the triangular lattice, in angular order (as pair_counts.STEPS).
+STEPS = ((1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1))
+
+
+def neighbour_table(size: int) -> np.ndarray:
+    """(size*size, 6) indices of the 6 neighbours, in angular order, on a periodic
+    size x size rhombus of the triangular lattice (axial coordinates)."""
+    if size < 3:
+        raise ValueError(f"the lattice needs at least 3 x 3 sites, got {size}")
+    q, r = np.divmod(np.arange(size * size), size)
+    table = np.empty((size * size, 6), dtype=np.int64)
+    for k, (dq, dr) in enumerate(STEPS):
+        table[:, k] = ((q + dq) % size) * size + (r + dr) % size
+    return table
+
+
+def reverse_slot(table: np.ndarray) -> np.ndarray:
+    """slot[i, k]: the position of i in the ring of its k-th neighbour (k + 3 mod 6)."""
+    return np.tile((np.arange(6) + 3) % 6, (len(table), 1))
+
+
+def ring_codes(sides: np.ndarray, table: np.ndarray) -> np.ndarray:
+    same = sides[table] == sides[:, None]
+    return (same.astype(np.int64) << np.arange(6)).sum(axis=1)
+
+
+def area_of_code(delta: float, per_configuration=None) -> np.ndarray:
+    """Minimal area (d_p^2) of each of the 64 ring codes: the paper's group areas
+    A_a..A_e, or a 13-entry table per configuration."""
+    if per_configuration is None:
+        return minimal_areas(delta)[GROUP_OF_CODE]
+    areas = np.asarray(per_configuration, dtype=float)
+    if areas.shape != (13,):
+        raise ValueError("per-configuration areas need 13 values")
+    return areas[CONFIG_OF_CODE - 1]
+
+
+@njit(cache=True)
+def _sweep(sides, codes, table, slot, area_code, threshold, attempts, seed_state):
+    """`attempts` flip attempts; returns the accepted count and the area change.
+    seed_state is a one-element uint64 array (xorshift64*), updated in place."""
+    n = sides.shape[0]
+    state = seed_state[0]
+    accepted = 0
+    total_change = 0.0
+    for _ in range(attempts):
+        state ^= state >> np.uint64(12)
+        state ^= state << np.uint64(25)
+        state ^= state >> np.uint64(27)
+        i = int((state * np.uint64(2685821657736338717)) >> np.uint64(33)) % n
+        code_i = codes[i]
+        change = area_code[code_i ^ 63] - area_code[code_i]
+        for k in range(6):
+            j = table[i, k]
+            bit = 1 << slot[i, k]
+            change += area_code[codes[j] ^ bit] - area_code[codes[j]]
+        if change < threshold:
+            sides[i] = 1 - sides[i]
+            codes[i] = code_i ^ 63
+            for k in range(6):
+                j = table[i, k]
+                codes[j] ^= 1 << slot[i, k]
+            accepted += 1
+            total_change += change
+    seed_state[0] = state
+    return accepted, total_change
+
+
+class SpinModel:
+    """One lattice of spins with its energy bookkeeping.
+
+    model = SpinModel(size=120, delta=0.3, seed=15485863)
+    model.run(dA=0.5, sweeps=50)     # attempts = sweeps * size^2
+    model.order_parameter()          # rho_a
+    """
+
+    def __init__(self, size: int = 120, delta: float = 0.3, seed: int = 15485863,
+                 sides=None, per_configuration=None):
+        self.size = int(size)
+        self.table = neighbour_table(self.size)
+        self.slot = reverse_slot(self.table)
+        self.delta = float(delta)
+        self.area_code = area_of_code(delta, per_configuration)
+        self.unit = area_equilateral() - area_isosceles(delta)   # A1 - A2
+        rng = np.random.default_rng(seed)
+        n = self.size * self.size
+        self.sides = (rng.integers(0, 2, n) if sides is None
+                      else np.asarray(sides, dtype=np.int64).copy())
+        self.sides = self.sides.astype(np.int64)
+        self.codes = ring_codes(self.sides, self.table)
+        self.seed_state = np.array([np.uint64(rng.integers(1, 2**63))], dtype=np.uint64)
+        self.area = self.total_area()
+        self.attempts = 0
+        self.accepted = 0
+
+    def total_area(self) -> float:
+        return float(self.area_code[ring_codes(self.sides, self.table)].sum())
+
+    def run(self, dA: float, sweeps: float) -> int:
+        """Attempts sweeps * N flips with threshold dA (units of A1 - A2)."""
+        attempts = int(round(sweeps * len(self.sides)))
+        accepted, change = _sweep(self.sides, self.codes, self.table, self.slot,
+                                  self.area_code, dA * self.unit, attempts, self.seed_state)
+        self.area += change
+        self.attempts += attempts
+        self.accepted += accepted
+        return accepted
+
+    def group_fractions(self) -> np.ndarray:
+        return np.bincount(GROUP_OF_CODE[self.codes], minlength=5) / len(self.codes)
+
+    def order_parameter(self) -> float:
+        return float(self.group_fractions()[0])
+
+    def flip_changes(self) -> np.ndarray:
+        """Area change (units of A1 - A2) of flipping each grain in the current state."""
+        change = self.area_code[self.codes ^ 63] - self.area_code[self.codes]
+        for k in range(6):
+            j = self.table[:, k]
+            bit = 1 << self.slot[:, k]
+            change = change + self.area_code[self.codes[j] ^ bit] - self.area_code[self.codes[j]]
+        return change / self.unit
+
+
+def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2e-3,
+          max_sweeps: float = 2000.0) -> dict:
+    """Runs until rho_a is stationary: the mean over a window of `window` sweeps
+    changes by less than `tolerance` from the previous window, or no flip is accepted
+    in a window (a frozen state), or max_sweeps is reached."""
+    previous = None
+    sweeps = 0.0
+    while True:
+        samples, accepted = [], 0
+        for _ in range(5):
+            accepted += model.run(dA, window / 5)
+            samples.append(model.order_parameter())
+        sweeps += window
+        mean = float(np.mean(samples))
+        if accepted == 0:
+            return {"rho_a": mean, "sweeps": sweeps, "reason": "frozen"}
+        if previous is not None and abs(mean - previous) < tolerance:
+            return {"rho_a": mean, "sweeps": sweeps, "reason": "stationary"}
+        if sweeps >= max_sweeps:
+            return {"rho_a": mean, "sweeps": sweeps, "reason": "max_sweeps"}
+        previous = mean
+
+
+def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 120,
+                          seed: int = 15485863, **relax_options) -> dict:
+    """rho_a (mean and standard deviation over `runs` independent random starts)
+    against the threshold dA (paper's Fig. 5)."""
+    rng = np.random.default_rng(seed)
+    means, stds, sweeps = [], [], []
+    for dA in thresholds:
+        values, used = [], []
+        for _ in range(runs):
+            model = SpinModel(size=size, delta=delta, seed=int(rng.integers(1, 2**62)))
+            out = relax(model, dA, **relax_options)
+            values.append(out["rho_a"])
+            used.append(out["sweeps"])
+        means.append(float(np.mean(values)))
+        stds.append(float(np.std(values)))
+        sweeps.append(float(np.mean(used)))
+    return {"delta": delta, "dA": [float(t) for t in thresholds], "rho_a": means,
+            "rho_a_std": stds, "sweeps": sweeps, "runs": runs, "size": size}
+
+
+def flip_statistics(delta: float, size: int = 120, seed: int = 15485863, dA: float = 0.0,
+                    sweeps: float = 50.0) -> dict:
+    """Mean area change (units of A1 - A2) of flipping a grain, per group of its
+    configuration, in states relaxed at dA (the paper: flipping a group-c grain in its
+    average neighbourhood increases the area on average)."""
+    model = SpinModel(size=size, delta=delta, seed=seed)
+    model.run(dA, sweeps)
+    change = model.flip_changes()
+    groups = GROUP_OF_CODE[model.codes]
+    return {"delta": delta, "dA": dA, "sweeps": sweeps,
+            "mean_change": [float(change[groups == g].mean()) if np.any(groups == g)
+                            else float("nan") for g in range(5)],
+            "count": [int(np.sum(groups == g)) for g in range(5)]}
+
+
+def plot_curves(curves, path) -> None:
+    """rho_a against dA for each delta (paper's Fig. 5)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3.4), dpi=120)
+    for curve, colour in zip(curves, ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]):
+        ax.errorbar(curve["dA"], curve["rho_a"], yerr=curve["rho_a_std"], fmt="o-", ms=3,
+                    capsize=2, color=colour, label=rf"$\delta = {curve['delta']}$")
+    ax.set_xlabel(r"$dA / (A_1 - A_2)$")
+    ax.set_ylabel(r"$\rho_a$")
+    ax.set_title(f"Monte Carlo, {curves[0]['size']}$^2$ grains, {curves[0]['runs']} runs",
+                 fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
