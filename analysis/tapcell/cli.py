@@ -83,7 +83,8 @@ def _cmd_edwards(args) -> dict:
     _check_model_args(args)
     if not args.X > 0:
         raise UsageError(f"--X must be > 0, got {args.X}")
-    ens = EdwardsEnsemble(args.delta, M=args.M, L=args.L, model=args.model).compute(args.X)
+    ens = EdwardsEnsemble(args.delta, M=args.M, L=args.L, model=args.model,
+                          areas=args.areas).compute(args.X)
     result = _ensemble_result(ens)
     if args.grand:
         g = grand_canonical(args.delta, args.X, M=args.M, L=args.L, model=args.model)
@@ -94,7 +95,7 @@ def _cmd_edwards(args) -> dict:
 
 def _fit_one(delta, rho_a, args) -> dict:
     from .edwards import PAPER_FIT_TOLERANCE, FitError, fit_compactivity
-    kwargs = {"M": args.M, "L": args.L, "model": args.model}
+    kwargs = {"M": args.M, "L": args.L, "model": args.model, "areas": args.areas}
     try:
         X = fit_compactivity(delta, rho_a, **kwargs)
         X_halving = fit_compactivity(delta, rho_a, tolerance=PAPER_FIT_TOLERANCE, **kwargs)
@@ -241,6 +242,38 @@ def _print_classify(result: dict) -> None:
             print(f"{key}: {result[key]}")
 
 
+def _cmd_areas(args) -> dict:
+    from .configurations import CONFIGURATIONS, GROUPS
+    from .minimal_areas import group_area_coefficients, minimal_area_table
+    from .model import minimal_areas
+    _check_delta(args.delta)
+    if args.starts < 1:
+        raise UsageError(f"--starts must be >= 1, got {args.starts}")
+    table = minimal_area_table(args.delta, starts=args.starts, seed=args.seed)
+    paper = minimal_areas(args.delta)
+    computed = minimal_areas(args.delta, group_area_coefficients(
+        args.delta, starts=args.starts, seed=args.seed))
+    rows = [{"configuration": c, "ring": CONFIGURATIONS[c][0], "group": CONFIGURATIONS[c][1],
+             "A_min": float(table[c - 1]),
+             "A_group_paper": float(paper[GROUPS.index(CONFIGURATIONS[c][1])])}
+            for c in range(1, 14)]
+    return {"delta": args.delta, "configurations": rows,
+            "A_group_computed": {g: float(v) for g, v in zip(GROUPS, computed)},
+            "A_group_paper": {g: float(v) for g, v in zip(GROUPS, paper)}}
+
+
+def _print_areas(result: dict) -> None:
+    print(f"minimal Voronoi areas (d_p^2) at delta = {result['delta']}")
+    print(f"{'#':>3} {'ring':>7} {'group':>5} {'A_min':>9} {'paper A_group':>14}")
+    for r in result["configurations"]:
+        print(f"{r['configuration']:>3} {r['ring']:>7} {r['group']:>5} {r['A_min']:>9.5f} "
+              f"{r['A_group_paper']:>14.5f}")
+    print("group areas, computed (multiplicity-weighted): " +
+          "  ".join(f"{g}={v:.5f}" for g, v in result["A_group_computed"].items()))
+    print("group areas, paper's approximation:            " +
+          "  ".join(f"{g}={v:.5f}" for g, v in result["A_group_paper"].items()))
+
+
 def _cmd_mc(args) -> dict:
     from .montecarlo import flip_statistics, order_parameter_curve, plot_curves
     for delta in args.delta:
@@ -256,8 +289,14 @@ def _cmd_mc(args) -> dict:
         thresholds = list(np.arange(lo, hi + step / 2, step))
     else:
         thresholds = args.dA
+    def per_configuration(delta):
+        if args.areas == "paper":
+            return None
+        from .minimal_areas import minimal_area_table
+        return minimal_area_table(delta)
     curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
-                                    seed=args.seed) for d in args.delta]
+                                    seed=args.seed, per_configuration=per_configuration(d))
+              for d in args.delta]
     result = {"curves": curves}
     if args.flips:
         # In random states (every neighbourhood equally likely: the "average
@@ -314,6 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="model conventions (default: paper, calibrated; text: literal)")
         p.add_argument("--M", type=int, default=6000, help="number of grains (6000)")
         p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
+        p.add_argument("--areas", choices=["paper", "computed"], default="paper",
+                       help="group areas: the paper's approximations or computed minima")
         p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("edwards", help="<rho_i>, <A_i>, <V_f> of the pure cell at X")
@@ -351,11 +392,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--size", type=int, default=120, help="lattice of size x size grains")
     p.add_argument("--seed", type=int, default=15485863)
+    p.add_argument("--areas", choices=["paper", "computed"], default="paper",
+                   help="group areas of the paper, or minimal areas per configuration")
     p.add_argument("--flips", action="store_true",
                    help="also the mean area change of a flip per group")
     p.add_argument("--plot", help="PNG of rho_a against dA")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_mc, printer=_print_mc)
+
+    p = sub.add_parser("areas", help="minimal Voronoi area of each configuration at delta")
+    p.add_argument("--delta", type=float, required=True)
+    p.add_argument("--starts", type=int, default=30, help="random starts per configuration")
+    p.add_argument("--seed", type=int, default=15485863)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_areas, printer=_print_areas)
 
     p = sub.add_parser("classify", help="configurations of every jammed state of a dump")
     p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")

@@ -9,7 +9,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .configurations import GROUPS
-from .model import LogWeight, check_delta, convention, free_volume, mean_areas, minimal_areas
+from .model import (AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume,
+                    mean_areas, minimal_areas)
 from .partition import exact_sum, fast_sum
 from .results import NotComputedError, Results
 
@@ -29,26 +30,35 @@ class EdwardsEnsemble:
     """
 
     def __init__(self, delta: float, M: int = 6000, L: float = 69, model="paper",
-                 method: str = "fast"):
+                 method: str = "fast", areas: str = "paper"):
         self.delta = check_delta(delta)
         if method not in ("fast", "exact"):
             raise ValueError(f"method must be fast or exact, got '{method}'")
+        if areas == "paper":
+            self.coefficients = AREA_COEFFICIENTS
+        elif areas == "computed":   # minimal areas per configuration (minimal_areas.py)
+            from .minimal_areas import group_area_coefficients
+            self.coefficients = group_area_coefficients(self.delta)
+        else:
+            raise ValueError(f"areas must be paper or computed, got '{areas}'")
         self.M, self.L, self.method = int(M), float(L), method
         self.convention = convention(model)
         self._results = None
 
     def weight(self, X: float) -> LogWeight:
-        return LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention)
+        return LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention,
+                         coefficients=self.coefficients)
 
     def compute(self, X: float, check: bool = False) -> "EdwardsEnsemble":
         weight = self.weight(X)
         summed = exact_sum(weight) if self.method == "exact" else fast_sum(weight, check=check)
         rho = summed.mean_n / self.M
-        vf = float(free_volume(summed.mean_n, self.delta))
+        vf = float(free_volume(summed.mean_n, self.delta, self.coefficients))
         self._results = Results(
             X=float(X), delta=self.delta, M=self.M, L=self.L, model=self.convention.name,
-            method=self.method, rho=rho, mean_areas=mean_areas(rho, self.delta),
-            minimal_areas=minimal_areas(self.delta), free_volume=vf,
+            method=self.method, rho=rho,
+            mean_areas=mean_areas(rho, self.delta, self.coefficients),
+            minimal_areas=minimal_areas(self.delta, self.coefficients), free_volume=vf,
             free_volume_per_grain=vf / self.M, ln_z=summed.ln_z, points=summed.points,
             refinement_change=summed.refinement_change)
         return self

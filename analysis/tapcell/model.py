@@ -54,25 +54,27 @@ def area_isosceles(delta: float) -> float:
     return math.sqrt(3.0 - 4.0 * delta * delta) / 12.0
 
 
-def minimal_areas(delta: float) -> np.ndarray:
-    """The paper's approximations A_a..A_e of the groups' minimal Voronoi areas."""
+def minimal_areas(delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
+    """Minimal Voronoi areas A_a..A_e of the groups: the paper's approximations, or
+    from other coefficients c_i (A_i = c_i A2 + (6 - c_i) A1)."""
     a1, a2 = area_equilateral(), area_isosceles(check_delta(delta))
-    return AREA_COEFFICIENTS * a2 + (6.0 - AREA_COEFFICIENTS) * a1
+    c = np.asarray(coefficients, dtype=float)
+    return c * a2 + (6.0 - c) * a1
 
 
-def free_volume(n, delta: float) -> np.ndarray:
+def free_volume(n, delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
     """V_f = (1 + delta)(A1 - A2) sum_i n_i c_i of compositions n (..., 5)."""
     gap = area_equilateral() - area_isosceles(delta)
-    return (1.0 + delta) * gap * (np.asarray(n, dtype=float) @ AREA_COEFFICIENTS)
+    return (1.0 + delta) * gap * (np.asarray(n, dtype=float) @ np.asarray(coefficients, float))
 
 
-def mean_areas(rho, delta: float) -> np.ndarray:
+def mean_areas(rho, delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
     """<A_i>: minimal area plus the Voronoi share of the mean free space per grain.
 
     The free space per grain is <V_f>/M, as a volume; divided by the width
     (1 + delta) it is an area in the x-z plane, the same for every group."""
-    extra = free_volume(rho, delta) / (1.0 + delta) * VORONOI_SHARE
-    return minimal_areas(delta) + extra
+    extra = free_volume(rho, delta, coefficients) / (1.0 + delta) * VORONOI_SHARE
+    return minimal_areas(delta, coefficients) + extra
 
 
 @dataclass(frozen=True)
@@ -131,7 +133,8 @@ class LogWeight:
     ln n! is scipy's gammaln(n + 1), so the same formula serves the integer sums
     and the continuous forms of the saddle point and the quadrature."""
 
-    def __init__(self, delta, X, M=6000, L=69, model="paper", row_length=None):
+    def __init__(self, delta, X, M=6000, L=69, model="paper", row_length=None,
+                 coefficients=None):
         self.delta = check_delta(delta)
         if not (X > 0 and math.isfinite(X)):
             raise ValueError(f"X must be > 0, got {X}")
@@ -140,6 +143,10 @@ class LogWeight:
         if not L > 0:
             raise ValueError(f"L must be > 0, got {L}")
         self.X, self.M, self.L = float(X), int(M), float(L)
+        # c_i of the group areas: the paper's (6, 4.5, 3.8, 3, 1.5), or computed ones.
+        self.c = AREA_COEFFICIENTS if coefficients is None else np.asarray(coefficients, float)
+        if self.c.shape != (5,) or not np.all(self.c > 0):
+            raise ValueError("coefficients must be 5 positive numbers (groups a..e)")
         self.convention = convention(model)
         conv = self.convention
         C = pair_counts().astype(float)
@@ -157,7 +164,7 @@ class LogWeight:
         self.c_offset = (math.sqrt(3.0) / 2.0 * (1.0 + self.delta) * self.M
                          * (self.L / N - 1.0) / self.vf_per_c)
         self.linear = (-conv.pair_power * conv.row_sum_power * np.log(row_sums)
-                       + conv.volume_factor * self.vf_per_c * AREA_COEFFICIENTS / self.X)
+                       + conv.volume_factor * self.vf_per_c * self.c / self.X)
         self.constant = conv.volume_factor * self.vf_per_c * self.c_offset / self.X
 
     def __call__(self, n: np.ndarray) -> np.ndarray:
@@ -170,8 +177,8 @@ class LogWeight:
         value += nf @ self.linear + self.constant
         with np.errstate(invalid="ignore", divide="ignore"):
             # V_f <= 0 (too many grains per row) has no weight.
-            u = nf @ AREA_COEFFICIENTS + self.c_offset
-            value += np.where(u > 0, self.G * np.log(np.maximum(u, 1e-300) / (6.0 * self.M)),
+            u = nf @ self.c + self.c_offset
+            value += np.where(u > 0, self.G * np.log(np.maximum(u, 1e-300) / (self.c[0] * self.M)),
                               -np.inf)
         return value
 
@@ -179,13 +186,13 @@ class LogWeight:
         """ln w, its gradient and Hessian (5-D) at a continuous composition n (5,)."""
         from scipy.special import gammaln, polygamma
         n = np.asarray(n, dtype=float)
-        nc = n @ AREA_COEFFICIENTS + self.c_offset
+        nc = n @ self.c + self.c_offset
         if nc <= 0:   # no free volume: no weight
             return -math.inf, np.full(5, np.nan), np.full((5, 5), np.nan)
         value = (gammaln(self.M + 1.0) - gammaln(n + 1.0).sum() + n @ self.pair_matrix @ n
-                 + n @ self.linear + self.constant + self.G * math.log(nc / (6.0 * self.M)))
+                 + n @ self.linear + self.constant + self.G * math.log(nc / (self.c[0] * self.M)))
         grad = (-polygamma(0, n + 1.0) + 2.0 * self.pair_matrix @ n + self.linear
-                + self.G * AREA_COEFFICIENTS / nc)
+                + self.G * self.c / nc)
         hess = (np.diag(-polygamma(1, n + 1.0)) + 2.0 * self.pair_matrix
-                - self.G * np.outer(AREA_COEFFICIENTS, AREA_COEFFICIENTS) / nc**2)
+                - self.G * np.outer(self.c, self.c) / nc**2)
         return value, grad, hess

@@ -177,7 +177,8 @@ def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2
 
 
 def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 120,
-                          seed: int = 15485863, **relax_options) -> dict:
+                          seed: int = 15485863, per_configuration=None,
+                          **relax_options) -> dict:
     """rho_a (mean and standard deviation over `runs` independent random starts)
     against the threshold dA (paper's Fig. 5)."""
     rng = np.random.default_rng(seed)
@@ -185,7 +186,8 @@ def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 
     for dA in thresholds:
         values, used = [], []
         for _ in range(runs):
-            model = SpinModel(size=size, delta=delta, seed=int(rng.integers(1, 2**62)))
+            model = SpinModel(size=size, delta=delta, seed=int(rng.integers(1, 2**62)),
+                              per_configuration=per_configuration)
             out = relax(model, dA, **relax_options)
             values.append(out["rho_a"])
             used.append(out["sweeps"])

@@ -1,0 +1,42 @@
+"""Minimal Voronoi areas of the 13 configurations by constrained optimisation."""
+
+import numpy as np
+import pytest
+
+from tapcell.minimal_areas import cell_area, edge_lengths, minimal_area, minimal_area_table
+from tapcell.model import area_equilateral, area_isosceles
+
+
+def hexagon(radius=1.0):
+    angles = np.arange(6) * np.pi / 3
+    return radius * np.column_stack([np.cos(angles), np.sin(angles)])
+
+
+def test_cell_of_a_regular_hexagon():
+    assert cell_area(hexagon()) == pytest.approx(np.sqrt(3) / 2)
+    assert cell_area(hexagon(1.2)) == pytest.approx(1.44 * np.sqrt(3) / 2)
+    np.testing.assert_allclose(edge_lengths(hexagon()), 1 / np.sqrt(3))
+
+
+def test_one_wall_gives_six_A1():
+    area, points = minimal_area(13, 0.3, starts=10)
+    assert area == pytest.approx(6 * area_equilateral(), abs=1e-7)
+    assert np.hypot(points[:, 0], points[:, 1]).min() >= 1 - 1e-6
+
+
+@pytest.mark.parametrize("configuration", [4, 5])
+@pytest.mark.parametrize("delta", [0.2, 0.3])
+def test_ground_state_configurations_give_six_A2(configuration, delta):
+    area, _ = minimal_area(configuration, delta, starts=10)
+    assert area == pytest.approx(6 * area_isosceles(delta), abs=1e-7)
+
+
+def test_results_do_not_depend_on_the_seed():
+    a = minimal_area_table(0.3, starts=30, seed=15485863)
+    b = minimal_area_table(0.3, starts=30, seed=32452843)
+    # Configuration 1 (OOOOOO) has local minima within 2e-4 d_p^2 of each other.
+    np.testing.assert_allclose(a, b, atol=2e-4)
+    np.testing.assert_allclose(np.delete(a, 0), np.delete(b, 0), atol=1e-6)
+    # Every configuration lies between the ground state and the flat lattice.
+    assert np.all(a >= 6 * area_isosceles(0.3) - 1e-9)
+    assert np.all(a <= 6 * area_equilateral() + 1e-9)
