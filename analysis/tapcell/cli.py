@@ -242,6 +242,25 @@ def _print_classify(result: dict) -> None:
             print(f"{key}: {result[key]}")
 
 
+def _cmd_report(args) -> dict:
+    from .report import make_report
+    from .taptable import TapTableError
+    for run in args.runs:
+        for name in ("cell.txt", "taps.txt"):
+            if not (Path(run) / name).exists():
+                raise UsageError(f"{run}: no {name} (a run folder of tap_pure.in or "
+                                 "tap_coupled.in is needed)")
+    if args.window < 1:
+        raise UsageError(f"--window must be >= 1, got {args.window}")
+    try:
+        summary = make_report(args.runs, Path(args.out), window=args.window,
+                              snapshots=not args.no_snapshots)
+    except (ValueError, TapTableError, OSError) as err:
+        raise UsageError(str(err)) from None
+    summary["report"] = str(Path(args.out) / "report.md")
+    return summary
+
+
 def _cmd_areas(args) -> dict:
     from .configurations import CONFIGURATIONS, GROUPS
     from .minimal_areas import group_area_coefficients, minimal_area_table
@@ -399,6 +418,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="PNG of rho_a against dA")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_mc, printer=_print_mc)
+
+    p = sub.add_parser("report", help="figures and a Markdown summary of DEM runs")
+    p.add_argument("runs", nargs="+", help="run folders (the decks' out folders)")
+    p.add_argument("--out", default="report", help="folder for report.md and the PNGs")
+    p.add_argument("--window", type=int, default=10, help="average over the last taps (10)")
+    p.add_argument("--no-snapshots", action="store_true", help="skip the state pictures")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_report,
+                   printer=lambda r: print(f"report: {r['report']} ({len(r['runs'])} runs)"))
 
     p = sub.add_parser("areas", help="minimal Voronoi area of each configuration at delta")
     p.add_argument("--delta", type=float, required=True)

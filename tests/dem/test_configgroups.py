@@ -20,22 +20,6 @@ def check_ok(code, output):
     assert code == 0, output[-3000:]
 
 
-@pytest.fixture(scope="module")
-def pure_run(lmp, repo, tmp_path_factory):
-    out = tmp_path_factory.mktemp("cg_pure")
-    check_ok(*lmp(repo / "inputs" / "tap_pure.in",
-                  {"ngrains": SMALL, "taps": 4, "out": out, "restart_every": 4}))
-    return out
-
-
-@pytest.fixture(scope="module")
-def coupled_run(lmp, repo, tmp_path_factory):
-    out = tmp_path_factory.mktemp("cg_coupled")
-    check_ok(*lmp(repo / "inputs" / "tap_coupled.in",
-                  {"ngrains": SMALL, "taps": 4, "out": out, "restart_every": 0}, ranks=2))
-    return out
-
-
 def compare_with_twin(out, walls):
     """Per grain and per tap: the compute's configuration against the twin's."""
     universe = open_dump(out / "jammed.dump", CPP_COLUMNS)

@@ -1,0 +1,254 @@
+"""`tapcell report RUN_DIR...`: figures and a Markdown summary of DEM runs, from
+the files the decks write (cell.txt, taps.txt, jammed.dump).
+
+For every run: the order parameter and the fitted compactivity against tap number,
+rho_i against <A_i> measured and calculated with the fitted X (paper Fig. 4; for a
+coupled cell per half, measured only: the joint ensemble is not part of the
+report yet), the group fractions in the horizontal stripes with their relative
+difference to the whole cell (SM Fig. S3), and a snapshot of the last jammed state
+in two shades (SM Fig. S2).  The per-tap compactivities are kept in RUN_DIR/report/
+fits.json, keyed by tap and measured rho_a, so a re-made report fits only new taps.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .configurations import GROUPS
+from .taptable import read_tap_table
+
+HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
+
+
+def read_cell(run: Path) -> dict:
+    """The deck's cell.txt: 'cell pure delta 0.3 dp 0.002 ...' as a dict."""
+    words = (run / "cell.txt").read_text().split()
+    if len(words) % 2 or words[0] != "cell":
+        raise ValueError(f"{run / 'cell.txt'}: expected 'cell KIND key value ...'")
+    cell = {}
+    for key, value in zip(words[::2], words[1::2]):
+        try:
+            cell[key] = float(value)
+        except ValueError:
+            cell[key] = value
+    return cell
+
+
+def table_statistics(table: dict, stripes: int) -> dict:
+    """rho, <A> per tap, per stripe, and per x-range from the compute's columns."""
+    def col(k):
+        return table[f"c_cg[{k}]"]
+    if "c_cg[1]" not in table:
+        raise ValueError("the per-tap table has no compute configgroups columns (c_cg[k])")
+    n_values = max(int(name[5:-1]) for name in table if name.startswith("c_cg["))
+    ranges = (n_values - HEAD - PER_STRIPE * stripes) // PER_RANGE
+    out = {"tap": table["tap"].astype(int),
+           "rho": np.column_stack([col(k) for k in range(2, 7)]),
+           "area": np.column_stack([col(k) for k in range(7, 12)]),
+           "stripe_rho": np.stack([np.column_stack([col(HEAD + PER_STRIPE * s + k)
+                                                    for k in range(2, 7)])
+                                   for s in range(stripes)], axis=1),
+           "range_rho": [], "range_area": []}
+    for r in range(ranges):
+        base = HEAD + PER_STRIPE * stripes + PER_RANGE * r
+        out["range_rho"].append(np.column_stack([col(base + k) for k in range(2, 7)]))
+        out["range_area"].append(np.column_stack([col(base + k) for k in range(7, 12)]))
+    return out
+
+
+def fitted_compactivities(run: Path, delta: float, taps, rho_a, model="paper") -> np.ndarray:
+    """X per tap (NaN where the model cannot reach rho_a), cached in report/fits.json."""
+    from .edwards import FitError, fit_compactivity
+    cache_path = run / "report" / "fits.json"
+    cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
+    values = []
+    for tap, target in zip(taps, rho_a):
+        key = f"{model} {delta} {int(tap)} {target:.10g}"
+        if key not in cache:
+            try:
+                cache[key] = fit_compactivity(delta, float(target), model=model)
+            except FitError:
+                cache[key] = None
+        values.append(np.nan if cache[key] is None else cache[key])
+    cache_path.parent.mkdir(parents=True, exist_ok=True)
+    cache_path.write_text(json.dumps(cache, indent=0))
+    return np.array(values, dtype=float)
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _plot_rho_against_area(path, panels):
+    """panels: list of (title, measured_area, measured_rho, calc_area or None, calc_rho)."""
+    from .plots import GROUP_COLOURS
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), dpi=120,
+                             squeeze=False)
+    for ax, (title, area, rho, calc_area, calc_rho) in zip(axes[0], panels):
+        ax.plot(area, rho, "o:", color="#1f77b4", label="DEM")
+        if calc_area is not None:
+            ax.plot(calc_area, calc_rho, "s--", color="#d62728", label="Edwards, fitted X")
+        for k, g in enumerate(GROUPS):
+            ax.annotate(g, (area[k], rho[k]), textcoords="offset points", xytext=(4, 4),
+                        color=GROUP_COLOURS[k], fontsize=9)
+        ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
+        ax.set_ylabel(r"$\rho_i$")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _plot_order_and_X(path, taps, rho_a, X, title):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
+    ax.plot(taps, rho_a, "o-", ms=3, color="#d62728")
+    ax.set_xlabel("tap")
+    ax.set_ylabel(r"$\rho_a$", color="#d62728")
+    if X is not None:
+        ax2 = ax.twinx()
+        ax2.plot(taps, X, "s-", ms=3, color="#1f77b4")
+        ax2.set_ylabel("fitted X", color="#1f77b4")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _plot_stripes(path, stripe_rho, whole, title):
+    from .plots import GROUP_COLOURS
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), dpi=120)
+    n = stripe_rho.shape[0]
+    width = 0.8 / n
+    for s in range(n):
+        x = np.arange(5) - 0.4 + (s + 0.5) * width
+        axes[0].bar(x, stripe_rho[s], width, color=GROUP_COLOURS, alpha=0.3 + 0.7 * s / n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = (stripe_rho[s] - whole) / whole
+        axes[1].plot(x, rel, "o", ms=3, color="#333333")
+    for ax in axes:
+        ax.set_xticks(range(5), [rf"${g}$" for g in GROUPS])
+    axes[0].set_ylabel("fraction per stripe (bottom to top)")
+    axes[1].set_ylabel("relative difference to the whole cell")
+    axes[1].axhline(0, color="#999999", lw=0.8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="paper",
+                snapshots: bool = True) -> dict:
+    """Writes out/report.md and the PNG figures; returns the summary numbers."""
+    from .classify import CellWalls, classify_state
+    from .dump import read_jammed_states
+    from .edwards import EdwardsEnsemble
+    from .plots import plot_state
+    out.mkdir(parents=True, exist_ok=True)
+    lines = ["# tapcell report", ""]
+    summary = {"runs": []}
+    for run in map(Path, runs):
+        cell = read_cell(run)
+        table = read_tap_table(run / "taps.txt")
+        stats = table_statistics(table, stripes)
+        name = run.name
+        tapped = stats["tap"] > 0
+        last = slice(max(0, len(stats["tap"]) - window), None)
+        taps = stats["tap"]
+        rho_mean = stats["rho"][last].mean(axis=0)
+        area_mean = stats["area"][last].mean(axis=0)
+        entry = {"run": str(run), "cell": cell["cell"], "taps": int(taps.max()),
+                 "window": [int(taps[last][0]), int(taps[last][-1])],
+                 "rho": dict(zip(GROUPS, map(float, rho_mean))),
+                 "A": dict(zip(GROUPS, map(float, area_mean)))}
+        lines += [f"## {name} ({cell['cell']} cell)", "",
+                  "Cell: " + ", ".join(f"{k} = {_number(v)}" for k, v in cell.items()
+                                      if k != "cell"), "",
+                  f"Taps recorded: {int(taps.max())}; averages over taps "
+                  f"{entry['window'][0]}..{entry['window'][1]}.", ""]
+        panels = []
+        if cell["cell"] == "pure":
+            delta = cell["delta"]
+            X_taps = fitted_compactivities(run, delta, taps[tapped], stats["rho"][tapped, 0],
+                                           model)
+            X = np.full(len(taps), np.nan)
+            X[tapped] = X_taps
+            try:
+                from .edwards import fit_compactivity
+                X_fit = fit_compactivity(delta, float(rho_mean[0]), model=model)
+                ens = EdwardsEnsemble(delta, model=model).compute(X_fit).results
+                calc_rho, calc_area = ens.rho, ens.mean_areas
+            except ValueError:
+                X_fit, calc_rho, calc_area = math.nan, None, None
+            entry["X"] = X_fit
+            panels.append((f"{name}: delta = {delta:g}, X = {X_fit:.4g}", area_mean, rho_mean,
+                           calc_area, calc_rho))
+            _plot_order_and_X(out / f"{name}_order.png", taps, stats["rho"][:, 0], X,
+                              f"{name}: order parameter and fitted X")
+            lines += [f"Fitted compactivity of the window: X = {X_fit:.5g} (model {model}).", ""]
+            lines += _rho_table(rho_mean, area_mean, calc_rho, calc_area)
+        else:
+            halves = [("narrow half", cell.get("delta1")), ("wide half", cell.get("delta2"))]
+            entry["halves"] = {}
+            for (label, delta), rho_r, area_r in zip(halves, stats["range_rho"],
+                                                     stats["range_area"]):
+                rm, am = rho_r[last].mean(axis=0), area_r[last].mean(axis=0)
+                entry["halves"][label] = {"delta": delta, "rho": dict(zip(GROUPS, map(float, rm)))}
+                panels.append((f"{name}: {label}, delta = {delta:g}", am, rm, None, None))
+                lines += [f"{label} (delta = {delta:g}):", ""] + _rho_table(rm, am, None, None)
+            _plot_order_and_X(out / f"{name}_order.png", taps, stats["rho"][:, 0], None,
+                              f"{name}: order parameter (whole cell)")
+        _plot_rho_against_area(out / f"{name}_rho_area.png", panels)
+        stripe_mean = stats["stripe_rho"][last].mean(axis=0)
+        _plot_stripes(out / f"{name}_stripes.png", stripe_mean, rho_mean,
+                      f"{name}: {stripes} horizontal stripes")
+        figures = [f"{name}_order.png", f"{name}_rho_area.png", f"{name}_stripes.png"]
+        if snapshots and (run / "jammed.dump").exists():
+            state = read_jammed_states(run / "jammed.dump")[-1]
+            dp = cell["dp"]
+            if cell["cell"] == "pure":
+                walls = CellWalls(0.0, (1 + cell["delta"]) * dp)
+            else:
+                L = cell["length"] * dp
+                walls = CellWalls(0.0, (1 + cell["delta2"]) * dp,
+                                  [(0.25 * L, 0.75 * L, (1 + cell["delta1"]) * dp)])
+            c = classify_state(state.positions, walls, state.box_hi[0] - state.box_lo[0], dp,
+                               xlo=state.box_lo[0])
+            plot_state(state.positions, state.radii, c.side, c.group,
+                       out / f"{name}_state.png", dp=dp,
+                       title=f"{name}: last jammed state (step {state.step})")
+            figures.append(f"{name}_state.png")
+        lines += [f"![{f}]({f})" for f in figures] + [""]
+        summary["runs"].append(entry)
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+    return summary
+
+
+def _number(value) -> str:
+    if isinstance(value, float):
+        return str(int(value)) if value.is_integer() else f"{value:g}"
+    return str(value)
+
+
+def _rho_table(rho, area, calc_rho, calc_area) -> list:
+    head = "| group | rho (DEM) | <A> (DEM) |" + (" rho (Edwards) | <A> (Edwards) |"
+                                                 if calc_rho is not None else "")
+    rule = "|---|---|---|" + ("---|---|" if calc_rho is not None else "")
+    rows = []
+    for k, g in enumerate(GROUPS):
+        row = f"| {g} | {rho[k]:.4f} | {area[k]:.4f} |"
+        if calc_rho is not None:
+            row += f" {calc_rho[k]:.4f} | {calc_area[k]:.4f} |"
+        rows.append(row)
+    return [head, rule] + rows + [""]
