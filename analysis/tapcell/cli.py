@@ -7,9 +7,9 @@ numbers as a JSON object.  Bad input ends with a one-line error and exit code 2.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 

@@ -14,7 +14,6 @@ own wall), so a flip changes 7 codes and the area change is 7 table look-ups.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

@@ -150,10 +150,7 @@ def _plot_stripes(path, stripe_rho, whole, title):
 def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="paper",
                 snapshots: bool = True) -> dict:
     """Writes out/report.md and the PNG figures; returns the summary numbers."""
-    from .classify import CellWalls, classify_state
-    from .dump import read_jammed_states
     from .edwards import EdwardsEnsemble
-    from .plots import plot_state
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# tapcell report", ""]
     summary = {"runs": []}
@@ -214,19 +211,7 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
                       f"{name}: {stripes} horizontal stripes")
         figures = [f"{name}_order.png", f"{name}_rho_area.png", f"{name}_stripes.png"]
         if snapshots and (run / "jammed.dump").exists():
-            state = read_jammed_states(run / "jammed.dump")[-1]
-            dp = cell["dp"]
-            if cell["cell"] == "pure":
-                walls = CellWalls(0.0, (1 + cell["delta"]) * dp)
-            else:
-                L = cell["length"] * dp
-                walls = CellWalls(0.0, (1 + cell["delta2"]) * dp,
-                                  [(0.25 * L, 0.75 * L, (1 + cell["delta1"]) * dp)])
-            c = classify_state(state.positions, walls, state.box_hi[0] - state.box_lo[0], dp,
-                               xlo=state.box_lo[0])
-            plot_state(state.positions, state.radii, c.side, c.group,
-                       out / f"{name}_state.png", dp=dp,
-                       title=f"{name}: last jammed state (step {state.step})")
+            _snapshot(run, cell, out / f"{name}_state.png", name)
             figures.append(f"{name}_state.png")
         lines += [f"![{f}]({f})" for f in figures] + [""]
         summary["runs"].append(entry)
@@ -239,6 +224,36 @@ def _number(value) -> str:
     if isinstance(value, float):
         return str(int(value)) if value.is_integer() else f"{value:g}"
     return str(value)
+
+
+def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
+    """The last jammed state in two shades and by group.  The groups and sides come
+    from the dump's compute columns when it has them (nothing is classified again),
+    else from the Python classifier."""
+    from .classify import CellWalls, classify_state
+    from .configanalysis import open_dump
+    from .dump import dump_columns, read_jammed_states
+    from .plots import plot_state
+    dump = run / "jammed.dump"
+    state = read_jammed_states(dump)[-1]
+    if {"c_cg[2]", "c_cg[3]"} <= set(dump_columns(dump)):
+        universe = open_dump(dump, ["c_cg[2]", "c_cg[3]"])
+        ts = universe.trajectory[len(universe.trajectory) - 1]
+        group = np.rint(ts.data["c_cg[2]"]).astype(int)
+        side = np.rint(ts.data["c_cg[3]"]).astype(int)
+    else:
+        dp = cell["dp"]
+        if cell["cell"] == "pure":
+            walls = CellWalls(0.0, (1 + cell["delta"]) * dp)
+        else:
+            L = cell["length"] * dp
+            walls = CellWalls(0.0, (1 + cell["delta2"]) * dp,
+                              [(0.25 * L, 0.75 * L, (1 + cell["delta1"]) * dp)])
+        c = classify_state(state.positions, walls, state.box_hi[0] - state.box_lo[0], dp,
+                           xlo=state.box_lo[0])
+        group, side = c.group, c.side
+    plot_state(state.positions, state.radii, side, group, path, dp=cell["dp"],
+               title=f"{name}: last jammed state (step {state.step})")
 
 
 def _rho_table(rho, area, calc_rho, calc_area) -> list:
