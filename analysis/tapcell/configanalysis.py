@@ -8,21 +8,11 @@ MDAnalysis's AnalysisBase: one frame is one jammed state.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
 from .classify import CellWalls, classify_state
-from .dump import dump_box_bounds
-
-
-def open_dump(path, extra_columns=("radius",)):
-    import MDAnalysis as mda
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # masses and dt are not in a dump
-        return mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                            additional_columns=list(extra_columns))
+from .dump import dump_box_bounds, open_dump
 
 
 class ConfigGroupAnalysis(AnalysisBase):

@@ -47,20 +47,23 @@ def dump_columns(path) -> list[str]:
     return []
 
 
+def open_dump(path, extra_columns=("radius",)):
+    """An MDAnalysis Universe of a dump, with the named per-atom columns in ts.data."""
+    import MDAnalysis as mda
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")   # masses are not in a dump
+        return mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
+                            additional_columns=list(extra_columns))
+
+
 def read_jammed_states(path) -> list[JammedState]:
     """All frames of a per-tap dump, in the deck's frame, float64.  Velocities are
     zero where the dump has none."""
-    import MDAnalysis as mda
-
     columns = dump_columns(path)
     if "radius" not in columns:
         raise ValueError(f"{path}: the dump needs a radius column")
     has_v = all(c in columns for c in ("vx", "vy", "vz"))
-    extra = ["radius"] + (["vx", "vy", "vz"] if has_v else [])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # masses and dt are not in a dump
-        universe = mda.Universe(str(path), format="LAMMPSDUMP",
-                                topology_format="LAMMPSDUMP", additional_columns=extra)
+    universe = open_dump(path, ["radius"] + (["vx", "vy", "vz"] if has_v else []))
     bounds = dump_box_bounds(path)
     states = []
     for frame, ts in enumerate(universe.trajectory):

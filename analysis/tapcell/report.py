@@ -231,8 +231,7 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
     from the dump's compute columns when it has them (nothing is classified again),
     else from the Python classifier."""
     from .classify import CellWalls, classify_state
-    from .configanalysis import open_dump
-    from .dump import dump_columns, read_jammed_states
+    from .dump import dump_columns, open_dump, read_jammed_states
     from .plots import plot_state
     dump = run / "jammed.dump"
     state = read_jammed_states(dump)[-1]

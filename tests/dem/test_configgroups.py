@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tapcell.classify import CellWalls, classify_state
-from tapcell.configanalysis import ConfigGroupAnalysis, open_dump
+from tapcell.configanalysis import ConfigGroupAnalysis
+from tapcell.dump import open_dump
 from tapcell.dump import dump_box_bounds
 from tapcell.taptable import read_tap_table
 
