@@ -58,6 +58,8 @@ def main():
     parser.add_argument("--grains", type=int, default=6000)
     parser.add_argument("--taps", type=int, default=3)
     parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--same-test", action="store_true",
+                        help="give fix tap the script loop's jam test (hold 1, every 500)")
     parser.add_argument("--no-coupled", dest="coupled", action="store_false",
                         help="skip the coupled-against-pure cost per step")
     args = parser.parse_args()
@@ -74,10 +76,13 @@ def main():
     rows = []
     for ranks in args.ranks:
         # Whole taps: fix tap against the script loop.
+        # --same-test gives fix tap the loop's jam test: one sample below the
+        # threshold at a multiple of 500 steps (hold 1, every 500).
+        same = {"hold": 1, "every": 500} if args.same_test else {}
         out_tap, wall_tap = lmp(pure, {"ngrains": args.grains, "taps": 1 + args.taps,
                                        "resume": 1, "restart_from": restart,
-                                       "out": work / f"tap{ranks}", "restart_every": 0},
-                                ranks, work)
+                                       "out": work / f"tap{ranks}", "restart_every": 0,
+                                       **same}, ranks, work)
         out_loop, wall_loop = lmp(loop, {"restart_from": restart, "taps": args.taps},
                                   ranks, work)
         t_tap, _ = loop_time(out_tap)   # its step count is run's upper bound
@@ -92,7 +97,8 @@ def main():
         print(f"# {ranks} rank(s) done", flush=True)
 
     print(f"\nfix tap benchmark: pure cell, {args.grains} grains, {args.taps} taps, "
-          f"3 m g d_p lifts, dt 6e-6 s; host {os.uname().nodename}, {os.cpu_count()} cores")
+          f"3 m g d_p lifts, dt 6e-6 s; host {os.uname().nodename}, {os.cpu_count()} cores"
+          + ("; fix tap with the loop's jam test" if args.same_test else ""))
     print(f"{'ranks':>5} | {'steps/s':>8} {'us/step':>8} {'share':>6} {'s/tap':>6} "
           f"{'steps/tap':>9} {'taps/min':>8} | {'steps/s':>8} {'s/tap':>6} {'steps/tap':>9} "
           f"{'taps/min':>8}")
