@@ -83,11 +83,17 @@ void ComputeConfigGroups::init()
   dp_ = total[0] / total[1];
 }
 
+double ComputeConfigGroups::wrapped_x(double x) const
+{
+  // Ghost images lie outside the box; the x-ranges are given inside it.
+  const double period = domain->xprd;
+  return domain->boxlo[0] + fmod(fmod(x - domain->boxlo[0], period) + period, period);
+}
+
 double ComputeConfigGroups::rear_wall_at(double x) const
 {
   // The last matching step wins, so that later keywords refine earlier ones.
-  const double period = domain->xprd;
-  const double wrapped = domain->boxlo[0] + fmod(fmod(x - domain->boxlo[0], period) + period, period);
+  const double wrapped = wrapped_x(x);
   double yrear = settings_.yrear;
   for (size_t k = 0; k < settings_.rear_steps.size(); ++k)
     if (settings_.rear_steps[k].range.contains(wrapped)) yrear = settings_.rear_steps[k].yrear;
@@ -236,7 +242,6 @@ void ComputeConfigGroups::compute_vector()
   // Local sums in the vector's own layout (counts and area sums), reduced once.
   const int nstripes = settings_.stripes, nranges = static_cast<int>(settings_.xranges.size());
   std::vector<double> sums(size_vector, 0.0), total(size_vector, 0.0);
-  const double period = domain->xprd;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     sums[13] += 1.0;                              // grains
@@ -253,8 +258,7 @@ void ComputeConfigGroups::compute_vector()
     const int so = tapcell::VectorLayout::stripe(s);
     sums[so] += 1.0;
     sums[so + g] += 1.0;
-    const double xw =
-        domain->boxlo[0] + fmod(fmod(x[i][0] - domain->boxlo[0], period) + period, period);
+    const double xw = wrapped_x(x[i][0]);
     for (int r = 0; r < nranges; ++r) {
       if (!settings_.xranges[r].contains(xw)) continue;
       const int ro = tapcell::VectorLayout::range(nstripes, r);

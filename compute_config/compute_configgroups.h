@@ -40,6 +40,7 @@ class ComputeConfigGroups : public Compute {
   std::vector<int> side_;     // 0 front, 1 rear, for local and ghost atoms
   std::vector<int> touching_; // 1 if touching a wall (local atoms)
 
+  double wrapped_x(double x) const;
   double rear_wall_at(double x) const;
   void check_ghost_cutoff();
 };

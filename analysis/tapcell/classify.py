@@ -21,6 +21,16 @@ import numpy as np
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CONFIG
 
 
+def in_xrange(x, lo, hi):
+    """x in [lo, hi); lo > hi means the range wraps through the periodic boundary."""
+    return (x >= lo) & (x < hi) if lo <= hi else (x >= lo) | (x < hi)
+
+
+def wrap_x(x, length, xlo=0.0):
+    """x folded into the periodic cell [xlo, xlo + length)."""
+    return xlo + np.mod(np.asarray(x, dtype=float) - xlo, length)
+
+
 @dataclass
 class CellWalls:
     """Where the walls are (SI units): the front plane, the rear plane, and rear
@@ -31,11 +41,10 @@ class CellWalls:
     rear_steps: list = field(default_factory=list)
 
     def rear_at(self, x, length, xlo=0.0):
-        x = xlo + np.mod(np.asarray(x, dtype=float) - xlo, length)
+        x = wrap_x(x, length, xlo)
         rear = np.full(x.shape, self.yrear)
         for lo, hi, y in self.rear_steps:
-            inside = (x >= lo) & (x < hi) if lo <= hi else (x >= lo) | (x < hi)
-            rear[inside] = y
+            rear[in_xrange(x, lo, hi)] = y
         return rear
 
     def sides(self, x, y, length, xlo=0.0):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
-from .classify import CellWalls, classify_state
+from .classify import CellWalls, classify_state, in_xrange, wrap_x
 from .dump import dump_box_bounds, open_dump
 
 
@@ -66,10 +66,9 @@ class ConfigGroupAnalysis(AnalysisBase):
         for s in range(self.stripes):
             sel = ok & (stripe == s)
             self.results.stripe_rho[frame, s] = _fractions(c.group[sel], c.area[sel])[0]
-        x = lo[0] + np.mod(positions[:, 0] - lo[0], length)
+        x = wrap_x(positions[:, 0], length, lo[0])
         for r, (xa, xb) in enumerate(self.xranges):
-            inside = (x >= xa) & (x < xb) if xa <= xb else (x >= xa) | (x < xb)
-            sel = ok & inside
+            sel = ok & in_xrange(x, xa, xb)
             self.results.range_rho[frame, r], self.results.range_area[frame, r] = \
                 _fractions(c.group[sel], c.area[sel])
 
