@@ -86,8 +86,7 @@ void ComputeConfigGroups::init()
 double ComputeConfigGroups::wrapped_x(double x) const
 {
   // Ghost images lie outside the box; the x-ranges are given inside it.
-  const double period = domain->xprd;
-  return domain->boxlo[0] + fmod(fmod(x - domain->boxlo[0], period) + period, period);
+  return tapcell::wrap_into_cell(x, domain->boxlo[0], domain->xprd);
 }
 
 double ComputeConfigGroups::rear_wall_at(double x) const

@@ -66,9 +66,9 @@ int group_of_configuration(int configuration)
   return (configuration >= 1 && configuration <= 13) ? kGroups[configuration - 1] : 0;
 }
 
-double minimum_image(double delta, double period)
+double wrap_into_cell(double x, double lo, double period)
 {
-  return delta - period * std::floor(delta / period + 0.5);
+  return lo + std::fmod(std::fmod(x - lo, period) + period, period);
 }
 
 namespace {

@@ -33,8 +33,8 @@ int configuration_of_ring(int code);
 // Group 1..5 (a..e) of a configuration 1..13; 0 for 0 (unclassified).
 int group_of_configuration(int configuration);
 
-// Minimum-image difference of a coordinate difference along a periodic axis.
-double minimum_image(double delta, double period);
+// A coordinate folded into the periodic cell [lo, lo + period).
+double wrap_into_cell(double x, double lo, double period);
 
 struct Point2 {
   double x, z;

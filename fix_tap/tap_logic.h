@@ -85,8 +85,6 @@ class TapCycle {
   long taps_done() const { return taps_done_; }       // lifts whose jam was recorded
   long recorded_tap() const { return recorded_tap_; }  // tap number of the last record
   long steps_in_tap() const { return steps_in_tap_; }
-  // Steps since the first of the consecutive below-threshold samples (0: none).
-  long steps_below() const { return quiet_since_ < 0 ? 0 : steps_in_tap_ - quiet_since_ + 1; }
   // True when the grains should be lifted before the next timestep: the current
   // jammed state is recorded already (a resumed run), or the run starts with a
   // lift (settle_first off).

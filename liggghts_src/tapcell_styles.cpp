@@ -67,10 +67,5 @@ void register_tapcell_styles(LAMMPS_NS::LAMMPS *lmp)
   wrap_box_command<2>(commands);
 }
 
-bool tapcell_styles_registered(LAMMPS_NS::LAMMPS *lmp)
-{
-  return access::fix_map(lmp->modify).count("tap") == 1 &&
-         access::compute_map(lmp->modify).count("configgroups") == 1;
-}
 
 }  // namespace tapcell

@@ -19,9 +19,6 @@ namespace tapcell {
 // box-creating commands so that the styles are back after `clear`.
 void register_tapcell_styles(LAMMPS_NS::LAMMPS *lmp);
 
-// True when lmp's current Modify knows `fix tap`.
-bool tapcell_styles_registered(LAMMPS_NS::LAMMPS *lmp);
-
 }  // namespace tapcell
 
 #endif

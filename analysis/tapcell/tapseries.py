@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .taptable import read_tap_table
-
 
 def summarize_taps(table: dict[str, np.ndarray]) -> dict:
     """Counts, heights (d_p) and cost of a per-tap table (see read_tap_table)."""
@@ -39,6 +37,3 @@ def plot_height(table: dict[str, np.ndarray], path) -> None:
     fig.savefig(path)
     plt.close(fig)
 
-
-def load_and_summarize(path) -> dict:
-    return summarize_taps(read_tap_table(path))

@@ -139,12 +139,14 @@ TEST(Voronoi, DistortedCellAreaByShoelace)
   EXPECT_NEAR(voronoi_cell(rect, 2.5, 1e-9).area, 0.8, 1e-12);
 }
 
-TEST(Periodic, MinimumImage)
+TEST(Periodic, WrapIntoCell)
 {
-  EXPECT_NEAR(minimum_image(0.3, 1.0), 0.3, 1e-15);
-  EXPECT_NEAR(minimum_image(0.7, 1.0), -0.3, 1e-15);
-  EXPECT_NEAR(minimum_image(-0.7, 1.0), 0.3, 1e-15);
-  EXPECT_NEAR(minimum_image(68.5, 69.0), -0.5, 1e-12);
+  EXPECT_NEAR(wrap_into_cell(0.3, 0.0, 1.0), 0.3, 1e-15);
+  EXPECT_NEAR(wrap_into_cell(1.3, 0.0, 1.0), 0.3, 1e-15);
+  EXPECT_NEAR(wrap_into_cell(-0.7, 0.0, 1.0), 0.3, 1e-15);
+  EXPECT_NEAR(wrap_into_cell(69.5, 0.0, 69.0), 0.5, 1e-12);
+  EXPECT_NEAR(wrap_into_cell(-0.5, -1.0, 69.0), -0.5, 1e-12);   // already inside
+  EXPECT_NEAR(wrap_into_cell(-1.5, -1.0, 69.0), 67.5, 1e-12);   // -1.5 + 69
 }
 
 #include "config_settings.h"
