@@ -93,6 +93,66 @@ def _cmd_edwards(args) -> dict:
     return result
 
 
+def _coupled_result(res) -> dict:
+    from .edwards import rho_dict
+    halves = res.halves
+    out = {"delta1": res.deltas[0], "delta2": res.deltas[1], "X": res.X,
+           "coupling": res.coupling, "M": res.M, "L": res.L, "model": res.model,
+           "rho": {k: rho_dict(h.rho) for k, h in halves.items()},
+           "A": {k: rho_dict(h.mean_areas) for k, h in halves.items()},
+           "height_loss": {k: h.height_loss for k, h in halves.items()},
+           "V_f": {k: h.free_volume for k, h in halves.items()}}
+    if "constraint_step" in res:
+        out["constraint_step"] = res.constraint_step
+    return out
+
+
+def _cmd_coupled(args) -> dict:
+    from .coupled import COUPLINGS, CoupledEnsemble, mean_compactivity
+    for name in ("delta1", "delta2"):
+        value = getattr(args, name)
+        from .model import DELTA_MAX
+        if not (0.0 < value < DELTA_MAX):
+            raise UsageError(f"--{name} must satisfy 0 < {name} < {DELTA_MAX}, got {value}")
+    if args.M < 2:
+        raise UsageError(f"--M must be an integer >= 2, got {args.M}")
+    if not args.L > 0:
+        raise UsageError(f"--L must be > 0, got {args.L}")
+    for name in ("X", "X1", "X2"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise UsageError(f"--{name} must be > 0, got {value}")
+    try:
+        X = mean_compactivity(args.X, args.X1, args.X2)
+    except ValueError as err:
+        raise UsageError(str(err).replace("give X", "give --X").replace("X1 and X2",
+                                                                         "--X1 and --X2"))
+    couplings = COUPLINGS if args.coupling == "all" else (args.coupling,)
+    results = {}
+    for coupling in couplings:
+        try:
+            ens = CoupledEnsemble(args.delta1, args.delta2, M=args.M, L=args.L,
+                                  model=args.model, coupling=coupling,
+                                  method=args.method).compute(X)
+        except (ArithmeticError, ValueError) as err:
+            raise UsageError(f"coupling {coupling}: {err}") from None
+        results[coupling] = _coupled_result(ens.results)
+    if args.X1 is not None:
+        for r in results.values():
+            r["X1"], r["X2"] = args.X1, args.X2
+    return results[couplings[0]] if len(couplings) == 1 else {"couplings": results}
+
+
+def _print_coupled(result: dict) -> None:
+    rows = result["couplings"] if "couplings" in result else {result["coupling"]: result}
+    for name, r in rows.items():
+        print(f"coupling {name}: delta1 {r['delta1']} | delta2 {r['delta2']}, X {r['X']:.6g}")
+        for half in ("1", "2"):
+            rho = r["rho"][half]
+            print(f"  half {half}: " + "  ".join(f"rho_{g}={rho[g]:.4f}" for g in "abcde") +
+                  f"  height loss {r['height_loss'][half]:.4f} d_p")
+
+
 def _fit_one(delta, rho_a, args) -> dict:
     from .edwards import PAPER_FIT_TOLERANCE, FitError, fit_compactivity
     kwargs = {"M": args.M, "L": args.L, "model": args.model, "areas": args.areas}
@@ -383,6 +443,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also sum Z(N) over grains per row N and report <N>")
     model_options(p)
     p.set_defaults(func=_cmd_edwards)
+
+    p = sub.add_parser("coupled", help="joint ensemble of the coupled cell: rho_i per half")
+    p.add_argument("--delta1", type=float, required=True, help="delta of half 1")
+    p.add_argument("--delta2", type=float, required=True, help="delta of half 2")
+    p.add_argument("--X", type=float, help="compactivity")
+    p.add_argument("--X1", type=float, help="pure compactivity of half 1 (with --X2: mean)")
+    p.add_argument("--X2", type=float, help="pure compactivity of half 2")
+    p.add_argument("--coupling", default="equal-height",
+                   choices=["independent", "equal-height", "equal-c", "all"])
+    p.add_argument("--method", choices=["fast", "exact"], default="fast",
+                   help="fast (saddle point and quadrature) or exact (small M)")
+    p.add_argument("--model", default="paper", choices=["paper", "text"])
+    p.add_argument("--M", type=int, default=6000, help="grains of the whole cell (6000)")
+    p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_coupled, printer=_print_coupled)
 
     p = sub.add_parser("fit", help="compactivity X for a measured rho_a")
     p.add_argument("--delta", type=float, required=True)

@@ -1,0 +1,173 @@
+"""The coupled cell's joint Edwards ensemble (paper, "Coupling of two jammed subsystems").
+
+Two halves s = 1, 2 of widths 1 + delta_s, each of length L/2 with M/2 grains, one
+compactivity X.  A microstate is a pair of compositions (n^1, n^2) with the product of
+the two pure weights w_1(n^1) w_2(n^2) (model.LogWeight, same preset), so the volume
+factor is e^{lambda (V_f^1 + V_f^2)/X}.  A coupling restricts the pairs:
+
+- independent:  none (the baseline the paper argues against);
+- equal-height: the same height on both sides.  The height a half loses is its
+  visible free volume over its top area, V_f^s / ((1 + sqrt3/2)(1 + delta_s) L/2)
+  = (A1 - A2)(delta_s) sum_i n^s_i c_i / ((1 + sqrt3/2) L/2), so u_s =
+  (A1 - A2)(delta_s) sum_i n^s_i c_i must agree;
+- equal-c: the same sum_i n_i c_i on both sides (height counted in each half's own
+  A1 - A2).  On u_1 = u_2 the product's volume factor is that of the mean coefficient
+  (1 + delta) (A1 - A2) of the halves.
+
+"Agree" means: in the same bin of width one composition step, the largest change of
+u when one grain of either half changes to a neighbouring group (1.5 (A1 - A2) of the
+wider half with the paper's c_i).  The sums are in joint_partition.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .edwards import EdwardsEnsemble
+from .model import (AREA_COEFFICIENTS, LogWeight, area_equilateral, area_isosceles,
+                    check_delta, convention, free_volume, mean_areas, minimal_areas)
+from .joint_partition import exact_joint, fast_joint
+from .partition import exact_sum, fast_sum
+from .results import NotComputedError, Results
+
+COUPLINGS = ("independent", "equal-height", "equal-c")
+
+#: visible share of the free volume: V_g = V_f / (1 + sqrt3/2) (paper, "Edwards volume ensemble")
+VISIBLE_SHARE = 1.0 / (1.0 + math.sqrt(3.0) / 2.0)
+
+
+def area_gap(delta: float) -> float:
+    """A1 - A2 at delta."""
+    return area_equilateral() - area_isosceles(delta)
+
+
+def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIENTS):
+    """Height (d_p) a half of length half_length loses to its visible free volume,
+    V_f / (1 + sqrt3/2) over the top area (1 + delta) half_length."""
+    vf = free_volume(n, delta, coefficients)
+    return VISIBLE_SHARE * vf / ((1.0 + delta) * half_length)
+
+
+def constraint_scales(coupling: str, deltas) -> tuple[float, float]:
+    """kappa_s of u_s = kappa_s sum_i n_i c_i for a coupling."""
+    if coupling == "equal-height":
+        return tuple(area_gap(d) for d in deltas)
+    if coupling == "equal-c":
+        return (1.0, 1.0)
+    raise ValueError(f"unknown coupling '{coupling}' (choose {', '.join(COUPLINGS)})")
+
+
+def composition_step(kappas, coefficients=AREA_COEFFICIENTS) -> float:
+    """One composition step of u: a grain of either half to a neighbouring group."""
+    c = np.asarray(coefficients, dtype=float)
+    return float(max(kappas) * np.abs(np.diff(c)).max())
+
+
+def mean_compactivity(X=None, X1=None, X2=None) -> float:
+    """X, or the mean of the halves' pure compactivities (the paper's choice)."""
+    if X is not None:
+        if X1 is not None or X2 is not None:
+            raise ValueError("give X, or X1 and X2, not both")
+        return float(X)
+    if X1 is None or X2 is None:
+        raise ValueError("give X, or both X1 and X2")
+    return 0.5 * (float(X1) + float(X2))
+
+
+class CoupledEnsemble:
+    """Joint Edwards ensemble of the coupled cell.
+
+    ens = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(X=0.3)
+    ens.results.halves["1"].rho     # <rho_a..rho_e> of the delta1 half
+    """
+
+    def __init__(self, delta1: float, delta2: float, M: int = 6000, L: float = 69,
+                 model="paper", coupling: str = "equal-height", method: str = "fast"):
+        self.deltas = (check_delta(delta1), check_delta(delta2))
+        if coupling not in COUPLINGS:
+            raise ValueError(f"unknown coupling '{coupling}' (choose {', '.join(COUPLINGS)})")
+        if method not in ("fast", "exact"):
+            raise ValueError(f"method must be fast or exact, got '{method}'")
+        if int(M) != M or M < 2:
+            raise ValueError(f"M must be an integer >= 2, got {M}")
+        if not L > 0:
+            raise ValueError(f"L must be > 0, got {L}")
+        self.M, self.L = int(M), float(L)
+        self.half_M, self.half_L = int(round(self.M / 2)), self.L / 2.0
+        self.coupling, self.method = coupling, method
+        self.convention = convention(model)
+        self._results = None
+
+    def weights(self, X: float) -> tuple[LogWeight, LogWeight]:
+        return tuple(LogWeight(d, X, M=self.half_M, L=self.half_L, model=self.convention)
+                     for d in self.deltas)
+
+    def compute(self, X=None, X1=None, X2=None) -> "CoupledEnsemble":
+        X = mean_compactivity(X, X1, X2)
+        w1, w2 = self.weights(X)
+        extra = {}
+        if self.coupling == "independent":
+            summed = [exact_sum(w) if self.method == "exact" else fast_sum(w) for w in (w1, w2)]
+            mean_n = tuple(s.mean_n for s in summed)
+            ln_z = summed[0].ln_z + summed[1].ln_z
+        else:
+            k1, k2 = constraint_scales(self.coupling, self.deltas)
+            step = composition_step((k1, k2))
+            joint = (exact_joint if self.method == "exact" else fast_joint)(w1, k1, w2, k2, step)
+            mean_n, ln_z = joint.mean_n, joint.ln_z
+            extra = dict(constraint_step=step, tilt=joint.tau)
+        halves = {}
+        for key, delta, n in zip(("1", "2"), self.deltas, mean_n):
+            rho = np.asarray(n, dtype=float) / self.half_M
+            halves[key] = Results(
+                delta=delta, rho=rho, mean_areas=mean_areas(rho, delta),
+                minimal_areas=minimal_areas(delta),
+                free_volume=float(free_volume(n, delta)),
+                height_loss=float(height_loss(n, delta, self.half_L)))
+        self._results = Results(X=X, deltas=self.deltas, M=self.M, L=self.L,
+                                half_M=self.half_M, coupling=self.coupling,
+                                method=self.method, model=self.convention.name,
+                                halves=halves, ln_z=float(ln_z), **extra)
+        return self
+
+    @property
+    def results(self) -> Results:
+        if self._results is None:
+            raise NotComputedError("call compute(X) before reading results")
+        return self._results
+
+
+def paper_effect(delta1, delta2, X1, X2, M=6000, L=69, model="paper",
+                 couplings=COUPLINGS, method="fast") -> Results:
+    """The paper's qualitative test for every coupling: with X the mean of X1 and X2,
+    does the narrow half order more than it does alone (pure, at its own X_s) and the
+    wide half less?  'Alone' is the pure ensemble of a half (M/2 grains, L/2) at X_s;
+    'compactivity only' is the same at the mean X (what the change of X suggests)."""
+    X = mean_compactivity(None, X1, X2)
+    deltas = (check_delta(delta1), check_delta(delta2))
+    narrow = "1" if deltas[0] < deltas[1] else "2"
+    wide = "2" if narrow == "1" else "1"
+    half_M = int(round(M / 2))
+
+    def pure_rho_a(delta, x):
+        return float(EdwardsEnsemble(delta, M=half_M, L=L / 2, model=model,
+                                     method=method).compute(x).rho[0])
+
+    alone = {"1": pure_rho_a(deltas[0], X1), "2": pure_rho_a(deltas[1], X2)}
+    at_mean = {"1": pure_rho_a(deltas[0], X), "2": pure_rho_a(deltas[1], X)}
+    rows = {}
+    for coupling in couplings:
+        res = CoupledEnsemble(*deltas, M=M, L=L, model=model, coupling=coupling,
+                              method=method).compute(X).results
+        rho_a = {k: float(res.halves[k].rho[0]) for k in ("1", "2")}
+        rows[coupling] = Results(
+            rho_a=rho_a,
+            shows_effect=bool(rho_a[narrow] > alone[narrow] and rho_a[wide] < alone[wide]),
+            opposite_to_compactivity=bool(
+                np.sign(rho_a[narrow] - alone[narrow]) != np.sign(at_mean[narrow] - alone[narrow])
+                or np.sign(rho_a[wide] - alone[wide]) != np.sign(at_mean[wide] - alone[wide])),
+            result=res)
+    return Results(X=X, X1=float(X1), X2=float(X2), narrow=narrow, wide=wide,
+                   alone=alone, at_mean_X=at_mean, couplings=rows)
