@@ -404,6 +404,42 @@ def _print_mc(result: dict) -> None:
         print(f"plot: {result['plot']}")
 
 
+def _cmd_experiment(args) -> dict:
+    import shlex
+    import subprocess
+    from .experiment import REPO, CouplingExperiment, ExperimentError
+    from .experiment_report import write_outputs
+    protocol = {}
+    for name, value in args.var or []:
+        if name in ("taps", "out", "resume", "delta", "delta1", "delta2", "ngrains"):
+            raise UsageError(f"--var {name}: set by the experiment itself")
+        protocol[name] = value
+    try:
+        exp = CouplingExperiment(args.dir, taps=args.taps, grains=args.grains,
+                                 delta1=args.delta1, delta2=args.delta2, window=args.window,
+                                 ranks=args.ranks, protocol=protocol, model=args.model,
+                                 lmp=args.lmp, mpirun=args.mpirun,
+                                 echo=lambda m: print(f"experiment: {m}", flush=True))
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    if args.analyse_only and (args.dem_only or args.cell):
+        raise UsageError("--analyse-only excludes --dem-only and --cell")
+    try:
+        exp.run(dem=not args.analyse_only, analyse=not (args.dem_only or args.cell),
+                only=args.cell)
+    except (ExperimentError, OSError, ValueError) as err:
+        raise UsageError(str(err)) from None
+    if not exp.results.windows:
+        return {"dem": exp.results.actions, "dem_seconds": exp.results.dem_seconds}
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip() or "unknown"
+    files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
+                          commit, prefix=args.prefix)
+    return {"files": {str(k): v for k, v in files.items()},
+            "best": {str(S): w.best for S, w in exp.results.windows.items()},
+            "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
+
+
 def _print_plain(result: dict) -> None:
     for key, value in result.items():
         print(f"{key}: {_format(value)}")
@@ -459,6 +495,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_coupled, printer=_print_coupled)
+
+    p = sub.add_parser("experiment", help="the coupling experiment: DEM runs (resumable), "
+                       "fits, joint-ensemble predictions, table and figure")
+    p.add_argument("--dir", required=True, help="folder of the DEM runs (one per cell)")
+    p.add_argument("--taps", type=int, nargs="+", default=[100],
+                   help="windows end at these S; the runs go to the largest (100)")
+    p.add_argument("--grains", type=int, default=6000, help="grains per cell (6000)")
+    p.add_argument("--delta1", type=float, default=0.2, help="narrow half (0.2)")
+    p.add_argument("--delta2", type=float, default=0.3, help="wide half (0.3)")
+    p.add_argument("--window", type=int, default=10, help="taps averaged per window (10)")
+    p.add_argument("--ranks", type=int, default=1, help="MPI ranks per DEM run (1)")
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="a further deck variable, e.g. --var energy 3 (repeat)")
+    p.add_argument("--model", default="paper", choices=["paper", "text"])
+    p.add_argument("--out", default="docs/results", help="folder for tables and figures")
+    p.add_argument("--prefix", default="coupling", help="file name prefix (coupling)")
+    p.add_argument("--analyse-only", action="store_true", help="no DEM: analyse the runs there")
+    p.add_argument("--dem-only", action="store_true", help="the DEM runs, no analysis")
+    p.add_argument("--cell", action="append",
+                   help="run only this cell (pure_D, coupled_D1_D2; repeat), no analysis: "
+                        "to spread the cells over cores or machines")
+    p.add_argument("--lmp", default="lmp")
+    p.add_argument("--mpirun", default="mpirun")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_experiment)
 
     p = sub.add_parser("fit", help="compactivity X for a measured rho_a")
     p.add_argument("--delta", type=float, required=True)
@@ -538,6 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[2:] if argv is None else argv[1:])
     try:
         result = args.func(args)
     except UsageError as err:

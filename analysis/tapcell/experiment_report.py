@@ -1,0 +1,140 @@
+"""Tables and figures of the coupling experiment (tapcell experiment): a Markdown
+table, the same numbers as JSON, and a PNG per window like the paper's Fig. 6 (per
+half, rho_i against <A_i>, the coupled DEM and the joint ensemble of every coupling)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .configurations import GROUPS
+
+HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
+COUPLING_STYLE = {"independent": ("^", "#7f7f7f"), "equal-height": ("s", "#d62728"),
+                  "equal-c": ("D", "#2ca02c")}
+
+
+def _row(values, errors=None) -> str:
+    if errors is None:
+        return " | ".join(f"{v:.4f}" for v in values)
+    return " | ".join(f"{v:.4f} ± {e:.4f}" for v, e in zip(values, errors))
+
+
+def window_table(S: int, w, delta1: float, delta2: float) -> list[str]:
+    pred = w.prediction
+    lines = [f"### Taps {w.coupled.taps[0]}..{w.coupled.taps[1]} (S = {S})", "",
+             f"Fitted compactivities: X({delta1:g}) = {pred.X1:.5g}, X({delta2:g}) = "
+             f"{pred.X2:.5g}; coupled cell at their mean X = {pred.X:.5g}.", "",
+             "| cell | source | " + " | ".join(f"rho_{g}" for g in GROUPS) + " |",
+             "|---|---|" + "---|" * len(GROUPS)]
+    for key, delta in (("1", delta1), ("2", delta2)):
+        p = w.pure[key]
+        lines.append(f"| pure {delta:g} | DEM | {_row(p.rho, p.rho_err)} |")
+    for key in ("1", "2"):
+        half = w.coupled.halves[key]
+        lines.append(f"| coupled, {HALF_NAMES[key]} | DEM | {_row(half.rho, half.rho_err)} |")
+        for name, res in pred.couplings.items():
+            lines.append(f"| coupled, {HALF_NAMES[key]} | {name} | "
+                         f"{_row(res.halves[key].rho)} |")
+    t = w.triangle
+    lines.append(f"| coupled, narrow, 30° triangles, top 10 layers out ({t.grains:.0f} grains) "
+                 f"| DEM | {_row(t.rho, t.rho_err)} |")
+    lines += ["", "rms of predicted minus measured rho_i over both halves: " +
+              ", ".join(f"{name} {value:.4f}" for name, value in w.scores.items()) +
+              f"; best: **{w.best}**.", ""]
+    d_narrow = w.coupled.halves["1"].rho[0] - w.pure["1"].rho[0]
+    d_wide = w.coupled.halves["2"].rho[0] - w.pure["2"].rho[0]
+    lines.append(f"DEM, coupled minus pure rho_a: narrow {d_narrow:+.4f}, wide {d_wide:+.4f} "
+                 "(the paper: narrow orders more, wide less).  Per coupling, predicted "
+                 "coupled minus fitted pure: " + ", ".join(
+                     f"{name} narrow {res.halves['1'].rho[0] - w.pure['1'].rho[0]:+.4f} / "
+                     f"wide {res.halves['2'].rho[0] - w.pure['2'].rho[0]:+.4f}"
+                     for name, res in pred.couplings.items()) + ".")
+    lines.append("")
+    return lines
+
+
+def plot_window(path, S: int, w) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .plots import GROUP_COLOURS
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), dpi=120)
+    for ax, key in zip(axes, ("1", "2")):
+        half = w.coupled.halves[key]
+        ax.errorbar(half.area, half.rho, yerr=half.rho_err, xerr=half.area_err, fmt="o",
+                    color="#1f77b4", ms=6, label="coupled DEM")
+        for name, res in w.prediction.couplings.items():
+            marker, colour = COUPLING_STYLE.get(name, ("x", "k"))
+            h = res.halves[key]
+            ax.plot(h.mean_areas, h.rho, marker, mfc="none", color=colour, ms=7,
+                    ls="--", lw=0.7, label=f"Edwards, {name}")
+        for k, g in enumerate(GROUPS):
+            ax.annotate(g, (half.area[k], half.rho[k]), textcoords="offset points",
+                        xytext=(5, 4), color=GROUP_COLOURS[k], fontsize=9)
+        ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
+        ax.set_ylabel(r"$\rho_i$")
+        ax.set_title(f"{HALF_NAMES[key]}, taps {w.coupled.taps[0]}..{w.coupled.taps[1]}",
+                     fontsize=9)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Coupled cell after S = {S} taps, X = {w.prediction.X:.4g} "
+                 "(mean of the pure fits)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return value
+
+
+def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupling") -> dict:
+    """coupling_S<S>.md/.png per window and coupling.json; returns the file names."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    res = experiment.results
+    files = {}
+    for S, w in res.windows.items():
+        png = out_dir / f"{prefix}_S{S}.png"
+        plot_window(png, S, w)
+        lines = [f"# Coupling experiment, S = {S}", "",
+                 f"Command: `{command}`  ", f"Commit: `{commit}`  ",
+                 f"Cells: {experiment.grains} grains, delta {experiment.delta1:g} | "
+                 f"{experiment.delta2:g}; mean over the last {experiment.window} taps "
+                 "(± standard error over those taps, treated as independent).  ",
+                 f"Time: DEM {res.dem_seconds:.0f} s in this invocation "
+                 f"({', '.join(f'{k} {v}' for k, v in res.actions.items()) or 'analysis only'}), "
+                 f"total {res.seconds:.0f} s.", "",
+                 *window_table(S, w, experiment.delta1, experiment.delta2),
+                 f"![rho_i against <A_i> per half]({png.name})", ""]
+        md = out_dir / f"{prefix}_S{S}.md"
+        md.write_text("\n".join(lines))
+        files[S] = {"table": str(md), "figure": str(png)}
+    data = {"command": command, "commit": commit, "grains": experiment.grains,
+            "delta1": experiment.delta1, "delta2": experiment.delta2,
+            "window": experiment.window, "dem_seconds": res.dem_seconds,
+            "windows": {str(S): _jsonable({
+                "pure": {k: {"rho": p.rho, "rho_err": p.rho_err, "area": p.area}
+                         for k, p in w.pure.items()},
+                "coupled": {k: {"rho": h.rho, "rho_err": h.rho_err, "area": h.area}
+                            for k, h in w.coupled.halves.items()},
+                "triangle": {"rho": w.triangle.rho, "rho_err": w.triangle.rho_err,
+                             "grains": w.triangle.grains},
+                "X1": w.prediction.X1, "X2": w.prediction.X2, "X": w.prediction.X,
+                "predicted": {name: {k: {"rho": r.halves[k].rho, "A": r.halves[k].mean_areas,
+                                         "height_loss": r.halves[k].height_loss}
+                                     for k in ("1", "2")}
+                              for name, r in w.prediction.couplings.items()},
+                "scores": w.scores, "best": w.best}) for S, w in res.windows.items()}}
+    (out_dir / f"{prefix}.json").write_text(json.dumps(data, indent=1))
+    return files

@@ -1,0 +1,165 @@
+"""The coupled cell's joint ensemble: pure limit, exact against fast, symmetry, the
+equal-height constraint pair by pair, limits, and `tapcell coupled`."""
+
+import itertools
+import json
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from tapcell.cli import main
+from tapcell.coupled import (COUPLINGS, VISIBLE_SHARE, CoupledEnsemble, composition_step,
+                             constraint_scales, height_loss)
+from tapcell.edwards import EdwardsEnsemble
+from tapcell.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
+                                     fast_joint)
+from tapcell.model import LogWeight
+from tapcell.partition import compositions_of
+
+HALF_L = 34.5
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_equal_widths_give_the_pure_ensemble_of_a_half(coupling):
+    X = 0.3
+    pure = EdwardsEnsemble(0.3, M=3000, L=HALF_L).compute(X).rho
+    res = CoupledEnsemble(0.3, 0.3, M=6000, coupling=coupling).compute(X).results
+    one, two = res.halves["1"].rho, res.halves["2"].rho
+    np.testing.assert_allclose(one, two, atol=1e-12)
+    if coupling == "independent":
+        np.testing.assert_allclose(one, pure, atol=1e-12)
+    else:
+        # Conditioning on u_1 = u_2 moves a half's mean composition by O(1) grains
+        # (third cumulants), not by a fraction of M: well below half a grain.
+        assert np.abs(one - pure).max() * 3000 < 0.5
+
+
+def test_the_pure_limit_deviation_is_a_fixed_number_of_grains():
+    """Delta rho * M/2 is the same at M = 600 and 60000: a finite-size term of the
+    conditioning, not an error of the sum."""
+    shifts = []
+    for M in (600, 60000):
+        pure = EdwardsEnsemble(0.3, M=M // 2, L=HALF_L).compute(0.3).rho
+        res = CoupledEnsemble(0.3, 0.3, M=M, coupling="equal-c").compute(0.3).results
+        shifts.append((res.halves["1"].rho - pure) * (M // 2))
+    np.testing.assert_allclose(shifts[0], shifts[1], atol=0.01)
+
+
+@lru_cache(maxsize=None)
+def _exact(coupling, half_M, X):
+    weights = [LogWeight(d, X, M=half_M, L=HALF_L) for d in (0.2, 0.3)]
+    kappas = constraint_scales(coupling, (0.2, 0.3))
+    step = composition_step(kappas)
+    hist = [exact_histogram(w, k, step) for w, k in zip(weights, kappas)]
+    return weights, kappas, step, hist
+
+
+@pytest.mark.parametrize("coupling,tolerance", [
+    # The fast sum replaces the integer sum over a thin slab of compositions by its
+    # integral; the difference falls with M (6e-5 at M/2 = 150 for equal-c).
+    ("equal-c", 5e-4), ("equal-height", 2e-5)])
+def test_exact_and_fast_joint_sums_agree(coupling, tolerance):
+    weights, kappas, step, hist = _exact(coupling, 100, 1.0)
+    exact = combine(*hist)
+    fast = fast_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+    for half in range(2):
+        assert np.abs(exact.mean_n[half] - fast.mean_n[half]).max() / 100 < tolerance
+
+
+def test_swapping_the_halves_swaps_the_results():
+    for coupling in COUPLINGS:
+        a = CoupledEnsemble(0.2, 0.3, coupling=coupling).compute(0.3).results
+        b = CoupledEnsemble(0.3, 0.2, coupling=coupling).compute(0.3).results
+        np.testing.assert_allclose(a.halves["1"].rho, b.halves["2"].rho, atol=1e-9)
+        np.testing.assert_allclose(a.halves["2"].rho, b.halves["1"].rho, atol=1e-9)
+    weights, kappas, step, hist = _exact("equal-height", 100, 1.0)
+    ab, ba = combine(hist[0], hist[1]), combine(hist[1], hist[0])
+    np.testing.assert_allclose(ab.mean_n[0], ba.mean_n[1], atol=1e-9)
+
+
+def test_equal_height_sums_only_pairs_of_equal_height():
+    """Brute force over every pair of compositions of 10 grains per half."""
+    half_M, X = 10, 0.5
+    deltas = (0.2, 0.3)
+    weights = [LogWeight(d, X, M=half_M, L=HALF_L) for d in deltas]
+    kappas = constraint_scales("equal-height", deltas)
+    step = composition_step(kappas)
+    n = compositions_of(half_M, 5).astype(float)
+    ln_w = [w(n) for w in weights]
+    heights = [height_loss(n, d, HALF_L) for d in deltas]
+    bins = [bin_index(constraint_values(n, w, k), step) for w, k in zip(weights, kappas)]
+    admitted = bins[0][:, None] == bins[1][None, :]
+    # One bin of u is this much height: heights of admitted pairs differ by less.
+    bin_height = VISIBLE_SHARE * step / HALF_L
+    gap = np.abs(heights[0][:, None] - heights[1][None, :])
+    assert admitted.any()
+    assert gap[admitted].max() < bin_height
+    pair = np.where(admitted, ln_w[0][:, None] + ln_w[1][None, :], -np.inf)
+    p = np.exp(pair - pair.max())
+    p /= p.sum()
+    brute = (p.sum(axis=1) @ n, p.sum(axis=0) @ n)
+    res = combine(*[exact_histogram(w, k, step) for w, k in zip(weights, kappas)])
+    for half in range(2):
+        np.testing.assert_allclose(res.mean_n[half], brute[half], atol=1e-9)
+
+
+def test_equal_height_halves_have_the_same_mean_height():
+    res = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(0.3).results
+    step = res.constraint_step
+    assert abs(res.halves["1"].height_loss - res.halves["2"].height_loss) \
+        < VISIBLE_SHARE * step / HALF_L
+    independent = CoupledEnsemble(0.2, 0.3, coupling="independent").compute(0.3).results
+    assert abs(independent.halves["1"].height_loss - independent.halves["2"].height_loss) > 0.5
+
+
+@pytest.mark.parametrize("coupling", ["independent", "equal-c"])
+def test_small_compactivity_orders_both_halves(coupling):
+    res = CoupledEnsemble(0.2, 0.3, coupling=coupling).compute(1e-4).results
+    for half in ("1", "2"):
+        assert res.halves[half].rho[0] > 0.999
+
+
+def test_equal_c_gives_both_halves_one_composition():
+    """The halves' weights differ only by a factor e^{beta sum n_i c_i}, which the
+    constraint makes equal up to its change within one bin: the same composition on
+    both sides to a small fraction of a grain, at any X."""
+    for X in (0.1, 1.0, 1e6):
+        res = CoupledEnsemble(0.2, 0.3, coupling="equal-c").compute(X).results
+        shift = np.abs(res.halves["1"].rho - res.halves["2"].rho).max() * res.half_M
+        assert shift < 0.1
+
+
+def test_mean_compactivity_is_used(capsys):
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X1", "0.2",
+                 "--X2", "0.4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert math.isclose(out["X"], 0.3)
+    assert set(out["rho"]) == {"1", "2"}
+    assert set(out["rho"]["1"]) == set("abcde")
+    assert math.isclose(sum(out["rho"]["2"].values()), 1.0, rel_tol=1e-9)
+    direct = CoupledEnsemble(0.2, 0.3).compute(0.3).results
+    assert math.isclose(out["rho"]["1"]["a"], direct.halves["1"].rho[0], rel_tol=1e-9)
+
+
+def test_all_couplings_in_one_call(capsys):
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X", "0.3",
+                 "--coupling", "all", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["couplings"]) == set(COUPLINGS)
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--delta1", "0.5", "--delta2", "0.3", "--X", "1"], "--delta1"),
+    (["--delta1", "0.2", "--delta2", "0", "--X", "1"], "--delta2"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "-1"], "--X"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X1", "0.2"], "--X2"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "1", "--X1", "1", "--X2", "1"], "not both"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "1", "--M", "1"], "--M"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "1", "--M", "6000", "--method", "exact"],
+     "small M"),
+])
+def test_bad_input_is_named(args, message, capsys):
+    assert main(["coupled"] + args) == 2
+    assert message in capsys.readouterr().err
