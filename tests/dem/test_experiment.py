@@ -1,0 +1,116 @@
+"""`tapcell experiment` end to end on three tiny cells (276 grains, 23 d_p long, a
+few taps): the DEM runs, a resumed continuation, the analysis and its files."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from tapcell.cli import main
+from tapcell.experiment import (LAYER, CouplingExperiment, coupling_cells, in_triangles,
+                                taps_done)
+from tapcell.taptable import read_tap_table
+
+TINY = ["--grains", "276", "--var", "length", "23", "--window", "2",
+        "--lmp", os.environ.get("TAPCELL_LMP", "lmp")]
+
+
+@pytest.fixture(scope="module")
+def experiment(lmp, tmp_path_factory):
+    """Two taps per cell, then the same command with three: a resumed run."""
+    folder = tmp_path_factory.mktemp("experiment")
+    assert main(["experiment", "--dir", str(folder), "--taps", "2", "--dem-only"] + TINY) == 0
+    out = folder / "results"
+    code = main(["experiment", "--dir", str(folder), "--taps", "3", "--out", str(out),
+                 "--json"] + TINY)
+    assert code == 0
+    return folder, out
+
+
+def test_the_second_invocation_resumes_every_run(experiment):
+    folder, _ = experiment
+    for cell in coupling_cells(0.2, 0.3):
+        run = folder / cell.name
+        assert taps_done(run) == 3
+        taps = read_tap_table(run / "taps.txt")["tap"].astype(int)
+        assert list(taps) == [0, 1, 2, 3]        # continued, nothing repeated or lost
+        screen = (run / "screen.txt").read_text()
+        assert screen.count("-var resume 1") == 1 and screen.count("-var resume 0") == 1
+
+
+def test_a_finished_run_is_not_run_again(experiment, capsys):
+    folder, _ = experiment
+    assert main(["experiment", "--dir", str(folder), "--taps", "3", "--dem-only"] + TINY) == 0
+    out = capsys.readouterr().out
+    assert out.count("3 taps there already") == 3
+
+
+def test_table_figure_and_json(experiment):
+    _, out = experiment
+    table = (out / "coupling_S3.md").read_text()
+    assert "tapcell experiment" in table and "Commit:" in table
+    for name in ("independent", "equal-height", "equal-c", "30° triangles"):
+        assert name in table
+    assert (out / "coupling_S3.png").stat().st_size > 10000
+    data = json.loads((out / "coupling.json").read_text())
+    window = data["windows"]["3"]
+    assert window["best"] in ("independent", "equal-height", "equal-c")
+    assert window["X"] == pytest.approx(0.5 * (window["X1"] + window["X2"]))
+    for half in ("1", "2"):
+        assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
+        for coupling in ("independent", "equal-height", "equal-c"):
+            assert sum(window["predicted"][coupling][half]["rho"]) == pytest.approx(1.0)
+
+
+def test_half_statistics_match_the_per_atom_groups(experiment):
+    """The narrow half's rho from the compute's x-range columns (what measure()
+    averages) equals the count of the compute's per-atom groups in the dump."""
+    from tapcell.dump import dump_box_bounds, open_dump
+    folder, _ = experiment
+    run = folder / "coupled_0.2_0.3"
+    exp = CouplingExperiment(folder, taps=[3], grains=276, window=2).run(dem=False)
+    measured = exp.results.windows[3].coupled.halves["1"].rho
+    length = 23 * 0.002
+    universe = open_dump(run / "jammed.dump", ["c_cg[2]"])
+    bounds = dump_box_bounds(run / "jammed.dump")
+    steps = read_tap_table(run / "taps.txt")
+    wanted = set(steps["step"][steps["tap"] >= 2].astype(int))
+    per_frame, seen = [], set()
+    for frame, ts in enumerate(universe.trajectory):
+        step = int(ts.data["step"])
+        if step not in wanted or step in seen:
+            continue
+        seen.add(step)
+        x = ts.positions[:, 0].astype(float) + bounds[frame][0, 0]
+        group = np.asarray(ts.data["c_cg[2]"]).astype(int)
+        mask = (x >= 0.25 * length) & (x < 0.75 * length) & (group > 0)
+        counts = np.bincount(group[mask], minlength=6)[1:]
+        per_frame.append(counts / counts.sum())
+    assert len(per_frame) == 2
+    np.testing.assert_allclose(np.mean(per_frame, axis=0), measured, atol=1e-6)
+
+
+def test_triangles_geometry():
+    dp, xa, xb = 1.0, 10.0, 30.0
+    top = 40.0
+    x = np.array([9.9, 10.1, 15.0, 15.0, 20.0, 29.9, 29.0, 20.0])
+    z = np.array([20.0, 1.0, 1.0, 9.0, 20.0, 1.0, 1.0, top - 5 * LAYER])
+    inside = in_triangles(x, z, xa, xb, top, dp)
+    # outside the half; at the interface; 5 d_p in at 1 d_p up (out) and at 9 d_p up
+    # (5 < 9 tan 30 = 5.2: in); 10 d_p in at 20 up (10 < 11.5: in); next to xb;
+    # 1 d_p from xb at 1 d_p up (out); within the top 10 layers (out)
+    assert list(inside) == [False, True, False, True, True, True, False, False]
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--taps", "0"], "taps must be positive"),
+    (["--taps", "5", "--window", "6"], "window"),
+    (["--delta1", "0.3", "--delta2", "0.3"], "must differ"),
+    (["--delta1", "0.6"], "delta"),
+    (["--cell", "pure_0.25", "--dem-only"], "unknown cell"),
+    (["--var", "taps", "4"], "--var taps"),
+])
+def test_bad_input_is_named(args, message, tmp_path, capsys):
+    assert main(["experiment", "--dir", str(tmp_path), "--lmp", "no-such-lmp"] + args) == 2
+    assert message in capsys.readouterr().err
