@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the Edwards partition sum: the pair counts, one <rho>(X) at M = 6000
-by the fast method, one compactivity fit, beside the exact sum's cost at small M.
+by the fast method, one compactivity fit, beside the exact sum's cost at small M; and
+the coupled cell's joint ensemble (per coupling at M = 6000; exact against fast at
+small M).
 
     python3 benchmarks/bench_edwards.py
 
@@ -15,6 +17,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from tapcell.coupled import COUPLINGS, CoupledEnsemble  # noqa: E402
 from tapcell.edwards import EdwardsEnsemble, fit_compactivity  # noqa: E402
 from tapcell.model import LogWeight  # noqa: E402
 from tapcell.pair_counts import pair_counts  # noqa: E402
@@ -58,6 +61,25 @@ def main():
         diff = abs(exact.mean_n - fast.mean_n).max() / M
         print(f"  M {M:3d}: exact {t_exact:7.3f} s ({exact.points:8d} compositions), "
               f"fast {1e3 * t_fast:6.1f} ms, max |d rho| = {diff:.1e}")
+
+    print("\njoint ensemble, delta 0.2 | 0.3, M = 6000 (median of 5):")
+    for coupling in COUPLINGS:
+        for X in (0.1, 0.3, 1.0):
+            t, ens = timed(lambda: CoupledEnsemble(0.2, 0.3, coupling=coupling).compute(X), 5)
+            h = ens.results.halves
+            print(f"  {coupling:12s} X {X:<4}: {1e3 * t:7.1f} ms, rho_a = {h['1'].rho[0]:.4f} | "
+                  f"{h['2'].rho[0]:.4f}")
+    print("\njoint ensemble, exact against fast at small M (X 1.0):")
+    for coupling in ("equal-c", "equal-height"):
+        for M in (120, 200, 300):
+            t_exact, exact = timed(lambda: CoupledEnsemble(
+                0.2, 0.3, M=M, coupling=coupling, method="exact").compute(1.0), 1)
+            t_fast, fast = timed(lambda: CoupledEnsemble(
+                0.2, 0.3, M=M, coupling=coupling).compute(1.0), 1)
+            diff = max(abs(exact.results.halves[k].rho - fast.results.halves[k].rho).max()
+                       for k in ("1", "2"))
+            print(f"  {coupling:12s} M {M:3d}: exact {t_exact:7.2f} s, fast {1e3 * t_fast:7.1f} ms,"
+                  f" max |d rho| = {diff:.1e}")
 
 
 if __name__ == "__main__":

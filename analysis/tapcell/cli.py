@@ -440,6 +440,50 @@ def _cmd_experiment(args) -> dict:
             "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
 
 
+def _cmd_dem(args) -> dict:
+    """One DEM run, started, resumed or skipped (the workflow's rule dem)."""
+    import time
+    from .experiment import ExperimentError, cell_from_name, run_cell, taps_done
+    try:
+        cell = cell_from_name(args.cell)
+    except ValueError as err:
+        raise UsageError(f"--cell: {err}") from None
+    if args.taps < 1:
+        raise UsageError(f"--taps must be >= 1, got {args.taps}")
+    if args.ranks < 1:
+        raise UsageError(f"--ranks must be >= 1, got {args.ranks}")
+    protocol = {"ngrains": args.grains, "restart_every": 1}
+    if args.seed is not None:
+        protocol["seed"] = args.seed
+    for name, value in args.var or []:
+        if name in ("taps", "out", "resume", "delta", "delta1", "delta2"):
+            raise UsageError(f"--var {name}: set by the command itself")
+        protocol[name] = value
+    folder = Path(args.dir)
+    start = time.time()
+    status = {"cell": args.cell, "dir": str(folder), "taps": args.taps,
+              "seed": args.seed, "ranks": args.ranks}
+    try:
+        status["action"] = run_cell(cell, folder, args.taps, protocol, args.ranks,
+                                    args.lmp, args.mpirun,
+                                    echo=lambda m: print(f"dem: {m}", flush=True))
+        status["status"] = "ok"
+    except (ExperimentError, OSError) as err:
+        status["status"] = "failed"
+        status["error"] = str(err)
+        screen = folder / "screen.txt"
+        status["log"] = str(screen)
+        status["log_tail"] = (screen.read_text(errors="replace").splitlines()[-20:]
+                              if screen.exists() else [])
+    status["taps_done"] = taps_done(folder)
+    status["seconds"] = time.time() - start
+    if args.status:
+        Path(args.status).write_text(json.dumps(status, indent=1))
+    elif status["status"] != "ok":
+        raise UsageError(status["error"])
+    return status
+
+
 def _print_plain(result: dict) -> None:
     for key, value in result.items():
         print(f"{key}: {_format(value)}")
@@ -495,6 +539,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_coupled, printer=_print_coupled)
+
+    p = sub.add_parser("dem", help="one DEM run of a cell: started, resumed or skipped")
+    p.add_argument("--cell", required=True, help="pure_DELTA or coupled_DELTA1_DELTA2")
+    p.add_argument("--dir", required=True, help="the run's folder")
+    p.add_argument("--taps", type=int, required=True, help="taps S")
+    p.add_argument("--grains", type=int, default=6000)
+    p.add_argument("--seed", type=int, help="prime > 10000 (the realisation)")
+    p.add_argument("--ranks", type=int, default=1)
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
+    p.add_argument("--lmp", default="lmp")
+    p.add_argument("--mpirun", default="mpirun", help="mpirun, or srun on Slurm")
+    p.add_argument("--status", help="write the outcome here as JSON and exit 0 even when "
+                                    "the run failed (a failed run does not stop a workflow)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_dem)
 
     p = sub.add_parser("experiment", help="the coupling experiment: DEM runs (resumable), "
                        "fits, joint-ensemble predictions, table and figure")

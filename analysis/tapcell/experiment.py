@@ -42,6 +42,23 @@ class Cell:
     kind: str                   # pure | coupled
 
 
+def cell_from_name(name: str) -> Cell:
+    """pure_D or coupled_D1_D2 (the names of coupling_cells and of the workflow)."""
+    from .model import check_delta
+    parts = name.split("_")
+    try:
+        values = [check_delta(float(p)) for p in parts[1:]]
+    except ValueError:
+        values = None
+    if parts[0] == "pure" and values and len(values) == 1:
+        return Cell(name, "tap_pure.in", {"delta": values[0]}, "pure")
+    if parts[0] == "coupled" and values and len(values) == 2:
+        return Cell(name, "tap_coupled.in", {"delta1": values[0], "delta2": values[1]},
+                    "coupled")
+    raise ValueError(f"cell '{name}' is not pure_DELTA or coupled_DELTA1_DELTA2 "
+                     "(0 < delta < 0.45)")
+
+
 def coupling_cells(delta1: float, delta2: float) -> list[Cell]:
     return [Cell(f"pure_{delta1:g}", "tap_pure.in", {"delta": delta1}, "pure"),
             Cell(f"pure_{delta2:g}", "tap_pure.in", {"delta": delta2}, "pure"),
@@ -65,7 +82,9 @@ def taps_done(folder: Path) -> int:
 def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
                 resume: bool, lmp: str = "lmp", mpirun: str = "mpirun") -> list[str]:
     """The deck command line of one run (the variables of cell and protocol)."""
-    command = [mpirun, "-np", str(ranks)] if ranks > 1 else []
+    # srun (Slurm) counts tasks with -n; mpirun with -np.
+    flag = "-n" if Path(mpirun).name == "srun" else "-np"
+    command = [mpirun, flag, str(ranks)] if ranks > 1 else []
     command += [lmp, "-in", str(REPO / "inputs" / cell.deck), "-var", "taps", str(taps),
                 "-var", "out", str(folder), "-var", "resume", "1" if resume else "0"]
     for name, value in {**cell.variables, **protocol}.items():

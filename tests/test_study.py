@@ -1,0 +1,74 @@
+"""Aggregation over realisations, bootstrap and fits, on synthetic realisations with
+known mean and spread (tapcell.study)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tapcell.edwards import EdwardsEnsemble
+from tapcell.study import aggregate, bootstrap_means, mean_and_error, predictions
+
+
+def _pure_run(seed, rho, area=None, height=70.0, status="ok", cell="pure_0.3"):
+    area = [0.85, 0.86, 0.87, 0.88, float("nan")] if area is None else area
+    return {"cell": cell, "seed": seed, "status": status,
+            "stats": {"10": {"rho": list(rho), "area": list(area), "height": height}}}
+
+
+def test_mean_and_standard_error_of_known_values():
+    rho_a = [0.4, 0.5, 0.6]
+    runs = [_pure_run(11 + k, [r, 0.3, 0.2, 0.1 - r + 0.4, 0.0], height=70 + k)
+            for k, r in enumerate(rho_a)]
+    w = aggregate(runs)["pure_0.3"]["windows"]["10"]
+    assert w["rho"]["mean"][0] == pytest.approx(0.5)
+    assert w["rho"]["stderr"][0] == pytest.approx(0.1 / math.sqrt(3))
+    assert w["rho"]["stderr"][1] == pytest.approx(0.0)
+    assert w["height"]["mean"] == pytest.approx(71.0)
+    assert w["height"]["stderr"] == pytest.approx(1.0 / math.sqrt(3))
+    assert w["rho"]["realisations"] == 3
+
+
+def test_absent_groups_and_single_realisations_give_nan_not_zero():
+    mean, err = mean_and_error([[1.0, np.nan], [3.0, np.nan]])
+    assert mean[0] == 2.0 and np.isnan(mean[1]) and np.isnan(err[1])
+    mean, err = mean_and_error([[1.0, 2.0]])
+    assert np.all(np.isnan(err))
+
+
+def test_failed_runs_are_listed_and_left_out():
+    runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0]), _pure_run(13, [0.6, 0.2, 0.1, 0.1, 0.0]),
+            {"cell": "pure_0.3", "seed": 17, "status": "failed", "error": "code 1",
+             "log": "x/screen.txt", "log_tail": ["ERROR: boom"]}]
+    agg = aggregate(runs)["pure_0.3"]
+    assert agg["seeds"] == [11, 13]
+    assert agg["failed"][0]["seed"] == 17 and agg["failed"][0]["log_tail"] == ["ERROR: boom"]
+    assert agg["windows"]["10"]["rho"]["mean"][0] == pytest.approx(0.5)
+
+
+def test_bootstrap_spread_is_the_standard_error():
+    rng = np.random.default_rng(104729)
+    values = rng.normal(0.5, 0.1, size=40)
+    boot = bootstrap_means(values, 4000, np.random.default_rng(15485863))
+    expected = values.std(ddof=0) / math.sqrt(len(values))
+    assert boot.std() == pytest.approx(expected, rel=0.05)
+    assert np.all(bootstrap_means(np.full(5, 0.3), 50, rng) == 0.3)
+
+
+def test_fits_recover_the_compactivity_and_identical_realisations_have_no_spread():
+    rho = {d: EdwardsEnsemble(d).compute(X).rho for d, X in ((0.2, 0.15), (0.3, 0.25))}
+    runs = [_pure_run(s, rho[d], cell=f"pure_{d:g}") for d in (0.2, 0.3) for s in (11, 13, 17)]
+    pred = predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=5,
+                       couplings=["independent"])
+    assert pred["pure"]["pure_0.2"]["10"]["X"] == pytest.approx(0.15, rel=1e-6)
+    assert pred["pure"]["pure_0.3"]["10"]["X"] == pytest.approx(0.25, rel=1e-6)
+    assert pred["pure"]["pure_0.3"]["10"]["stderr"] == pytest.approx(0.0, abs=1e-9)
+    coupled = pred["coupled"]["coupled_0.2_0.3"]["10"]
+    assert coupled["X"] == pytest.approx(0.2, rel=1e-6)
+    assert coupled["couplings"]["independent"]["stderr"]["1"] == pytest.approx([0.0] * 5, abs=1e-9)
+
+
+def test_a_coupled_cell_without_its_pure_cells_says_so():
+    runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0], cell="pure_0.2")]
+    pred = predictions(runs, [0.2], [(0.2, 0.3)], resamples=2)
+    assert "needs the pure cells" in pred["coupled"]["coupled_0.2_0.3"]["error"]

@@ -1,0 +1,84 @@
+"""The Snakemake workflow: a dry run of the paper's full study, and the small study
+run for real, once straight through and once stopped after its first DEM run and
+resumed (the same aggregate)."""
+
+import json
+import os
+import shutil
+import subprocess
+
+import pytest
+
+from tests.conftest import REPO, mpi_env
+
+SMALL = ["--config", "bootstrap=4"]     # the default study: 276 grains, 4 taps
+
+
+def snakemake(*args, timeout=1800):
+    exe = shutil.which("snakemake")
+    if exe is None:
+        pytest.fail("snakemake is not installed (pip install -e analysis[test])")
+    proc = subprocess.run([exe, "--nolock", *args], cwd=REPO, env=mpi_env(),
+                          capture_output=True, text=True, timeout=timeout)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+def test_dry_run_of_the_full_study():
+    code, out = snakemake("-n", "--configfile", "workflow/config/paper.yaml")
+    assert code == 0, out[-3000:]
+    # 5 widths and one coupled cell, 50 realisations each: 300 DEM runs
+    assert any(line.split()[:2] == ["dem", "300"] for line in out.splitlines()), out[-3000:]
+
+
+def test_a_bad_config_is_refused():
+    code, out = snakemake("-n", "--config", "coupled=[[0.2,0.25]]")
+    assert code != 0 and "needs pure cell 0.25" in out
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study_straight")
+    code, log = snakemake("--cores", "2", *SMALL, f"out={out}")
+    assert code == 0, log[-4000:]
+    return out
+
+
+def test_the_small_study_runs_end_to_end(straight):
+    agg = json.loads((straight / "aggregate.json").read_text())
+    assert set(agg) == {"pure_0.2", "pure_0.3", "coupled_0.2_0.3"}
+    for cell in agg.values():
+        assert len(cell["seeds"]) == 2 and not cell["failed"]
+    pred = json.loads((straight / "predictions.json").read_text())
+    assert set(pred["coupled"]["coupled_0.2_0.3"]["4"]["couplings"]) == \
+        {"independent", "equal-height", "equal-c"}
+    report = (straight / "report" / "report.md").read_text()
+    assert "± " in report and "No run failed." in report
+    assert (straight / "report" / "rho_area.png").stat().st_size > 10000
+
+
+def test_stopped_after_the_first_run_and_resumed_gives_the_same_result(straight, tmp_path):
+    out = tmp_path / "study_resumed"
+    first = f"{out}/runs/pure_0.2/seed15485863/status.json"
+    code, log = snakemake("--cores", "1", first, *SMALL, f"out={out}")
+    assert code == 0, log[-4000:]
+    assert not (out / "aggregate.json").exists()
+    code, log = snakemake("--cores", "2", *SMALL, f"out={out}")
+    assert code == 0, log[-4000:]
+    assert "pure_0.2: 4 taps there already" not in log     # not even asked again
+    assert log.count("rule dem:") == 5                      # the other five runs
+    for name in ("aggregate.json", "predictions.json"):
+        assert json.loads((out / name).read_text()) == \
+            json.loads((straight / name).read_text())
+
+
+def test_a_failed_run_writes_its_status_and_does_not_stop_the_workflow(tmp_path):
+    from tapcell.cli import main
+    status = tmp_path / "status.json"
+    code = main(["dem", "--cell", "pure_0.2", "--dir", str(tmp_path / "run"), "--taps", "2",
+                 "--grains", "69", "--lmp", str(tmp_path / "no-such-lmp"),
+                 "--status", str(status)])
+    assert code == 0
+    record = json.loads(status.read_text())
+    assert record["status"] == "failed" and "no-such-lmp" in record["error"]
+    assert main(["dem", "--cell", "pure_0.2", "--dir", str(tmp_path / "run"), "--taps", "2",
+                 "--lmp", str(tmp_path / "no-such-lmp")]) == 2
