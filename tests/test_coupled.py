@@ -163,3 +163,18 @@ def test_all_couplings_in_one_call(capsys):
 def test_bad_input_is_named(args, message, capsys):
     assert main(["coupled"] + args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_paper_effect_is_reported_per_coupling(capsys):
+    """X1 = 0.10, X2 = 0.24 give pure halves with rho_a 0.54 and 0.56.  At the mean X the
+    independent halves follow their change of X (narrow less ordered, wide more);
+    equal-c reverses both, the paper's 'opposite to the change of compactivity'."""
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X1", "0.10",
+                 "--X2", "0.24", "--coupling", "all", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)["couplings"]
+    alone = out["independent"]["effect"]["alone"]
+    assert out["independent"]["rho"]["1"]["a"] < alone["1"]
+    assert out["independent"]["rho"]["2"]["a"] > alone["2"]
+    assert out["independent"]["effect"]["shows_effect"] is False
+    assert out["equal-c"]["effect"]["shows_effect"] is True
+    assert out["equal-c"]["effect"]["narrow"] == "1"

@@ -128,7 +128,7 @@ def _cmd_coupled(args) -> dict:
         raise UsageError(str(err).replace("give X", "give --X").replace("X1 and X2",
                                                                          "--X1 and --X2"))
     couplings = COUPLINGS if args.coupling == "all" else (args.coupling,)
-    results = {}
+    results, ensembles = {}, {}
     for coupling in couplings:
         try:
             ens = CoupledEnsemble(args.delta1, args.delta2, M=args.M, L=args.L,
@@ -137,9 +137,15 @@ def _cmd_coupled(args) -> dict:
         except (ArithmeticError, ValueError) as err:
             raise UsageError(f"coupling {coupling}: {err}") from None
         results[coupling] = _coupled_result(ens.results)
+        ensembles[coupling] = ens.results
     if args.X1 is not None:
-        for r in results.values():
+        from .coupled import paper_effect
+        for coupling, r in results.items():
             r["X1"], r["X2"] = args.X1, args.X2
+            # rho_a of each half alone (at its own X) and coupled: does the narrow half
+            # order more and the wide half less, as the paper found?
+            r["effect"] = dict(paper_effect(ensembles[coupling], args.X1, args.X2,
+                                            model=args.model))
     return results[couplings[0]] if len(couplings) == 1 else {"couplings": results}
 
 
@@ -151,6 +157,11 @@ def _print_coupled(result: dict) -> None:
             rho = r["rho"][half]
             print(f"  half {half}: " + "  ".join(f"rho_{g}={rho[g]:.4f}" for g in "abcde") +
                   f"  height loss {r['height_loss'][half]:.4f} d_p")
+        if "effect" in r:
+            e = r["effect"]
+            print(f"  alone (pure halves at X1, X2): rho_a {e['alone']['1']:.4f} | "
+                  f"{e['alone']['2']:.4f}; narrow orders more and wide less: "
+                  f"{'yes' if e['shows_effect'] else 'no'}")
 
 
 def _fit_one(delta, rho_a, args) -> dict:

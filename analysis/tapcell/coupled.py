@@ -25,7 +25,6 @@ import math
 
 import numpy as np
 
-from .edwards import EdwardsEnsemble
 from .model import (AREA_COEFFICIENTS, LogWeight, area_equilateral, area_isosceles,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
@@ -139,35 +138,17 @@ class CoupledEnsemble:
         return self._results
 
 
-def paper_effect(delta1, delta2, X1, X2, M=6000, L=69, model="paper",
-                 couplings=COUPLINGS, method="fast") -> Results:
-    """The paper's qualitative test for every coupling: with X the mean of X1 and X2,
-    does the narrow half order more than it does alone (pure, at its own X_s) and the
-    wide half less?  'Alone' is the pure ensemble of a half (M/2 grains, L/2) at X_s;
-    'compactivity only' is the same at the mean X (what the change of X suggests)."""
-    X = mean_compactivity(None, X1, X2)
-    deltas = (check_delta(delta1), check_delta(delta2))
-    narrow = "1" if deltas[0] < deltas[1] else "2"
-    wide = "2" if narrow == "1" else "1"
-    half_M = int(round(M / 2))
-
-    def pure_rho_a(delta, x):
-        return float(EdwardsEnsemble(delta, M=half_M, L=L / 2, model=model,
-                                     method=method).compute(x).rho[0])
-
-    alone = {"1": pure_rho_a(deltas[0], X1), "2": pure_rho_a(deltas[1], X2)}
-    at_mean = {"1": pure_rho_a(deltas[0], X), "2": pure_rho_a(deltas[1], X)}
-    rows = {}
-    for coupling in couplings:
-        res = CoupledEnsemble(*deltas, M=M, L=L, model=model, coupling=coupling,
-                              method=method).compute(X).results
-        rho_a = {k: float(res.halves[k].rho[0]) for k in ("1", "2")}
-        rows[coupling] = Results(
-            rho_a=rho_a,
-            shows_effect=bool(rho_a[narrow] > alone[narrow] and rho_a[wide] < alone[wide]),
-            opposite_to_compactivity=bool(
-                np.sign(rho_a[narrow] - alone[narrow]) != np.sign(at_mean[narrow] - alone[narrow])
-                or np.sign(rho_a[wide] - alone[wide]) != np.sign(at_mean[wide] - alone[wide])),
-            result=res)
-    return Results(X=X, X1=float(X1), X2=float(X2), narrow=narrow, wide=wide,
-                   alone=alone, at_mean_X=at_mean, couplings=rows)
+def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
+    """The paper's qualitative result for one computed coupling: does the narrow half
+    order more than it does alone, and the wide half less?  'Alone' is the pure
+    ensemble of each half (M/2 grains, length L/2) at its own X_s."""
+    from .edwards import EdwardsEnsemble
+    deltas = result.deltas
+    narrow, wide = ("1", "2") if deltas[0] < deltas[1] else ("2", "1")
+    alone = {key: float(EdwardsEnsemble(d, M=result.half_M, L=result.L / 2, model=model)
+                        .compute(x).rho[0])
+             for key, d, x in (("1", deltas[0], X1), ("2", deltas[1], X2))}
+    coupled = {key: float(result.halves[key].rho[0]) for key in ("1", "2")}
+    return Results(alone=alone, coupled=coupled, narrow=narrow,
+                   shows_effect=bool(coupled[narrow] > alone[narrow]
+                                     and coupled[wide] < alone[wide]))
