@@ -190,9 +190,19 @@ def in_triangles(x, z, xa, xb, top, dp):
     return inside & near & below_top
 
 
+def top_height(x, z, lo, hi, dp) -> float:
+    """Mean over columns one d_p wide in lo <= x < hi of the highest grain centre (m)."""
+    inside = (x >= lo) & (x < hi)
+    columns = np.floor((x[inside] - lo) / dp).astype(int)
+    tops = np.full(columns.max() + 1 if len(columns) else 0, -np.inf)
+    np.maximum.at(tops, columns, z[inside])
+    return float(tops[np.isfinite(tops)].mean()) if np.isfinite(tops).any() else math.nan
+
+
 def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     """rho_i of the narrow half in its 30-degree triangles (in_triangles), from the
-    compute's per-atom groups in jammed.dump, over the taps of the window."""
+    compute's per-atom groups in jammed.dump, over the taps of the window; and the
+    top of each half (top_height, in d_p), the paper's equal-height premise."""
     from .dump import dump_box_bounds, open_dump
     from .report import read_cell
     from .taptable import read_tap_table
@@ -205,7 +215,7 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     xa, xb = 0.25 * L, 0.75 * L
     universe = open_dump(folder / "jammed.dump", ["c_cg[2]"])
     bounds = dump_box_bounds(folder / "jammed.dump")
-    per_tap, grains, seen = [], [], set()
+    per_tap, grains, tops, seen = [], [], [], set()
     for frame, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
         if step not in steps or step in seen:    # a resumed run may repeat frames
@@ -217,11 +227,17 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
         counts = np.bincount(group[mask], minlength=6)[1:6].astype(float)
         per_tap.append(counts / counts.sum() if counts.sum() > 0 else np.full(5, np.nan))
         grains.append(int(mask.sum()))
+        x_wide = np.where(pos[:, 0] < xa, pos[:, 0] + L, pos[:, 0])   # outer part as one piece
+        tops.append([top_height(pos[:, 0], pos[:, 2], xa, xb, dp) / dp,
+                     top_height(x_wide, pos[:, 2], xb, xa + L, dp) / dp])
     if len(per_tap) < length:
         raise ExperimentError(f"{folder}/jammed.dump has {len(per_tap)} of the {length} "
                               f"jammed states of taps {end - length + 1}..{end}")
     rho, err = _mean_and_error(np.array(per_tap))
-    return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)))
+    top, top_err = _mean_and_error(np.array(tops))
+    return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
+                   top={"1": float(top[0]), "2": float(top[1])},
+                   top_err={"1": float(top_err[0]), "2": float(top_err[1])})
 
 
 # ---- prediction ----------------------------------------------------------------

@@ -9,7 +9,7 @@ import pytest
 
 from tapcell.cli import main
 from tapcell.experiment import (LAYER, CouplingExperiment, coupling_cells, in_triangles,
-                                taps_done)
+                                taps_done, top_height)
 from tapcell.taptable import read_tap_table
 
 TINY = ["--grains", "276", "--var", "length", "23", "--window", "2",
@@ -57,6 +57,8 @@ def test_table_figure_and_json(experiment):
     window = data["windows"]["3"]
     assert window["best"] in ("independent", "equal-height", "equal-c")
     assert window["X"] == pytest.approx(0.5 * (window["X1"] + window["X2"]))
+    # the tiny cell is 12 rows high: both tops lie within its settled height
+    assert 5 < window["top"]["1"] < 12 and 5 < window["top"]["2"] < 12
     for half in ("1", "2"):
         assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
         for coupling in ("independent", "equal-height", "equal-c"):
@@ -89,6 +91,12 @@ def test_half_statistics_match_the_per_atom_groups(experiment):
         per_frame.append(counts / counts.sum())
     assert len(per_frame) == 2
     np.testing.assert_allclose(np.mean(per_frame, axis=0), measured, atol=1e-6)
+
+
+def test_top_height_is_the_mean_column_top():
+    x = np.array([0.5, 0.6, 1.5, 2.5])
+    z = np.array([1.0, 2.0, 3.0, 9.0])
+    assert top_height(x, z, 0.0, 2.0, 1.0) == pytest.approx(2.5)   # columns 0 and 1
 
 
 def test_triangles_geometry():
