@@ -72,3 +72,17 @@ def test_a_coupled_cell_without_its_pure_cells_says_so():
     runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0], cell="pure_0.2")]
     pred = predictions(runs, [0.2], [(0.2, 0.3)], resamples=2)
     assert "needs the pure cells" in pred["coupled"]["coupled_0.2_0.3"]["error"]
+
+
+def test_height_comparison_of_two_experiments():
+    from tapcell.experiment_report import height_comparison
+
+    def experiment(rho_a):
+        cell = {"rho": [rho_a, 0.3, 0.2, 0.05, 0.0], "rho_err": [0.003, 0.004, 0.0, 0.01, 0.0]}
+        return {"delta1": 0.2, "delta2": 0.3, "grains": 6000, "windows": {"100": {
+            "pure": {"1": cell, "2": cell}, "coupled": {"1": cell, "2": cell}}}}
+    lines = height_comparison(experiment(0.45), experiment(0.40), 100, "full")
+    # 0.05 / hypot(0.003, 0.003) = 11.8; rho_c has no error: left out, not infinite
+    assert "+0.0500 (+11.8)" in lines[4]
+    assert lines[-2].endswith("11.8.")
+    assert "no window" in height_comparison(experiment(0.4), experiment(0.4), 300, "x")[0]

@@ -446,6 +446,18 @@ def _cmd_experiment(args) -> dict:
                             capture_output=True, text=True).stdout.strip() or "unknown"
     files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
                           commit, prefix=args.prefix)
+    if args.compare_with:
+        from .experiment_report import height_comparison
+        try:
+            other = json.loads(Path(args.compare_with).read_text())
+        except (OSError, ValueError) as err:
+            raise UsageError(f"--compare-with: {err}") from None
+        this = json.loads((Path(args.out) / f"{args.prefix}.json").read_text())
+        for S, names in files.items():
+            lines = height_comparison(this, other, S, f"`{args.compare_with}` "
+                                      f"({other.get('grains')} grains)")
+            with open(names["table"], "a") as table:
+                table.write("\n".join(["", *lines]))
     return {"files": {str(k): v for k, v in files.items()},
             "best": {str(S): w.best for S, w in exp.results.windows.items()},
             "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
@@ -582,6 +594,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="docs/results", help="folder for tables and figures")
     p.add_argument("--prefix", default="coupling", help="file name prefix (coupling)")
     p.add_argument("--analyse-only", action="store_true", help="no DEM: analyse the runs there")
+    p.add_argument("--compare-with", metavar="JSON",
+                   help="another experiment's coupling.json (e.g. the full cell, to show that "
+                        "a shorter cell's statistics do not depend on height)")
     p.add_argument("--dem-only", action="store_true", help="the DEM runs, no analysis")
     p.add_argument("--cell", action="append",
                    help="run only this cell (pure_D, coupled_D1_D2; repeat), no analysis: "

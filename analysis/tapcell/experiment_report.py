@@ -145,3 +145,33 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                 "scores": w.scores, "best": w.best}) for S, w in res.windows.items()}}
     (out_dir / f"{prefix}.json").write_text(json.dumps(data, indent=1))
     return files
+
+
+def height_comparison(this: dict, other: dict, S: int, label: str) -> list[str]:
+    """Markdown: rho_i of every cell (and half) of this experiment's JSON against
+    another's at the same S, e.g. a shorter cell against the full one: the difference
+    and its ratio to the combined standard error."""
+    a, b = this["windows"].get(str(S)), other["windows"].get(str(S))
+    if a is None or b is None:
+        return [f"(no window S = {S} in both experiments)", ""]
+    rows = [("pure " + str(this["delta1"]), a["pure"]["1"], b["pure"]["1"]),
+            ("pure " + str(this["delta2"]), a["pure"]["2"], b["pure"]["2"]),
+            ("coupled, narrow", a["coupled"]["1"], b["coupled"]["1"]),
+            ("coupled, wide", a["coupled"]["2"], b["coupled"]["2"])]
+    lines = [f"### Against {label} (S = {S}): this minus that, (difference / combined "
+             "standard error)", "",
+             "| cell | " + " | ".join(f"rho_{g}" for g in GROUPS) + " |",
+             "|---|" + "---|" * len(GROUPS)]
+    worst = 0.0
+    for name, x, y in rows:
+        cells = []
+        for k in range(len(GROUPS)):
+            diff = x["rho"][k] - y["rho"][k]
+            err = float(np.hypot(x["rho_err"][k], y["rho_err"][k]))
+            z = diff / err if err > 0 else float("nan")
+            if k < 3 and np.isfinite(z):     # groups a..c: the frequent ones
+                worst = max(worst, abs(z))
+            cells.append(f"{diff:+.4f} ({z:+.1f})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", f"Largest |difference| / error in groups a..c: {worst:.1f}.", ""]
+    return lines
