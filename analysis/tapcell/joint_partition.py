@@ -54,9 +54,6 @@ class Histogram:
     mean_n: np.ndarray     # (K, 5)
     points: int = 0
 
-    def bins(self) -> np.ndarray:
-        return self.first + np.arange(len(self.ln_h))
-
 
 def constraint_values(n, weight: LogWeight, kappa: float) -> np.ndarray:
     """u = kappa * sum_i n_i c_i of compositions n (..., 5)."""
@@ -131,7 +128,6 @@ def tilted(weight: LogWeight, kappa: float, tau: float) -> LogWeight:
 @dataclass
 class _Peak:
     n: np.ndarray          # saddle point of the tilted weight
-    hess: np.ndarray       # its 5-D Hessian
     u: float               # u at the saddle point
     sigma_u: float         # Gaussian width of u
 
@@ -146,7 +142,7 @@ def tilted_peak(weight: LogWeight, kappa: float, tau: float) -> _Peak:
         var = float(g @ np.linalg.solve(A, g))
     except np.linalg.LinAlgError:
         var = float("nan")
-    return _Peak(n, hess5, float(kappa * n @ w.c), math.sqrt(max(var, 0.0)))
+    return _Peak(n, float(kappa * n @ w.c), math.sqrt(max(var, 0.0)))
 
 
 def joint_tilt(w1: LogWeight, k1: float, w2: LogWeight, k2: float) -> float:
