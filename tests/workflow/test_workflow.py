@@ -82,3 +82,36 @@ def test_a_failed_run_writes_its_status_and_does_not_stop_the_workflow(tmp_path)
     assert record["status"] == "failed" and "no-such-lmp" in record["error"]
     assert main(["dem", "--cell", "pure_0.2", "--dir", str(tmp_path / "run"), "--taps", "2",
                  "--lmp", str(tmp_path / "no-such-lmp")]) == 2
+
+
+def test_a_killed_workflow_resumes_its_unfinished_run(tmp_path):
+    """Killed (SIGKILL to the whole process group) while a DEM run is under way, the
+    workflow is run again with --rerun-incomplete: that run continues from its restart
+    file, and the study completes."""
+    import signal
+    import time
+    out = tmp_path / "study_killed"
+    proc = subprocess.Popen([shutil.which("snakemake"), "--nolock", "--cores", "1", *SMALL,
+                             f"out={out}"], cwd=REPO, env=mpi_env(), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    started = time.time()
+    killed = None
+    while time.time() - started < 600 and killed is None:
+        for table in out.glob("runs/*/*/taps.txt"):
+            rows = [l for l in table.read_text().splitlines() if l[:1].isdigit()]
+            if (len(rows) >= 2 and (table.parent / "tap.restart").exists()
+                    and not (table.parent / "status.json").exists()):
+                os.killpg(proc.pid, signal.SIGKILL)
+                killed = table.parent
+                break
+        time.sleep(0.2)
+    proc.wait()
+    assert killed is not None, "no DEM run got to its first tap"
+    code, log = snakemake("--cores", "2", "--rerun-incomplete", *SMALL, f"out={out}")
+    assert code == 0, log[-4000:]
+    assert f"{killed.parent.name}: resuming after tap" in log
+    taps = [int(l.split()[0]) for l in (killed / "taps.txt").read_text().splitlines()
+            if l[:1].isdigit()]
+    assert taps == [0, 1, 2, 3, 4]
+    assert json.loads((killed / "status.json").read_text())["action"] == "resumed"
+    assert (out / "report" / "report.md").exists()
