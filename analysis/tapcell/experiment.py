@@ -202,7 +202,8 @@ def top_height(x, z, lo, hi, dp) -> float:
 def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     """rho_i of the narrow half in its 30-degree triangles (in_triangles), from the
     compute's per-atom groups in jammed.dump, over the taps of the window; and the
-    top of each half (top_height, in d_p), the paper's equal-height premise."""
+    top of each half (top_height, in d_p), the paper's equal-height premise, and the
+    grains in each half (the halves may trade grains)."""
     from .dump import dump_box_bounds, open_dump
     from .report import read_cell
     from .taptable import read_tap_table
@@ -215,7 +216,7 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     xa, xb = 0.25 * L, 0.75 * L
     universe = open_dump(folder / "jammed.dump", ["c_cg[2]"])
     bounds = dump_box_bounds(folder / "jammed.dump")
-    per_tap, grains, tops, seen = [], [], [], set()
+    per_tap, grains, tops, counts_per_half, seen = [], [], [], [], set()
     for frame, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
         if step not in steps or step in seen:    # a resumed run may repeat frames
@@ -227,6 +228,8 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
         counts = np.bincount(group[mask], minlength=6)[1:6].astype(float)
         per_tap.append(counts / counts.sum() if counts.sum() > 0 else np.full(5, np.nan))
         grains.append(int(mask.sum()))
+        narrow = (pos[:, 0] >= xa) & (pos[:, 0] < xb)
+        counts_per_half.append([narrow.sum(), (~narrow).sum()])
         x_wide = np.where(pos[:, 0] < xa, pos[:, 0] + L, pos[:, 0])   # outer part as one piece
         tops.append([top_height(pos[:, 0], pos[:, 2], xa, xb, dp) / dp,
                      top_height(x_wide, pos[:, 2], xb, xa + L, dp) / dp])
@@ -237,7 +240,9 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     top, top_err = _mean_and_error(np.array(tops))
     return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
                    top={"1": float(top[0]), "2": float(top[1])},
-                   top_err={"1": float(top_err[0]), "2": float(top_err[1])})
+                   top_err={"1": float(top_err[0]), "2": float(top_err[1])},
+                   half_grains={"1": float(np.mean(counts_per_half, axis=0)[0]),
+                                "2": float(np.mean(counts_per_half, axis=0)[1])})
 
 
 # ---- prediction ----------------------------------------------------------------

@@ -43,7 +43,8 @@ def window_table(S: int, w, delta1: float, delta2: float) -> list[str]:
                  f"| DEM | {_row(t.rho, t.rho_err)} |")
     lines += ["", f"DEM top of the packing (mean highest grain centre over 1 d_p columns): "
               f"narrow {t.top['1']:.3f} ± {t.top_err['1']:.3f} d_p, wide "
-              f"{t.top['2']:.3f} ± {t.top_err['2']:.3f} d_p.  Edwards height loss to the "
+              f"{t.top['2']:.3f} ± {t.top_err['2']:.3f} d_p; grains in the halves: narrow "
+              f"{t.half_grains['1']:.1f}, wide {t.half_grains['2']:.1f}.  Edwards height loss to the "
               "visible free volume per half: " + ", ".join(
                   f"{name} {res.halves['1'].height_loss:.3f} | {res.halves['2'].height_loss:.3f}"
                   for name, res in pred.couplings.items()) + " d_p.", "",
@@ -137,6 +138,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                 "triangle": {"rho": w.triangle.rho, "rho_err": w.triangle.rho_err,
                              "grains": w.triangle.grains},
                 "top": w.triangle.top, "top_err": w.triangle.top_err,
+                "half_grains": w.triangle.half_grains,
                 "X1": w.prediction.X1, "X2": w.prediction.X2, "X": w.prediction.X,
                 "predicted": {name: {k: {"rho": r.halves[k].rho, "A": r.halves[k].mean_areas,
                                          "height_loss": r.halves[k].height_loss}

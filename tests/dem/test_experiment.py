@@ -59,6 +59,7 @@ def test_table_figure_and_json(experiment):
     assert window["X"] == pytest.approx(0.5 * (window["X1"] + window["X2"]))
     # the tiny cell is 12 rows high: both tops lie within its settled height
     assert 5 < window["top"]["1"] < 12 and 5 < window["top"]["2"] < 12
+    assert window["half_grains"]["1"] + window["half_grains"]["2"] == pytest.approx(276)
     for half in ("1", "2"):
         assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
         for coupling in ("independent", "equal-height", "equal-c"):

@@ -30,6 +30,12 @@ def test_dry_run_of_the_full_study():
     assert any(line.split()[:2] == ["dem", "300"] for line in out.splitlines()), out[-3000:]
 
 
+def test_dry_run_of_the_coupling_study():
+    code, out = snakemake("-n", "--configfile", "workflow/config/coupling.yaml")
+    assert code == 0, out[-3000:]
+    assert any(line.split()[:2] == ["dem", "30"] for line in out.splitlines()), out[-3000:]
+
+
 def test_a_bad_config_is_refused():
     code, out = snakemake("-n", "--config", "coupled=[[0.2,0.25]]")
     assert code != 0 and "needs pure cell 0.25" in out
