@@ -70,8 +70,8 @@ def main():
             print(f"  {coupling:12s} X {X:<4}: {1e3 * t:7.1f} ms, rho_a = {h['1'].rho[0]:.4f} | "
                   f"{h['2'].rho[0]:.4f}")
     print("\njoint ensemble, exact against fast at small M (X 1.0):")
-    for coupling in ("equal-c", "equal-height"):
-        for M in (120, 200, 300):
+    for coupling, sizes in (("equal-c", (120, 200, 300)), ("equal-height", (120, 200))):
+        for M in sizes:
             t_exact, exact = timed(lambda: CoupledEnsemble(
                 0.2, 0.3, M=M, coupling=coupling, method="exact").compute(1.0), 1)
             t_fast, fast = timed(lambda: CoupledEnsemble(
