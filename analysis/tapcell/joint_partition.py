@@ -43,6 +43,7 @@ SUBBINS = 8              # midpoint rule per bin on the interpolated density
 # Narrower groups are summed over integers.  The integral replaces the integer sum up
 # to exp(-2 pi^2 sigma^2) (Poisson summation): 5e-35 at sigma = 2.
 SIGMA_DISCRETE = 2.0
+MAX_INTEGER_POINTS = 2_000_000   # integer values of the narrow groups summed at most
 
 
 @dataclass
@@ -184,7 +185,11 @@ def _frame(weight: LogWeight, width: float):
         lo = max(0, int(math.floor(x_star[k] - width * sigma[k] - 2)))
         hi = min(M, int(math.ceil(x_star[k] + width * sigma[k] + 2)))
         values.append(np.arange(lo, hi + 1, dtype=float))
-    d_grid = np.array(list(itertools.product(*values)), dtype=float) if D else np.zeros((1, 0))
+    if math.prod(len(v) for v in values) > MAX_INTEGER_POINTS:
+        raise ArithmeticError(f"the narrow groups span more than {MAX_INTEGER_POINTS} "
+                              f"integer points at M = {M}")
+    d_grid = (np.stack(np.meshgrid(*values, indexing="ij"), axis=-1).reshape(-1, len(D))
+              if D else np.zeros((1, 0)))
     d_grid = d_grid[d_grid.sum(axis=1) <= M]
     return coords, x_star, A, D, d_grid
 
@@ -276,7 +281,8 @@ def fast_histogram(weight: LogWeight, kappa: float, step: float, tau: float,
         frame = _frame(w, width)
     except ArithmeticError:
         # Small M: the pair factor can outweigh the curvature of ln n! (as in
-        # partition.fast_sum), and then the exact histogram is cheap.
+        # partition.fast_sum), or the peak is too flat for a sum over its box of
+        # integers; then the exact histogram is affordable.
         if weight.M <= EXACT_FALLBACK_M:
             return exact_histogram(weight, kappa, step, tau)
         raise
@@ -285,13 +291,17 @@ def fast_histogram(weight: LogWeight, kappa: float, step: float, tau: float,
     count = last - first + 1
     coords, _, _, D, d_grid = frame
     if len(D) == 4:
-        n = coords.full(d_grid)
-        n = n[n[:, coords.dependent] >= 0]
-        u = constraint_values(n, weight, kappa)
-        keep = (u >= first * step) & (u < (last + 1) * step)
-        n, u = n[keep], u[keep]
-        ln_h, mean_n = _binned(weight(n), u, n, step, tau, first, count)
-        return Histogram(first, ln_h, np.nan_to_num(mean_n), len(n))
+        ln_h, mean_n, points = np.full(count, -np.inf), np.zeros((count, 5)), 0
+        for start in range(0, len(d_grid), 200_000):     # in blocks: bounded memory
+            n = coords.full(d_grid[start:start + 200_000])
+            n = n[n[:, coords.dependent] >= 0]
+            u = constraint_values(n, weight, kappa)
+            keep = (u >= first * step) & (u < (last + 1) * step)
+            if keep.any():
+                block = _binned(weight(n[keep]), u[keep], n[keep], step, tau, first, count)
+                ln_h, mean_n = _merge(ln_h, mean_n, *block)
+                points += int(keep.sum())
+        return Histogram(first, ln_h, np.nan_to_num(mean_n), points)
 
     h = slice_step * sigma_joint
     u_grid = np.arange(u_lo - 2 * h, u_hi + 2.5 * h, h)
