@@ -1,7 +1,6 @@
 """The coupled cell's joint ensemble: pure limit, exact against fast, symmetry, the
 equal-height constraint pair by pair, limits, and `tapcell coupled`."""
 
-import itertools
 import json
 import math
 from functools import lru_cache
@@ -178,3 +177,9 @@ def test_the_paper_effect_is_reported_per_coupling(capsys):
     assert out["independent"]["effect"]["shows_effect"] is False
     assert out["equal-c"]["effect"]["shows_effect"] is True
     assert out["equal-c"]["effect"]["narrow"] == "1"
+
+
+def test_results_before_compute_say_what_is_missing():
+    from tapcell.results import NotComputedError
+    with pytest.raises(NotComputedError, match="compute"):
+        CoupledEnsemble(0.2, 0.3).results

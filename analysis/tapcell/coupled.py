@@ -29,7 +29,7 @@ from .model import (AREA_COEFFICIENTS, LogWeight, area_equilateral, area_isoscel
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
 from .partition import exact_sum, fast_sum
-from .results import NotComputedError, Results
+from .results import HasResults, Results
 
 COUPLINGS = ("independent", "equal-height", "equal-c")
 
@@ -75,7 +75,7 @@ def mean_compactivity(X=None, X1=None, X2=None) -> float:
     return 0.5 * (float(X1) + float(X2))
 
 
-class CoupledEnsemble:
+class CoupledEnsemble(HasResults):
     """Joint Edwards ensemble of the coupled cell.
 
     ens = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(X=0.3)
@@ -130,12 +130,6 @@ class CoupledEnsemble:
                                 method=self.method, model=self.convention.name,
                                 halves=halves, ln_z=float(ln_z), **extra)
         return self
-
-    @property
-    def results(self) -> Results:
-        if self._results is None:
-            raise NotComputedError("call compute(X) before reading results")
-        return self._results
 
 
 def paper_effect(result, X1: float, X2: float, model="paper") -> Results:

@@ -12,7 +12,7 @@ from .configurations import GROUPS
 from .model import (AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume,
                     mean_areas, minimal_areas)
 from .partition import exact_sum, fast_sum
-from .results import NotComputedError, Results
+from .results import HasResults, Results
 
 #: The paper fits X "by interval halving ... until precision +-0.005 is reached on
 #: the order parameter" (paper, "Calculations according to the canonical ensemble").
@@ -22,7 +22,7 @@ PAPER_FIT_TOLERANCE = 0.005
 X_INFINITE = 1.0e9
 
 
-class EdwardsEnsemble:
+class EdwardsEnsemble(HasResults):
     """Canonical Edwards ensemble of one pure cell.
 
     ens = EdwardsEnsemble(delta=0.3).compute(X=0.2)
@@ -62,12 +62,6 @@ class EdwardsEnsemble:
             free_volume_per_grain=vf / self.M, ln_z=summed.ln_z, points=summed.points,
             refinement_change=summed.refinement_change)
         return self
-
-    @property
-    def results(self) -> Results:
-        if self._results is None:
-            raise NotComputedError("call compute(X) before reading results")
-        return self._results
 
     @property
     def rho(self) -> np.ndarray:

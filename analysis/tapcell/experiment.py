@@ -15,15 +15,13 @@ import math
 import os
 import shlex
 import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .configurations import GROUPS
-from .results import Results
+from .results import HasResults, Results
 
 REPO = Path(__file__).resolve().parents[2]
 TAN30 = math.tan(math.radians(30.0))
@@ -276,7 +274,7 @@ def score(prediction, measured_halves) -> float:
 
 
 @dataclass
-class CouplingExperiment:
+class CouplingExperiment(HasResults):
     """Configure, run() the DEM (or pick up finished runs), and analyse each window.
 
     exp = CouplingExperiment("out/coupling", taps=[100], grains=6000).run()
@@ -315,6 +313,7 @@ class CouplingExperiment:
             raise ValueError(f"ranks must be >= 1, got {self.ranks}")
         self.cells = coupling_cells(self.delta1, self.delta2)
         self._results = None
+        self._missing_call = "run()"
 
     def run(self, dem: bool = True, analyse: bool = True, only=None) -> "CouplingExperiment":
         """DEM runs (all cells, or those named in only), then the analysis."""
@@ -351,10 +350,3 @@ class CouplingExperiment:
         self._results = Results(windows=windows, actions=actions, dem_seconds=dem_seconds,
                                 seconds=time.time() - start)
         return self
-
-    @property
-    def results(self) -> Results:
-        if self._results is None:
-            from .results import NotComputedError
-            raise NotComputedError("call run() before reading results")
-        return self._results
