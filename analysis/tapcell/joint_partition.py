@@ -35,7 +35,7 @@ from scipy.optimize import brentq
 
 from .model import LogWeight
 from .partition import (EXACT_FALLBACK_M, STEP, WIDTH, _Coordinates, compositions_of,
-                        saddle_point)
+                        integer_grid, narrow_groups, saddle_point)
 
 BIN_EPSILON = 1e-9       # u exactly on a bin edge (rational c_i) goes to the upper bin
 SLICE_STEP = 0.25        # coarse u-sampling step, in joint standard deviations
@@ -170,7 +170,7 @@ def joint_tilt(w1: LogWeight, k1: float, w2: LogWeight, k2: float) -> float:
 
 def _frame(weight: LogWeight, width: float):
     """Saddle point, free coordinates, precision and the integer values of the narrow
-    groups (as partition.fast_sum, with SIGMA_DISCRETE)."""
+    groups (partition's narrow_groups and integer_grid, with this SIGMA_DISCRETE)."""
     M = weight.M
     n_star, hess5 = saddle_point(weight)
     coords = _Coordinates(M, int(np.argmax(n_star)))
@@ -179,19 +179,13 @@ def _frame(weight: LogWeight, width: float):
     if not np.all(np.isfinite(A)) or np.linalg.eigvalsh(A).min() <= 0:
         raise ArithmeticError(f"ln w has no Gaussian maximum at M = {M}")
     sigma = np.sqrt(np.diag(np.linalg.inv(A)))
-    D = [k for k in range(4) if sigma[k] < SIGMA_DISCRETE or x_star[k] - width * sigma[k] < 0]
-    values = []
-    for k in D:
-        lo = max(0, int(math.floor(x_star[k] - width * sigma[k] - 2)))
-        hi = min(M, int(math.ceil(x_star[k] + width * sigma[k] + 2)))
-        values.append(np.arange(lo, hi + 1, dtype=float))
-    if math.prod(len(v) for v in values) > MAX_INTEGER_POINTS:
+    D = narrow_groups(x_star, sigma, width, SIGMA_DISCRETE)
+    span = math.prod(min(M, math.ceil(x_star[k] + width * sigma[k] + 2))
+                     - max(0, math.floor(x_star[k] - width * sigma[k] - 2)) + 1 for k in D)
+    if span > MAX_INTEGER_POINTS:
         raise ArithmeticError(f"the narrow groups span more than {MAX_INTEGER_POINTS} "
                               f"integer points at M = {M}")
-    d_grid = (np.stack(np.meshgrid(*values, indexing="ij"), axis=-1).reshape(-1, len(D))
-              if D else np.zeros((1, 0)))
-    d_grid = d_grid[d_grid.sum(axis=1) <= M]
-    return coords, x_star, A, D, d_grid
+    return coords, x_star, A, D, integer_grid(x_star, sigma, D, M, width)
 
 
 def _slice_density(w: LogWeight, kappa: float, frame, u_grid: np.ndarray, width: float,

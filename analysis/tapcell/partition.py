@@ -143,6 +143,27 @@ def saddle_point(weight: LogWeight, max_iter: int = 200):
     return n_star, hess5
 
 
+def narrow_groups(x_star, sigma, width, threshold=SIGMA_DISCRETE) -> list[int]:
+    """Free coordinates summed over integers: narrower than threshold, or reaching
+    n = 0 within width standard deviations."""
+    return [k for k in range(len(x_star))
+            if sigma[k] < threshold or x_star[k] - width * sigma[k] < 0]
+
+
+def integer_grid(x_star, sigma, groups, M, width) -> np.ndarray:
+    """Every integer combination of the given free coordinates within width standard
+    deviations (+-2) of x_star and at most M in all, (K, len(groups))."""
+    values = []
+    for k in groups:
+        lo = max(0, int(math.floor(x_star[k] - width * sigma[k] - 2)))
+        hi = min(M, int(math.ceil(x_star[k] + width * sigma[k] + 2)))
+        values.append(np.arange(lo, hi + 1, dtype=float))
+    if not groups:
+        return np.zeros((1, 0))
+    grid = np.stack(np.meshgrid(*values, indexing="ij"), axis=-1).reshape(-1, len(groups))
+    return grid[grid.sum(axis=1) <= M]
+
+
 def fast_sum(weight: LogWeight, check: bool = False, width: float = WIDTH,
              step: float = STEP) -> SumResult:
     """Hybrid integer sum and quadrature around the saddle point (module docstring)."""
@@ -162,8 +183,7 @@ def fast_sum(weight: LogWeight, check: bool = False, width: float = WIDTH,
         if M <= EXACT_FALLBACK_M:
             return exact_sum(weight)
         raise ArithmeticError(f"ln w has no Gaussian maximum at M = {M}") from None
-    discrete = [k for k in range(4)
-                if sigma[k] < SIGMA_DISCRETE or x_star[k] - width * sigma[k] < 0]
+    discrete = narrow_groups(x_star, sigma, width)
     result = _hybrid_sum(weight, coords, x_star, A, sigma, discrete, width, step)
     if check:
         finer = _hybrid_sum(weight, coords, x_star, A, sigma, discrete, width, step / 2)
@@ -174,15 +194,7 @@ def fast_sum(weight: LogWeight, check: bool = False, width: float = WIDTH,
 def _hybrid_sum(weight, coords, x_star, A, sigma, discrete, width, step) -> SumResult:
     M = weight.M
     continuous = [k for k in range(4) if k not in discrete]
-    # Integer values of the discrete groups: from 0 (or the lower reach) upwards.
-    values = []
-    for k in discrete:
-        lo = max(0, int(math.floor(x_star[k] - width * sigma[k] - 2)))
-        hi = min(M, int(math.ceil(x_star[k] + width * sigma[k] + 2)))
-        values.append(np.arange(lo, hi + 1, dtype=float))
-    d_grid = (np.array(list(itertools.product(*values)), dtype=float) if discrete
-              else np.zeros((1, 0)))
-    d_grid = d_grid[d_grid.sum(axis=1) <= M]
+    d_grid = integer_grid(x_star, sigma, discrete, M, width)
 
     if not continuous:
         x = np.zeros((len(d_grid), 4))
