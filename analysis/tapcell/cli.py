@@ -47,10 +47,10 @@ def _cmd_taps(args) -> dict:
     return result
 
 
-def _check_delta(delta):
+def _check_delta(delta, name="delta"):
     from .model import DELTA_MAX
     if not (0.0 < delta < DELTA_MAX):
-        raise UsageError(f"--delta must satisfy 0 < delta < {DELTA_MAX}, got {delta}")
+        raise UsageError(f"--{name} must satisfy 0 < {name} < {DELTA_MAX}, got {delta}")
 
 
 def _check_model_args(args):
@@ -110,10 +110,7 @@ def _coupled_result(res) -> dict:
 def _cmd_coupled(args) -> dict:
     from .coupled import COUPLINGS, CoupledEnsemble, mean_compactivity
     for name in ("delta1", "delta2"):
-        value = getattr(args, name)
-        from .model import DELTA_MAX
-        if not (0.0 < value < DELTA_MAX):
-            raise UsageError(f"--{name} must satisfy 0 < {name} < {DELTA_MAX}, got {value}")
+        _check_delta(getattr(args, name), name)
     if args.M < 2:
         raise UsageError(f"--M must be an integer >= 2, got {args.M}")
     if not args.L > 0:
