@@ -417,11 +417,8 @@ def _cmd_experiment(args) -> dict:
     import subprocess
     from .experiment import REPO, CouplingExperiment, ExperimentError
     from .experiment_report import write_outputs
-    protocol = {}
-    for name, value in args.var or []:
-        if name in ("taps", "out", "resume", "delta", "delta1", "delta2", "ngrains"):
-            raise UsageError(f"--var {name}: set by the experiment itself")
-        protocol[name] = value
+    protocol = _deck_variables(args.var, ("taps", "out", "resume", "delta", "delta1",
+                                          "delta2", "ngrains"))
     try:
         exp = CouplingExperiment(args.dir, taps=args.taps, grains=args.grains,
                                  delta1=args.delta1, delta2=args.delta2, window=args.window,
@@ -460,6 +457,16 @@ def _cmd_experiment(args) -> dict:
             "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
 
 
+def _deck_variables(pairs, reserved) -> dict:
+    """--var NAME VALUE pairs as deck variables; the reserved ones the command sets."""
+    out = {}
+    for name, value in pairs or []:
+        if name in reserved:
+            raise UsageError(f"--var {name}: set by the command itself")
+        out[name] = value
+    return out
+
+
 def _cmd_dem(args) -> dict:
     """One DEM run, started, resumed or skipped (the workflow's rule dem)."""
     import time
@@ -475,10 +482,8 @@ def _cmd_dem(args) -> dict:
     protocol = {"ngrains": args.grains, "restart_every": 1}
     if args.seed is not None:
         protocol["seed"] = args.seed
-    for name, value in args.var or []:
-        if name in ("taps", "out", "resume", "delta", "delta1", "delta2"):
-            raise UsageError(f"--var {name}: set by the command itself")
-        protocol[name] = value
+    protocol.update(_deck_variables(args.var, ("taps", "out", "resume", "delta", "delta1",
+                                               "delta2")))
     folder = Path(args.dir)
     start = time.time()
     status = {"cell": args.cell, "dir": str(folder), "taps": args.taps,

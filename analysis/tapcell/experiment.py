@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .results import HasResults, Results
+from .study import mean_and_error
 
 REPO = Path(__file__).resolve().parents[2]
 TAN30 = math.tan(math.radians(30.0))
@@ -131,19 +132,6 @@ def _window(table_taps: np.ndarray, end: int, length: int) -> np.ndarray:
     return rows
 
 
-def _mean_and_error(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean over taps and its standard error (taps treated as independent), NaN
-    entries (a group absent in a tap has no area) left out."""
-    values = np.asarray(values, dtype=float)
-    count = np.isfinite(values).sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.nansum(values, axis=0) / count
-        deviation = np.where(np.isfinite(values), values - mean, 0.0)
-        var = (deviation**2).sum(axis=0) / (count - 1)
-        err = np.where(count > 1, np.sqrt(var / count), np.nan)
-    return np.where(count > 0, mean, np.nan), err
-
-
 def _areas(area: np.ndarray, rho: np.ndarray) -> np.ndarray:
     """Per-tap group areas, NaN where the group has no grain (the compute reports 0)."""
     return np.where(rho > 0, area, np.nan)
@@ -161,16 +149,16 @@ def measure(folder: Path, end: int, length: int) -> Results:
     rows = _window(stats["tap"], end, length)
     out = Results(kind=cell["cell"], cell=cell, taps=(end - length + 1, end))
     if out.kind == "pure":
-        out.rho, out.rho_err = _mean_and_error(stats["rho"][rows])
-        out.area, out.area_err = _mean_and_error(_areas(stats["area"][rows],
+        out.rho, out.rho_err = mean_and_error(stats["rho"][rows])
+        out.area, out.area_err = mean_and_error(_areas(stats["area"][rows],
                                                         stats["rho"][rows]))
     else:
         if len(stats["range_rho"]) < 2:
             raise ExperimentError(f"{folder}: the coupled table has no per-half x-ranges")
         out.halves = {}
         for key, r in (("1", 0), ("2", 1)):
-            rho, rho_err = _mean_and_error(stats["range_rho"][r][rows])
-            area, area_err = _mean_and_error(_areas(stats["range_area"][r][rows],
+            rho, rho_err = mean_and_error(stats["range_rho"][r][rows])
+            area, area_err = mean_and_error(_areas(stats["range_area"][r][rows],
                                                     stats["range_rho"][r][rows]))
             out.halves[key] = Results(rho=rho, rho_err=rho_err, area=area, area_err=area_err)
     out.height = float(table["height"][rows].mean())
@@ -234,8 +222,8 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     if len(per_tap) < length:
         raise ExperimentError(f"{folder}/jammed.dump has {len(per_tap)} of the {length} "
                               f"jammed states of taps {end - length + 1}..{end}")
-    rho, err = _mean_and_error(np.array(per_tap))
-    top, top_err = _mean_and_error(np.array(tops))
+    rho, err = mean_and_error(np.array(per_tap))
+    top, top_err = mean_and_error(np.array(tops))
     return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
                    top={"1": float(top[0]), "2": float(top[1])},
                    top_err={"1": float(top_err[0]), "2": float(top_err[1])},

@@ -34,8 +34,9 @@ def run_statistics(folder: Path, windows, window: int) -> dict:
 
 
 def mean_and_error(values) -> tuple[np.ndarray, np.ndarray]:
-    """Mean over realisations (axis 0) and its standard error std/sqrt(R), NaNs left
-    out; the error is NaN with fewer than two values."""
+    """Mean over axis 0 (realisations, or the taps of a window) and its standard error
+    std/sqrt(R), NaNs left out (a group absent in a tap has no area); the error is NaN
+    with fewer than two values."""
     values = np.asarray(values, dtype=float)
     count = np.isfinite(values).sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
