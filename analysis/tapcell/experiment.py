@@ -165,6 +165,24 @@ def measure(folder: Path, end: int, length: int) -> Results:
     return out
 
 
+def rho_a_series(folder: Path, end: int) -> Results:
+    """rho_a of every tap up to end (tap 0: the settled filling): the pure cell's
+    ('cell'), or each half's of the coupled cell ('1', '2'), to show whether a window
+    sits on a plateau."""
+    from .report import read_cell, table_statistics
+    from .taptable import read_tap_table
+    folder = Path(folder)
+    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
+    rows = stats["tap"] <= end
+    if read_cell(folder)["cell"] == "pure":
+        rho_a = {"cell": stats["rho"][rows, 0]}
+    elif len(stats["range_rho"]) < 2:
+        raise ExperimentError(f"{folder}: the coupled table has no per-half x-ranges")
+    else:
+        rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
+    return Results(tap=stats["tap"][rows], rho_a=rho_a)
+
+
 def in_triangles(x, z, xa, xb, top, dp):
     """The narrow half's two 30-degree triangles next to the wide half, below the top
     10 layers: a grain at height z above the floor sits on grains of the wide half
@@ -335,6 +353,8 @@ class CouplingExperiment(HasResults):
             windows[S] = Results(pure={"1": p1, "2": p2}, coupled=coupled, triangle=triangle,
                                  prediction=pred, scores=scores,
                                  best=min(scores, key=scores.get))
-        self._results = Results(windows=windows, actions=actions, dem_seconds=dem_seconds,
-                                seconds=time.time() - start)
+        series = {c.name: rho_a_series(self.folder / c.name, self.taps[-1])
+                  for c in self.cells}
+        self._results = Results(windows=windows, series=series, actions=actions,
+                                dem_seconds=dem_seconds, seconds=time.time() - start)
         return self

@@ -1,6 +1,7 @@
 """Tables and figures of the coupling experiment (tapcell experiment): a Markdown
-table, the same numbers as JSON, and a PNG per window like the paper's Fig. 6 (per
-half, rho_i against <A_i>, the coupled DEM and the joint ensemble of every coupling)."""
+table, the same numbers as JSON, a PNG per window like the paper's Fig. 6 (per half,
+rho_i against <A_i>, the coupled DEM and the joint ensemble of every coupling), and
+rho_a per tap of all three runs."""
 
 from __future__ import annotations
 
@@ -93,6 +94,32 @@ def plot_window(path, S: int, w) -> None:
     plt.close(fig)
 
 
+def plot_series(path, series: dict, windows, window: int, delta1: float,
+                delta2: float) -> None:
+    """rho_a per tap: each pure cell (dashed) and the coupled half of the same width
+    (solid), the averaged windows shaded; series in the order of coupling_cells."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    pure1, pure2, coupled = series.values()
+    fig, ax = plt.subplots(figsize=(8, 3.8), dpi=120)
+    for pure, key, delta, colour in ((pure1, "1", delta1, "#d62728"),
+                                     (pure2, "2", delta2, "#1f77b4")):
+        ax.plot(pure.tap, pure.rho_a["cell"], "--", lw=0.9, color=colour,
+                label=f"pure cell, delta = {delta:g}")
+        ax.plot(coupled.tap, coupled.rho_a[key], "-", lw=1.2, color=colour,
+                label=f"coupled cell, {HALF_NAMES[key].split(' (')[0]} half")
+    for S in windows:
+        ax.axvspan(S - window + 0.5, S + 0.5, color="0.85", zorder=0)
+    ax.set_xlabel("tap")
+    ax.set_ylabel(r"$\rho_a$")
+    ax.set_title("Order parameter per tap (shaded: the averaged windows)", fontsize=10)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _jsonable(value):
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
@@ -111,6 +138,9 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
     out_dir.mkdir(parents=True, exist_ok=True)
     res = experiment.results
     files = {}
+    series_png = out_dir / f"{prefix}_series.png"
+    plot_series(series_png, res.series, res.windows, experiment.window,
+                experiment.delta1, experiment.delta2)
     for S, w in res.windows.items():
         png = out_dir / f"{prefix}_S{S}.png"
         plot_window(png, S, w)
@@ -123,10 +153,11 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                  f"({', '.join(f'{k} {v}' for k, v in res.actions.items()) or 'analysis only'}), "
                  f"total {res.seconds:.0f} s.", "",
                  *window_table(S, w, experiment.delta1, experiment.delta2),
-                 f"![rho_i against <A_i> per half]({png.name})", ""]
+                 f"![rho_i against <A_i> per half]({png.name})", "",
+                 f"![rho_a per tap]({series_png.name})", ""]
         md = out_dir / f"{prefix}_S{S}.md"
         md.write_text("\n".join(lines))
-        files[S] = {"table": str(md), "figure": str(png)}
+        files[S] = {"table": str(md), "figure": str(png), "series": str(series_png)}
     data = {"command": command, "commit": commit, "grains": experiment.grains,
             "delta1": experiment.delta1, "delta2": experiment.delta2,
             "window": experiment.window, "dem_seconds": res.dem_seconds,
@@ -144,7 +175,8 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                                          "height_loss": r.halves[k].height_loss}
                                      for k in ("1", "2")}
                               for name, r in w.prediction.couplings.items()},
-                "scores": w.scores, "best": w.best}) for S, w in res.windows.items()}}
+                "scores": w.scores, "best": w.best}) for S, w in res.windows.items()},
+            "series": {name: _jsonable(ser) for name, ser in res.series.items()}}
     (out_dir / f"{prefix}.json").write_text(json.dumps(data, indent=1))
     return files
 

@@ -60,6 +60,16 @@ def test_table_figure_and_json(experiment):
     # the tiny cell is 12 rows high: both tops lie within its settled height
     assert 5 < window["top"]["1"] < 12 and 5 < window["top"]["2"] < 12
     assert window["half_grains"]["1"] + window["half_grains"]["2"] == pytest.approx(276)
+    assert (out / "coupling_series.png").stat().st_size > 10000
+    assert "coupling_series.png" in table
+    # the per-tap series, averaged over the window (taps 2, 3), is what the table averaged
+    series = data["series"]
+    assert series["pure_0.2"]["tap"] == [0, 1, 2, 3]
+    for name, key, measured in (("pure_0.2", "cell", window["pure"]["1"]),
+                                ("pure_0.3", "cell", window["pure"]["2"]),
+                                ("coupled_0.2_0.3", "1", window["coupled"]["1"]),
+                                ("coupled_0.2_0.3", "2", window["coupled"]["2"])):
+        assert np.mean(series[name]["rho_a"][key][2:]) == pytest.approx(measured["rho"][0])
     for half in ("1", "2"):
         assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
         for coupling in ("independent", "equal-height", "equal-c"):
