@@ -132,6 +132,19 @@ def _jsonable(value):
     return value
 
 
+NOTES_HEADING = "## How these runs were made"
+
+
+def kept_notes(md: Path) -> str:
+    """The hand-written section of an earlier table (from NOTES_HEADING on), so that
+    regenerating the table keeps how its runs were made."""
+    if not md.exists():
+        return ""
+    text = md.read_text()
+    at = text.find("\n" + NOTES_HEADING)
+    return "" if at < 0 else text[at:]
+
+
 def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupling") -> dict:
     """coupling_S<S>.md/.png per window and coupling.json; returns the file names."""
     out_dir = Path(out_dir)
@@ -156,7 +169,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                  f"![rho_i against <A_i> per half]({png.name})", "",
                  f"![rho_a per tap]({series_png.name})", ""]
         md = out_dir / f"{prefix}_S{S}.md"
-        md.write_text("\n".join(lines))
+        md.write_text("\n".join(lines) + kept_notes(md))
         files[S] = {"table": str(md), "figure": str(png), "series": str(series_png)}
     data = {"command": command, "commit": commit, "grains": experiment.grains,
             "delta1": experiment.delta1, "delta2": experiment.delta2,

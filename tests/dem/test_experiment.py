@@ -10,6 +10,7 @@ import pytest
 from tapcell.cli import main
 from tapcell.experiment import (LAYER, CouplingExperiment, coupling_cells, in_triangles,
                                 taps_done, top_height)
+from tapcell.experiment_report import NOTES_HEADING
 from tapcell.taptable import read_tap_table
 
 TINY = ["--grains", "276", "--var", "length", "23", "--window", "2",
@@ -74,6 +75,23 @@ def test_table_figure_and_json(experiment):
         assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
         for coupling in ("independent", "equal-height", "equal-c"):
             assert sum(window["predicted"][coupling][half]["rho"]) == pytest.approx(1.0)
+
+
+def test_regenerating_keeps_the_hand_written_notes(experiment, tmp_path):
+    folder, _ = experiment
+    out = tmp_path / "results"
+    args = ["experiment", "--dir", str(folder), "--taps", "3", "--analyse-only",
+            "--out", str(out)] + TINY
+    assert main(args) == 0
+    table = out / "coupling_S3.md"
+    generated = table.read_text()
+    note = "\n## How these runs were made\n\nOne realisation, by hand.\n"
+    table.write_text(generated + note)
+    assert main(args) == 0
+    again = table.read_text()
+    assert again.endswith(note) and again.count(NOTES_HEADING) == 1
+    lines, first = again[:-len(note)].split("\n"), generated.split("\n")
+    assert lines[:5] == first[:5] and lines[6:] == first[6:]    # all but the timing line
 
 
 def test_half_statistics_match_the_per_atom_groups(experiment):
