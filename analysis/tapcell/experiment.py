@@ -165,24 +165,6 @@ def measure(folder: Path, end: int, length: int) -> Results:
     return out
 
 
-def rho_a_series(folder: Path, end: int) -> Results:
-    """rho_a of every tap up to end (tap 0: the settled filling): the pure cell's
-    ('cell'), or each half's of the coupled cell ('1', '2'), to show whether a window
-    sits on a plateau."""
-    from .report import read_cell, table_statistics
-    from .taptable import read_tap_table
-    folder = Path(folder)
-    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
-    rows = stats["tap"] <= end
-    if read_cell(folder)["cell"] == "pure":
-        rho_a = {"cell": stats["rho"][rows, 0]}
-    elif len(stats["range_rho"]) < 2:
-        raise ExperimentError(f"{folder}: the coupled table has no per-half x-ranges")
-    else:
-        rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
-    return Results(tap=stats["tap"][rows], rho_a=rho_a)
-
-
 def in_triangles(x, z, xa, xb, top, dp):
     """The narrow half's two 30-degree triangles next to the wide half, below the top
     10 layers: a grain at height z above the floor sits on grains of the wide half
@@ -203,11 +185,9 @@ def top_height(x, z, lo, hi, dp) -> float:
     return float(tops[np.isfinite(tops)].mean()) if np.isfinite(tops).any() else math.nan
 
 
-def triangle_statistics(folder: Path, end: int, length: int) -> Results:
-    """rho_i of the narrow half in its 30-degree triangles (in_triangles), from the
-    compute's per-atom groups in jammed.dump, over the taps of the window; and the
-    top of each half (top_height, in d_p), the paper's equal-height premise, and the
-    grains in each half (the halves may trade grains)."""
+def _window_frames(folder: Path, end: int, length: int):
+    """The cell, and per jammed state of taps end-length+1..end in jammed.dump its tap,
+    positions (m, box origin added) and compute groups; raises if one is missing."""
     from .dump import dump_box_bounds, open_dump
     from .report import read_cell
     from .taptable import read_tap_table
@@ -215,19 +195,79 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     cell = read_cell(folder)
     table = read_tap_table(folder / "taps.txt")
     rows = _window(table["tap"].astype(int), end, length)
-    steps = set(table["step"][rows].astype(int))
-    dp, L = cell["dp"], cell["length"] * cell["dp"]
-    xa, xb = 0.25 * L, 0.75 * L
+    tap_of = dict(zip(table["step"][rows].astype(int), table["tap"][rows].astype(int)))
     universe = open_dump(folder / "jammed.dump", ["c_cg[2]"])
     bounds = dump_box_bounds(folder / "jammed.dump")
-    per_tap, grains, tops, counts_per_half, seen = [], [], [], [], set()
+    frames, seen = [], set()
     for frame, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
-        if step not in steps or step in seen:    # a resumed run may repeat frames
+        if step not in tap_of or step in seen:    # a resumed run may repeat frames
             continue
         seen.add(step)
-        pos = ts.positions.astype(float) + bounds[frame][:, 0]
-        group = np.asarray(ts.data["c_cg[2]"]).astype(int)
+        frames.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
+                       np.asarray(ts.data["c_cg[2]"]).astype(int)))
+    if len(frames) < length:
+        raise ExperimentError(f"{folder}/jammed.dump has {len(frames)} of the {length} "
+                              f"jammed states of taps {end - length + 1}..{end}")
+    return cell, frames
+
+
+def _row_parts(cell: dict) -> dict:
+    """x-ranges (d_p) whose grains per row are counted: the pure cell, or each half."""
+    L = cell["length"]
+    return ({"cell": (0.0, L)} if cell["cell"] == "pure"
+            else {"1": (0.25 * L, 0.75 * L), "2": (0.75 * L, 0.25 * L)})
+
+
+def _frame_row_grains(cell: dict, frames) -> dict:
+    from .rows import row_grains
+    dp, L = cell["dp"], cell["length"]
+    return {key: np.array([row_grains(pos[:, 0] / dp, pos[:, 2] / dp, L, lo, hi)
+                           for _, pos, _ in frames])
+            for key, (lo, hi) in _row_parts(cell).items()}
+
+
+def row_statistics(folder: Path, end: int, length: int) -> Results:
+    """Grains per lattice row (rows.row_grains) over the taps of the window: the whole
+    pure cell ('cell'; L at N = L), or each half of the coupled cell ('1', '2'; L/2)."""
+    cell, frames = _window_frames(folder, end, length)
+    per_row = {key: mean_and_error(v) for key, v in _frame_row_grains(cell, frames).items()}
+    return Results(grains={k: float(m) for k, (m, _) in per_row.items()},
+                   grains_err={k: float(e) for k, (_, e) in per_row.items()},
+                   length=float(cell["length"]))
+
+
+def tap_series(folder: Path, end: int) -> Results:
+    """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
+    the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
+    whether a window sits on a plateau and in which row state."""
+    from .report import table_statistics
+    from .taptable import read_tap_table
+    folder = Path(folder)
+    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
+    rows = stats["tap"] <= end
+    cell, frames = _window_frames(folder, end, end + 1)
+    if cell["cell"] == "pure":
+        rho_a = {"cell": stats["rho"][rows, 0]}
+    elif len(stats["range_rho"]) < 2:
+        raise ExperimentError(f"{folder}: the coupled table has no per-half x-ranges")
+    else:
+        rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
+    return Results(tap=stats["tap"][rows], rho_a=rho_a,
+                   row_tap=np.array([tap for tap, _, _ in frames]),
+                   row_grains=_frame_row_grains(cell, frames), length=float(cell["length"]))
+
+
+def triangle_statistics(folder: Path, end: int, length: int) -> Results:
+    """rho_i of the narrow half in its 30-degree triangles (in_triangles), from the
+    compute's per-atom groups in jammed.dump, over the taps of the window; and the
+    top of each half (top_height, in d_p), the paper's equal-height premise, and the
+    grains in each half (the halves may trade grains)."""
+    cell, frames = _window_frames(folder, end, length)
+    dp, L = cell["dp"], cell["length"] * cell["dp"]
+    xa, xb = 0.25 * L, 0.75 * L
+    per_tap, grains, tops, counts_per_half = [], [], [], []
+    for _, pos, group in frames:
         mask = in_triangles(pos[:, 0], pos[:, 2], xa, xb, pos[:, 2].max(), dp) & (group > 0)
         counts = np.bincount(group[mask], minlength=6)[1:6].astype(float)
         per_tap.append(counts / counts.sum() if counts.sum() > 0 else np.full(5, np.nan))
@@ -237,9 +277,6 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
         x_wide = np.where(pos[:, 0] < xa, pos[:, 0] + L, pos[:, 0])   # outer part as one piece
         tops.append([top_height(pos[:, 0], pos[:, 2], xa, xb, dp) / dp,
                      top_height(x_wide, pos[:, 2], xb, xa + L, dp) / dp])
-    if len(per_tap) < length:
-        raise ExperimentError(f"{folder}/jammed.dump has {len(per_tap)} of the {length} "
-                              f"jammed states of taps {end - length + 1}..{end}")
     rho, err = mean_and_error(np.array(per_tap))
     top, top_err = mean_and_error(np.array(tops))
     return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
@@ -348,12 +385,15 @@ class CouplingExperiment(HasResults):
             self.echo(f"analysis: taps {S - self.window + 1}..{S}")
             p1, p2, coupled = (measure(self.folder / c.name, S, self.window) for c in self.cells)
             triangle = triangle_statistics(self.folder / self.cells[2].name, S, self.window)
+            rows = {c.name: row_statistics(self.folder / c.name, S, self.window)
+                    for c in self.cells}
             pred = predict(p1, p2, self.delta1, self.delta2, model=self.model)
             scores = {name: score(res, coupled.halves) for name, res in pred.couplings.items()}
             windows[S] = Results(pure={"1": p1, "2": p2}, coupled=coupled, triangle=triangle,
+                                 rows=rows,
                                  prediction=pred, scores=scores,
                                  best=min(scores, key=scores.get))
-        series = {c.name: rho_a_series(self.folder / c.name, self.taps[-1])
+        series = {c.name: tap_series(self.folder / c.name, self.taps[-1])
                   for c in self.cells}
         self._results = Results(windows=windows, series=series, actions=actions,
                                 dem_seconds=dem_seconds, seconds=time.time() - start)

@@ -49,6 +49,7 @@ def window_table(S: int, w, delta1: float, delta2: float) -> list[str]:
               "visible free volume per half: " + ", ".join(
                   f"{name} {res.halves['1'].height_loss:.3f} | {res.halves['2'].height_loss:.3f}"
                   for name, res in pred.couplings.items()) + " d_p.", "",
+              *rows_line(w.rows, delta1, delta2),
               "rms of predicted minus measured rho_i over both halves: " +
               ", ".join(f"{name} {value:.4f}" for name, value in w.scores.items()) +
               f"; best: **{w.best}**.", ""]
@@ -62,6 +63,20 @@ def window_table(S: int, w, delta1: float, delta2: float) -> list[str]:
                      for name, res in pred.couplings.items()) + ".")
     lines.append("")
     return lines
+
+
+def rows_line(rows, delta1: float, delta2: float) -> list[str]:
+    """Grains per lattice row of every run (rows in the order of coupling_cells)."""
+    pure1, pure2, coupled = rows.values()
+    L = coupled.length
+
+    def value(r, key):
+        return f"{r.grains[key]:.2f} ± {r.grains_err[key]:.2f}"
+    return [f"Grains per lattice row (the Edwards count assumes N = L = {L:g}; grains on "
+            f"alternating walls let a row hold more): pure {delta1:g} {value(pure1, 'cell')}, "
+            f"pure {delta2:g} {value(pure2, 'cell')}; coupled narrow half "
+            f"{value(coupled, '1')}, wide half {value(coupled, '2')} (of {L / 2:g} each "
+            "at N = L).", ""]
 
 
 def plot_window(path, S: int, w) -> None:
@@ -96,25 +111,36 @@ def plot_window(path, S: int, w) -> None:
 
 def plot_series(path, series: dict, windows, window: int, delta1: float,
                 delta2: float) -> None:
-    """rho_a per tap: each pure cell (dashed) and the coupled half of the same width
-    (solid), the averaged windows shaded; series in the order of coupling_cells."""
+    """Per tap, rho_a (top) and grains per row over the grains a row holds at N = L
+    (bottom): each pure cell (dashed) and the coupled half of the same width (solid),
+    the averaged windows shaded; series in the order of coupling_cells."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     pure1, pure2, coupled = series.values()
-    fig, ax = plt.subplots(figsize=(8, 3.8), dpi=120)
+    length = pure1.length                   # d_p: the grains of a row at N = L
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6.4), dpi=120, sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 2]})
     for pure, key, delta, colour in ((pure1, "1", delta1, "#d62728"),
                                      (pure2, "2", delta2, "#1f77b4")):
-        ax.plot(pure.tap, pure.rho_a["cell"], "--", lw=0.9, color=colour,
-                label=f"pure cell, delta = {delta:g}")
-        ax.plot(coupled.tap, coupled.rho_a[key], "-", lw=1.2, color=colour,
-                label=f"coupled cell, {HALF_NAMES[key].split(' (')[0]} half")
-    for S in windows:
-        ax.axvspan(S - window + 0.5, S + 0.5, color="0.85", zorder=0)
-    ax.set_xlabel("tap")
-    ax.set_ylabel(r"$\rho_a$")
-    ax.set_title("Order parameter per tap (shaded: the averaged windows)", fontsize=10)
-    ax.legend(fontsize=8, ncol=2)
+        half = HALF_NAMES[key].split(" (")[0]
+        top.plot(pure.tap, pure.rho_a["cell"], "--", lw=0.9, color=colour,
+                 label=f"pure cell, delta = {delta:g}")
+        top.plot(coupled.tap, coupled.rho_a[key], "-", lw=1.2, color=colour,
+                 label=f"coupled cell, {half} half")
+        bottom.plot(pure.row_tap, pure.row_grains["cell"] / length, "--", lw=0.9,
+                    color=colour)
+        bottom.plot(coupled.row_tap, coupled.row_grains[key] / (0.5 * length), "-", lw=1.2,
+                    color=colour)
+    for ax in (top, bottom):
+        for S in windows:
+            ax.axvspan(S - window + 0.5, S + 0.5, color="0.85", zorder=0)
+    top.set_ylabel(r"$\rho_a$")
+    top.set_title("Per tap (shaded: the averaged windows)", fontsize=10)
+    top.legend(fontsize=8, ncol=2)
+    bottom.axhline(1.0, color="k", lw=0.5)
+    bottom.set_ylabel("grains per row / L")
+    bottom.set_xlabel("tap")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -183,6 +209,8 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                              "grains": w.triangle.grains},
                 "top": w.triangle.top, "top_err": w.triangle.top_err,
                 "half_grains": w.triangle.half_grains,
+                "row_grains": {name: {"grains": r.grains, "grains_err": r.grains_err}
+                               for name, r in w.rows.items()},
                 "X1": w.prediction.X1, "X2": w.prediction.X2, "X": w.prediction.X,
                 "predicted": {name: {k: {"rho": r.halves[k].rho, "A": r.halves[k].mean_areas,
                                          "height_loss": r.halves[k].height_loss}

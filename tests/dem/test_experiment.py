@@ -61,6 +61,12 @@ def test_table_figure_and_json(experiment):
     # the tiny cell is 12 rows high: both tops lie within its settled height
     assert 5 < window["top"]["1"] < 12 and 5 < window["top"]["2"] < 12
     assert window["half_grains"]["1"] + window["half_grains"]["2"] == pytest.approx(276)
+    # rows of the 23 d_p cell: 23 grains at N = L, a row on alternating walls a few more
+    rows = window["row_grains"]
+    for name in ("pure_0.2", "pure_0.3"):
+        assert 22.5 < rows[name]["grains"]["cell"] < 24.5
+    assert 22.5 < rows["coupled_0.2_0.3"]["grains"]["1"] + rows["coupled_0.2_0.3"]["grains"]["2"] < 24.5
+    assert "Grains per lattice row" in table
     assert (out / "coupling_series.png").stat().st_size > 10000
     assert "coupling_series.png" in table
     # the per-tap series, averaged over the window (taps 2, 3), is what the table averaged
@@ -71,6 +77,9 @@ def test_table_figure_and_json(experiment):
                                 ("coupled_0.2_0.3", "1", window["coupled"]["1"]),
                                 ("coupled_0.2_0.3", "2", window["coupled"]["2"])):
         assert np.mean(series[name]["rho_a"][key][2:]) == pytest.approx(measured["rho"][0])
+        assert series[name]["row_tap"] == [0, 1, 2, 3]
+        assert np.mean(series[name]["row_grains"][key][2:]) == pytest.approx(
+            window["row_grains"][name]["grains"][key])
     for half in ("1", "2"):
         assert sum(window["coupled"][half]["rho"]) == pytest.approx(1.0, abs=1e-6)
         for coupling in ("independent", "equal-height", "equal-c"):
