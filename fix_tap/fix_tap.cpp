@@ -6,6 +6,7 @@
 #include <limits.h>
 #include <math.h>
 #include <mpi.h>
+#include <stdio.h>
 #include <string.h>
 
 #include <fstream>
@@ -444,10 +445,16 @@ void FixTap::write_restart_file(long tap)
   std::string name = settings_.restart_file;
   const size_t star = name.find('*');
   if (star != std::string::npos) name.replace(star, 1, std::to_string(tap));
+  // Written beside and renamed over the old file (atomic on POSIX): a run killed
+  // while writing keeps the previous restart instead of a truncated one.
+  const std::string partial = name + ".partial";
   WriteRestart writer(lmp);
-  std::vector<char> path(name.begin(), name.end());
+  std::vector<char> path(partial.begin(), partial.end());
   path.push_back('\0');
   writer.write(&path[0]);
+  if (comm->me == 0 && rename(partial.c_str(), name.c_str()) != 0)
+    error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
+  MPI_Barrier(world);   // the file is in place before any rank goes on
   if (comm->me == 0 && screen) fprintf(screen, "fix tap: wrote restart %s\n", name.c_str());
 }
 

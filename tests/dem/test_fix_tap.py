@@ -91,6 +91,9 @@ def test_restart_in_the_middle_gives_a_continuous_table(lmp, repo, tmp_path):
     check_ok(*lmp(deck, dict(base, taps=4)))
     first = read_tap_table(tmp_path / "taps.txt")
     assert list(first["tap"]) == [0, 1, 2, 3, 4]
+    # each restart is written beside and renamed into place: no partial file remains
+    assert sorted(p.name for p in tmp_path.glob("tap.*restart*")) == [
+        "tap.2.restart", "tap.4.restart"]
     # As if the run had died after tap 4 with its last restart file at tap 2.
     code, output = lmp(deck, dict(base, taps=5, resume=1,
                                   restart_from=tmp_path / "tap.2.restart"))
@@ -100,6 +103,16 @@ def test_restart_in_the_middle_gives_a_continuous_table(lmp, repo, tmp_path):
     assert np.all(np.diff(table["step"]) > 0)
     assert np.all(np.diff(table["time"]) > 0)
     np.testing.assert_array_equal(table["step"][:3], first["step"][:3])
+
+
+def test_a_restart_that_cannot_be_put_in_place_is_an_error(lmp, repo, tmp_path):
+    # the partial file is written, but a directory stands where it should go
+    (tmp_path / "tap.2.restart").mkdir()
+    code, output = lmp(repo / "inputs" / "tap_pure.in",
+                       {"ngrains": SMALL, "taps": 2, "out": tmp_path, "restart_every": 2,
+                        "restart_name": tmp_path / "tap.*.restart"})
+    assert code != 0
+    assert "cannot rename restart file" in output and "tap.2.restart.partial" in output
 
 
 def test_deck_runs_from_the_repository_root(lmp, repo, tmp_path):
