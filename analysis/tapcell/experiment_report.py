@@ -1,7 +1,7 @@
 """Tables and figures of the coupling experiment (tapcell experiment): a Markdown
 table, the same numbers as JSON, a PNG per window like the paper's Fig. 6 (per half,
 rho_i against <A_i>, the coupled DEM and the joint ensemble of every coupling), and
-rho_a per tap of all three runs."""
+rho_a and grains per row per tap of all three runs."""
 
 from __future__ import annotations
 
@@ -172,7 +172,8 @@ def kept_notes(md: Path) -> str:
 
 
 def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupling") -> dict:
-    """coupling_S<S>.md/.png per window and coupling.json; returns the file names."""
+    """coupling_S<S>.md/.png per window, coupling_series.png and coupling.json (names
+    with prefix); returns the file names."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     res = experiment.results
@@ -193,7 +194,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                  f"total {res.seconds:.0f} s.", "",
                  *window_table(S, w, experiment.delta1, experiment.delta2),
                  f"![rho_i against <A_i> per half]({png.name})", "",
-                 f"![rho_a per tap]({series_png.name})", ""]
+                 f"![rho_a and grains per row per tap]({series_png.name})", ""]
         md = out_dir / f"{prefix}_S{S}.md"
         md.write_text("\n".join(lines) + kept_notes(md))
         files[S] = {"table": str(md), "figure": str(png), "series": str(series_png)}

@@ -65,7 +65,8 @@ def test_table_figure_and_json(experiment):
     rows = window["row_grains"]
     for name in ("pure_0.2", "pure_0.3"):
         assert 22.5 < rows[name]["grains"]["cell"] < 24.5
-    assert 22.5 < rows["coupled_0.2_0.3"]["grains"]["1"] + rows["coupled_0.2_0.3"]["grains"]["2"] < 24.5
+    halves = rows["coupled_0.2_0.3"]["grains"]
+    assert 22.5 < halves["1"] + halves["2"] < 24.5
     assert "Grains per lattice row" in table
     assert (out / "coupling_series.png").stat().st_size > 10000
     assert "coupling_series.png" in table
