@@ -180,12 +180,7 @@ def _frame(weight: LogWeight, width: float):
         raise ArithmeticError(f"ln w has no Gaussian maximum at M = {M}")
     sigma = np.sqrt(np.diag(np.linalg.inv(A)))
     D = narrow_groups(x_star, sigma, width, SIGMA_DISCRETE)
-    span = math.prod(min(M, math.ceil(x_star[k] + width * sigma[k] + 2))
-                     - max(0, math.floor(x_star[k] - width * sigma[k] - 2)) + 1 for k in D)
-    if span > MAX_INTEGER_POINTS:
-        raise ArithmeticError(f"the narrow groups span more than {MAX_INTEGER_POINTS} "
-                              f"integer points at M = {M}")
-    return coords, x_star, A, D, integer_grid(x_star, sigma, D, M, width)
+    return coords, x_star, A, D, integer_grid(x_star, sigma, D, M, width, MAX_INTEGER_POINTS)
 
 
 def _slice_density(w: LogWeight, kappa: float, frame, u_grid: np.ndarray, width: float,

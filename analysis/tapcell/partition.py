@@ -150,14 +150,18 @@ def narrow_groups(x_star, sigma, width, threshold=SIGMA_DISCRETE) -> list[int]:
             if sigma[k] < threshold or x_star[k] - width * sigma[k] < 0]
 
 
-def integer_grid(x_star, sigma, groups, M, width) -> np.ndarray:
+def integer_grid(x_star, sigma, groups, M, width, max_points=None) -> np.ndarray:
     """Every integer combination of the given free coordinates within width standard
-    deviations (+-2) of x_star and at most M in all, (K, len(groups))."""
+    deviations (+-2) of x_star and at most M in all, (K, len(groups)); ArithmeticError
+    if the box holds more than max_points (None: no limit)."""
     values = []
     for k in groups:
         lo = max(0, int(math.floor(x_star[k] - width * sigma[k] - 2)))
         hi = min(M, int(math.ceil(x_star[k] + width * sigma[k] + 2)))
         values.append(np.arange(lo, hi + 1, dtype=float))
+    if max_points is not None and math.prod(len(v) for v in values) > max_points:
+        raise ArithmeticError(f"the narrow groups span more than {max_points} "
+                              f"integer points at M = {M}")
     if not groups:
         return np.zeros((1, 0))
     grid = np.stack(np.meshgrid(*values, indexing="ij"), axis=-1).reshape(-1, len(groups))
