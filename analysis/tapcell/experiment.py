@@ -227,16 +227,6 @@ def _frame_row_grains(cell: dict, frames) -> dict:
             for key, (lo, hi) in _row_parts(cell).items()}
 
 
-def row_statistics(folder: Path, end: int, length: int) -> Results:
-    """Grains per lattice row (rows.row_grains) over the taps of the window: the whole
-    pure cell ('cell'; L at N = L), or each half of the coupled cell ('1', '2'; L/2)."""
-    cell, frames = _window_frames(folder, end, length)
-    per_row = {key: mean_and_error(v) for key, v in _frame_row_grains(cell, frames).items()}
-    return Results(grains={k: float(m) for k, (m, _) in per_row.items()},
-                   grains_err={k: float(e) for k, (_, e) in per_row.items()},
-                   length=float(cell["length"]))
-
-
 def tap_series(folder: Path, end: int) -> Results:
     """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
     the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
@@ -256,6 +246,17 @@ def tap_series(folder: Path, end: int) -> Results:
     return Results(tap=stats["tap"][rows], rho_a=rho_a,
                    row_tap=np.array([tap for tap, _, _ in frames]),
                    row_grains=_frame_row_grains(cell, frames), length=float(cell["length"]))
+
+
+def window_rows(series: Results, end: int, length: int) -> Results:
+    """Grains per lattice row over taps end-length+1..end, from a run's tap_series:
+    the whole pure cell ('cell'; L at N = L), or each half of the coupled cell ('1',
+    '2'; L/2 each)."""
+    rows = (series.row_tap > end - length) & (series.row_tap <= end)
+    per_row = {key: mean_and_error(v[rows]) for key, v in series.row_grains.items()}
+    return Results(grains={k: float(m) for k, (m, _) in per_row.items()},
+                   grains_err={k: float(e) for k, (_, e) in per_row.items()},
+                   length=series.length)
 
 
 def triangle_statistics(folder: Path, end: int, length: int) -> Results:
@@ -380,21 +381,21 @@ class CouplingExperiment(HasResults):
             self._results = Results(windows={}, actions=actions, dem_seconds=dem_seconds,
                                     seconds=time.time() - start)
             return self
+        # Per tap, up to the last window: the windows' row counts are read from it.
+        series = {c.name: tap_series(self.folder / c.name, self.taps[-1])
+                  for c in self.cells}
         windows = {}
         for S in self.taps:
             self.echo(f"analysis: taps {S - self.window + 1}..{S}")
             p1, p2, coupled = (measure(self.folder / c.name, S, self.window) for c in self.cells)
             triangle = triangle_statistics(self.folder / self.cells[2].name, S, self.window)
-            rows = {c.name: row_statistics(self.folder / c.name, S, self.window)
-                    for c in self.cells}
+            rows = {name: window_rows(ser, S, self.window) for name, ser in series.items()}
             pred = predict(p1, p2, self.delta1, self.delta2, model=self.model)
             scores = {name: score(res, coupled.halves) for name, res in pred.couplings.items()}
             windows[S] = Results(pure={"1": p1, "2": p2}, coupled=coupled, triangle=triangle,
                                  rows=rows,
                                  prediction=pred, scores=scores,
                                  best=min(scores, key=scores.get))
-        series = {c.name: tap_series(self.folder / c.name, self.taps[-1])
-                  for c in self.cells}
         self._results = Results(windows=windows, series=series, actions=actions,
                                 dem_seconds=dem_seconds, seconds=time.time() - start)
         return self
