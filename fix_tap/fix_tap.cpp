@@ -11,6 +11,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "atom.h"
 #include "comm.h"
@@ -448,10 +449,25 @@ void FixTap::write_restart_file(long tap)
   // Written beside and renamed over the old file (atomic on POSIX): a run killed
   // while writing keeps the previous restart instead of a truncated one.
   const std::string partial = name + ".partial";
+  // Grains are wrapped into the periodic box only when neighbour lists are rebuilt, so
+  // between rebuilds one can sit just outside it, and read_restart then fails with "Did
+  // not assign all atoms correctly".  The file gets wrapped positions; the run keeps its
+  // own, which its neighbour lists and ghost atoms refer to.
+  const int nlocal = atom->nlocal;
+  std::vector<double> unwrapped(3 * static_cast<size_t>(nlocal));
+  std::vector<tagint> image(atom->image, atom->image + nlocal);
+  for (int i = 0; i < nlocal; ++i) {
+    for (int k = 0; k < 3; ++k) unwrapped[3 * i + k] = atom->x[i][k];
+    domain->remap(atom->x[i], atom->image[i]);
+  }
   WriteRestart writer(lmp);
   std::vector<char> path(partial.begin(), partial.end());
   path.push_back('\0');
   writer.write(&path[0]);
+  for (int i = 0; i < nlocal; ++i) {
+    for (int k = 0; k < 3; ++k) atom->x[i][k] = unwrapped[3 * i + k];
+    atom->image[i] = image[i];
+  }
   if (comm->me == 0 && rename(partial.c_str(), name.c_str()) != 0)
     error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
   MPI_Barrier(world);   // the file is in place before any rank goes on

@@ -105,6 +105,30 @@ def test_restart_in_the_middle_gives_a_continuous_table(lmp, repo, tmp_path):
     np.testing.assert_array_equal(table["step"][:3], first["step"][:3])
 
 
+def test_a_restart_with_a_grain_just_outside_the_periodic_box_reads_back(lmp, repo, tmp_path):
+    """Grains are wrapped into the periodic x-range only when neighbour lists are
+    rebuilt; a restart taken between rebuilds must still hold every grain inside, or
+    read_restart loses it.  This 276-grain cell, resumed after tap 2, has such a
+    grain at tap 3 (found with the tapcell experiment test's cells)."""
+    deck = repo / "inputs" / "tap_pure.in"
+    length = 23
+    base = {"ngrains": 276, "length": length, "delta": 0.3, "out": tmp_path,
+            "restart_every": 1, "restart_name": tmp_path / "tap.*.restart"}
+    check_ok(*lmp(deck, dict(base, taps=2)))
+    check_ok(*lmp(deck, dict(base, taps=4, resume=1, restart_from=tmp_path / "tap.2.restart")))
+    table = read_tap_table(tmp_path / "taps.txt")
+    tap_of = dict(zip(table["step"].astype(int), table["tap"].astype(int)))
+    states = read_jammed_states(tmp_path / "jammed.dump")
+    outside = sorted({tap_of[s.step] for s in states
+                      if np.any((s.positions[:, 0] < 0) | (s.positions[:, 0] >= length * DP))})
+    assert outside, "no grain outside the box in any state: the test tests nothing"
+    tap = outside[0]
+    code, output = lmp(deck, dict(base, taps=tap + 1, resume=1,
+                                  restart_from=tmp_path / f"tap.{tap}.restart"))
+    check_ok(code, output)
+    assert list(read_tap_table(tmp_path / "taps.txt")["tap"]) == list(range(tap + 2))
+
+
 def test_a_restart_that_cannot_be_put_in_place_is_an_error(lmp, repo, tmp_path):
     # the partial file is written, but a directory stands where it should go
     (tmp_path / "tap.2.restart").mkdir()
