@@ -457,6 +457,23 @@ def _cmd_experiment(args) -> dict:
             "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
 
 
+def _cmd_carry(args) -> dict:
+    """Pack stopped runs into a carry folder, or unpack one to resume (tapcell.carry)."""
+    from .carry import CarryError, pack, unpack
+    from .experiment import ExperimentError
+    source, target = ((args.dir, args.carry) if args.action == "pack"
+                      else (args.carry, args.dir))
+    if not Path(source).is_dir():
+        raise UsageError(f"{'--dir' if args.action == 'pack' else '--carry'}: "
+                         f"no folder {source}")
+    echo = lambda m: print(m, flush=True)
+    try:
+        done = (pack if args.action == "pack" else unpack)(source, target, echo=echo)
+    except (CarryError, ExperimentError, OSError, ValueError) as err:
+        raise UsageError(str(err)) from None
+    return {"action": args.action, "taps": done}
+
+
 def _deck_variables(pairs, reserved) -> dict:
     """--var NAME VALUE pairs as deck variables; the reserved ones the command sets."""
     out = {}
@@ -607,6 +624,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mpirun", default="mpirun")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_experiment)
+
+    p = sub.add_parser("carry", help="pack stopped DEM runs into a folder small enough to "
+                       "commit (restart, table, row counts), or unpack one to resume")
+    p.add_argument("action", choices=["pack", "unpack"])
+    p.add_argument("--dir", required=True, help="the folder of the runs (one per cell)")
+    p.add_argument("--carry", required=True, help="the carry folder")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_carry)
 
     p = sub.add_parser("fit", help="compactivity X for a measured rho_a")
     p.add_argument("--delta", type=float, required=True)

@@ -185,9 +185,10 @@ def top_height(x, z, lo, hi, dp) -> float:
     return float(tops[np.isfinite(tops)].mean()) if np.isfinite(tops).any() else math.nan
 
 
-def _window_frames(folder: Path, end: int, length: int):
+def _window_frames(folder: Path, end: int, length: int, complete: bool = True):
     """The cell, and per jammed state of taps end-length+1..end in jammed.dump its tap,
-    positions (m, box origin added) and compute groups; raises if one is missing."""
+    positions (m, box origin added) and compute groups; raises if one is missing (unless
+    not complete: a carried run's dump starts at its carry point)."""
     from .dump import dump_box_bounds, open_dump
     from .report import read_cell
     from .taptable import read_tap_table
@@ -196,9 +197,11 @@ def _window_frames(folder: Path, end: int, length: int):
     table = read_tap_table(folder / "taps.txt")
     rows = _window(table["tap"].astype(int), end, length)
     tap_of = dict(zip(table["step"][rows].astype(int), table["tap"][rows].astype(int)))
+    frames, seen = [], set()
+    if not complete and not (folder / "jammed.dump").exists():
+        return cell, frames
     universe = open_dump(folder / "jammed.dump", ["c_cg[2]"])
     bounds = dump_box_bounds(folder / "jammed.dump")
-    frames, seen = [], set()
     for frame, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
         if step not in tap_of or step in seen:    # a resumed run may repeat frames
@@ -206,7 +209,7 @@ def _window_frames(folder: Path, end: int, length: int):
         seen.add(step)
         frames.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
                        np.asarray(ts.data["c_cg[2]"]).astype(int)))
-    if len(frames) < length:
+    if complete and len(frames) < length:
         raise ExperimentError(f"{folder}/jammed.dump has {len(frames)} of the {length} "
                               f"jammed states of taps {end - length + 1}..{end}")
     return cell, frames
@@ -230,13 +233,21 @@ def _frame_row_grains(cell: dict, frames) -> dict:
 def tap_series(folder: Path, end: int) -> Results:
     """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
     the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
-    whether a window sits on a plateau and in which row state."""
+    whether a window sits on a plateau and in which row state.  Taps without a dump
+    frame take their row counts from the run's carried rows.txt (tapcell.carry)."""
+    from .carry import ROWS, CarryError, merge_rows, read_rows
     from .report import table_statistics
     from .taptable import read_tap_table
     folder = Path(folder)
     stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
     rows = stats["tap"] <= end
-    cell, frames = _window_frames(folder, end, end + 1)
+    cell, frames = _window_frames(folder, end, end + 1, complete=False)
+    try:
+        carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
+        row_tap, row_grains = merge_rows([tap for tap, _, _ in frames],
+                                         _frame_row_grains(cell, frames), carried, end)
+    except CarryError as err:
+        raise ExperimentError(f"{folder}: {err}") from None
     if cell["cell"] == "pure":
         rho_a = {"cell": stats["rho"][rows, 0]}
     elif len(stats["range_rho"]) < 2:
@@ -244,8 +255,7 @@ def tap_series(folder: Path, end: int) -> Results:
     else:
         rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
     return Results(tap=stats["tap"][rows], rho_a=rho_a,
-                   row_tap=np.array([tap for tap, _, _ in frames]),
-                   row_grains=_frame_row_grains(cell, frames), length=float(cell["length"]))
+                   row_tap=row_tap, row_grains=row_grains, length=float(cell["length"]))
 
 
 def window_rows(series: Results, end: int, length: int) -> Results:

@@ -132,6 +132,53 @@ def test_half_statistics_match_the_per_atom_groups(experiment):
     np.testing.assert_allclose(np.mean(per_frame, axis=0), measured, atol=1e-6)
 
 
+def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_path):
+    """Pack the three runs (3 taps), unpack them where no dump is, resume them to 5
+    taps and analyse taps 4..5: the series keeps the first taps' row counts."""
+    from tapcell.experiment import tap_series
+    folder, _ = experiment
+    carry, again = tmp_path / "carry", tmp_path / "again"
+    assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
+    for cell in coupling_cells(0.2, 0.3):
+        files = sorted(p.name for p in (carry / cell.name).iterdir())
+        assert files == ["cell.txt", "rows.txt", "tap.restart.xz", "taps.txt"]
+    assert main(["carry", "unpack", "--dir", str(again), "--carry", str(carry)]) == 0
+    before = {c.name: tap_series(folder / c.name, 3) for c in coupling_cells(0.2, 0.3)}
+    for name, series in before.items():
+        assert not (again / name / "jammed.dump").exists()
+        carried = tap_series(again / name, 3)          # row counts from rows.txt alone
+        for part, grains in series.row_grains.items():
+            np.testing.assert_allclose(carried.row_grains[part], grains, atol=1e-6)
+    out = tmp_path / "results"
+    assert main(["experiment", "--dir", str(again), "--taps", "5", "--out", str(out)]
+                + TINY) == 0
+    series = json.loads((out / "coupling.json").read_text())["series"]
+    for name, old in before.items():
+        assert read_tap_table(again / name / "taps.txt")["tap"].astype(int).tolist() == \
+            [0, 1, 2, 3, 4, 5]
+        for part, grains in old.row_grains.items():
+            rows = series[name]["row_grains"][part]
+            assert len(rows) == 6
+            np.testing.assert_allclose(rows[:4], grains, atol=1e-6)
+
+
+def test_carry_refuses_what_it_cannot_do_safely(experiment, tmp_path, capsys):
+    folder, _ = experiment
+    carry = tmp_path / "carry"
+    assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
+    assert main(["carry", "unpack", "--dir", str(folder), "--carry", str(carry)]) == 2
+    assert "already has a taps.txt" in capsys.readouterr().err
+    norestart = tmp_path / "norestart" / "pure_0.2"
+    norestart.mkdir(parents=True)
+    (norestart / "taps.txt").write_text((folder / "pure_0.2" / "taps.txt").read_text())
+    assert main(["carry", "pack", "--dir", str(norestart.parent), "--carry",
+                 str(tmp_path / "c2")]) == 2
+    assert "no tap.restart" in capsys.readouterr().err
+    assert main(["carry", "unpack", "--dir", str(tmp_path / "x"), "--carry",
+                 str(tmp_path / "missing")]) == 2
+    assert "--carry: no folder" in capsys.readouterr().err
+
+
 def test_top_height_is_the_mean_column_top():
     x = np.array([0.5, 0.6, 1.5, 2.5])
     z = np.array([1.0, 2.0, 3.0, 9.0])

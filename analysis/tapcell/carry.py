@@ -1,0 +1,131 @@
+"""Carry DEM runs from one machine to the next when the work tree does not survive.
+
+A full-size coupling experiment to S = 300 needs more than one sitting of two cores, and a
+run folder (out/, about 0.76 MB of dump per jammed state of 6003 grains) is not kept
+between sittings.  A carry folder holds, per run, what resuming it and analysing it later
+need, small enough to commit:
+
+- ``tap.restart.xz``: the restart file (LIGGGHTS reads it uncompressed: unpack restores it);
+- ``taps.txt`` and ``cell.txt``: the per-tap table (rho_i of every tap) and the cell;
+- ``rows.txt``: grains per lattice row of every tap whose jammed state is in the run's dump
+  (or came with an earlier carry), so that the per-tap series survives without the dump.
+
+The dump stays behind: a window analysed after unpacking must lie after the carry point.
+"""
+
+from __future__ import annotations
+
+import lzma
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+ROWS = "rows.txt"
+RESTART = "tap.restart"
+COPIED = ("taps.txt", "cell.txt")
+
+
+class CarryError(RuntimeError):
+    """A run cannot be packed or unpacked as asked."""
+
+
+def write_rows(path: Path, taps, grains: dict) -> None:
+    """rows.txt: one line per tap, its grains per row for each part ('cell', or the
+    coupled cell's halves '1' and '2')."""
+    parts = list(grains)
+    lines = ["# grains per lattice row per jammed state (tapcell.rows), per part of the cell",
+             "tap " + " ".join(parts)]
+    for k, tap in enumerate(taps):
+        lines.append(f"{int(tap)} " + " ".join(f"{grains[p][k]:.6f}" for p in parts))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_rows(path: Path) -> tuple[np.ndarray, dict]:
+    """(taps, {part: grains per row}) from rows.txt."""
+    path = Path(path)
+    lines = [l for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
+    if not lines or lines[0].split()[0] != "tap":
+        raise CarryError(f"{path}: expected a header line 'tap PART ...'")
+    parts = lines[0].split()[1:]
+    try:
+        values = np.array([[float(w) for w in l.split()] for l in lines[1:]]).reshape(
+            -1, len(parts) + 1)
+    except ValueError:
+        raise CarryError(f"{path}: every line needs a tap and {len(parts)} numbers") from None
+    return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
+
+
+def merge_rows(frame_taps, frame_grains: dict, carried, end: int):
+    """Grains per row of taps 0..end: from the dump's frames where there is one (a
+    resumed run's own state), else from a carried rows.txt; raises if a tap has neither."""
+    by_tap = {}
+    if carried is not None:
+        taps, grains = carried
+        if set(grains) != set(frame_grains):
+            raise CarryError(f"rows.txt has parts {sorted(grains)}, the cell "
+                             f"{sorted(frame_grains)}")
+        for k, tap in enumerate(taps):
+            by_tap[int(tap)] = {p: grains[p][k] for p in grains}
+    for k, tap in enumerate(frame_taps):
+        by_tap[int(tap)] = {p: frame_grains[p][k] for p in frame_grains}
+    missing = [t for t in range(end + 1) if t not in by_tap]
+    if missing:
+        raise CarryError(f"no jammed state (dump frame or rows.txt) of {len(missing)} taps "
+                         f"of 0..{end}, the first {missing[0]}")
+    taps = np.arange(end + 1)
+    return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_grains}
+
+
+def _runs(folder: Path) -> list[Path]:
+    runs = sorted(p for p in Path(folder).iterdir() if (p / "taps.txt").exists())
+    if not runs:
+        raise CarryError(f"{folder}: no run folders (with a taps.txt) in it")
+    return runs
+
+
+def pack(folder: Path, carry: Path, echo=print) -> dict:
+    """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
+    done per run.  Stop the runs first: a run still going writes on."""
+    from .experiment import tap_series, taps_done
+    carry = Path(carry)
+    done = {}
+    for run in _runs(folder):
+        if not (run / RESTART).exists():
+            raise CarryError(f"{run}: no {RESTART}, nothing to resume from")
+        taps = taps_done(run)
+        series = tap_series(run, taps)
+        target = carry / run.name
+        target.mkdir(parents=True, exist_ok=True)
+        for name in COPIED:
+            shutil.copyfile(run / name, target / name)
+        write_rows(target / ROWS, series.row_tap, series.row_grains)
+        with open(run / RESTART, "rb") as src, lzma.open(target / (RESTART + ".xz"), "wb") as dst:
+            shutil.copyfileobj(src, dst)
+        done[run.name] = taps
+        echo(f"carry: {run.name}: {taps} taps packed into {target}")
+    return done
+
+
+def unpack(carry: Path, folder: Path, echo=print) -> dict:
+    """Every run of carry into folder/<run>, ready to resume; refuses to touch a run
+    folder that already has a table (it may hold more than the carry)."""
+    from .experiment import taps_done
+    folder = Path(folder)
+    done = {}
+    runs = _runs(carry)
+    for run in runs:
+        if not (run / (RESTART + ".xz")).exists():
+            raise CarryError(f"{run}: no {RESTART}.xz")
+        if (folder / run.name / "taps.txt").exists():
+            raise CarryError(f"{folder / run.name} already has a taps.txt: not overwritten")
+    for run in runs:
+        target = folder / run.name
+        target.mkdir(parents=True, exist_ok=True)
+        for name in (*COPIED, ROWS):
+            shutil.copyfile(run / name, target / name)
+        with lzma.open(run / (RESTART + ".xz"), "rb") as src, open(target / RESTART, "wb") as dst:
+            shutil.copyfileobj(src, dst)
+        done[run.name] = taps_done(target)
+        echo(f"carry: {run.name}: {done[run.name]} taps unpacked into {target}")
+    return done
