@@ -178,9 +178,14 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
     out_dir.mkdir(parents=True, exist_ok=True)
     res = experiment.results
     files = {}
+    json_path = out_dir / f"{prefix}.json"
+    identity = {"dir": str(experiment.folder), "grains": experiment.grains,
+                "delta1": experiment.delta1, "delta2": experiment.delta2,
+                "window": experiment.window}
+    kept = earlier_windows(json_path, identity, res.windows)
     series_png = out_dir / f"{prefix}_series.png"
-    plot_series(series_png, res.series, res.windows, experiment.window,
-                experiment.delta1, experiment.delta2)
+    plot_series(series_png, res.series, sorted([*res.windows, *map(int, kept)]),
+                experiment.window, experiment.delta1, experiment.delta2)
     for S, w in res.windows.items():
         png = out_dir / f"{prefix}_S{S}.png"
         plot_window(png, S, w)
@@ -198,10 +203,8 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
         md = out_dir / f"{prefix}_S{S}.md"
         md.write_text("\n".join(lines) + kept_notes(md))
         files[S] = {"table": str(md), "figure": str(png), "series": str(series_png)}
-    data = {"command": command, "commit": commit, "grains": experiment.grains,
-            "delta1": experiment.delta1, "delta2": experiment.delta2,
-            "window": experiment.window, "dem_seconds": res.dem_seconds,
-            "windows": {str(S): _jsonable({
+    windows = {str(S): _jsonable({
+                "command": command, "commit": commit,
                 "pure": {k: {"rho": p.rho, "rho_err": p.rho_err, "area": p.area}
                          for k, p in w.pure.items()},
                 "coupled": {k: {"rho": h.rho, "rho_err": h.rho_err, "area": h.area}
@@ -217,10 +220,27 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                                          "height_loss": r.halves[k].height_loss}
                                      for k in ("1", "2")}
                               for name, r in w.prediction.couplings.items()},
-                "scores": w.scores, "best": w.best}) for S, w in res.windows.items()},
+                "scores": w.scores, "best": w.best}) for S, w in res.windows.items()}
+    windows.update(kept)
+    data = {"command": command, "commit": commit, **identity, "dem_seconds": res.dem_seconds,
+            "windows": dict(sorted(windows.items(), key=lambda item: int(item[0]))),
             "series": {name: _jsonable(ser) for name, ser in res.series.items()}}
-    (out_dir / f"{prefix}.json").write_text(json.dumps(data, indent=1))
+    json_path.write_text(json.dumps(data, indent=1))
     return files
+
+
+def earlier_windows(path: Path, identity: dict, analysed) -> dict:
+    """The windows of an earlier JSON at path that this invocation did not analyse, if it
+    is of the same runs (folder, grains, widths, window length): a window analysed in an
+    earlier sitting, whose dump frames did not come along with the carried runs, stays."""
+    try:
+        old = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return {}
+    if any(old.get(key) != value for key, value in identity.items()):
+        return {}
+    done = {str(S) for S in analysed}
+    return {S: w for S, w in old.get("windows", {}).items() if S not in done}
 
 
 def height_comparison(this: dict, other: dict, S: int, label: str) -> list[str]:

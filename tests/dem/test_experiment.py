@@ -104,6 +104,24 @@ def test_regenerating_keeps_the_hand_written_notes(experiment, tmp_path):
     assert lines[:5] == first[:5] and lines[6:] == first[6:]    # all but the timing line
 
 
+def test_a_window_analysed_earlier_stays_in_the_json(experiment, tmp_path):
+    """Windows analysed in separate invocations (as across sittings, when a carried run
+    has lost the dump frames of its earlier windows) end up in one JSON; a JSON of
+    other runs is replaced, not merged."""
+    folder, _ = experiment
+    out = tmp_path / "results"
+    base = ["experiment", "--dir", str(folder), "--analyse-only", "--out", str(out)]
+    assert main(base + ["--taps", "2"] + TINY) == 0
+    assert main(base + ["--taps", "3"] + TINY) == 0
+    data = json.loads((out / "coupling.json").read_text())
+    assert list(data["windows"]) == ["2", "3"]
+    assert "--taps 2" in data["windows"]["2"]["command"]
+    assert "--taps 3" in data["windows"]["3"]["command"] and "--taps 3" in data["command"]
+    other = [a if a != "2" else "1" for a in TINY]           # --window 1: other windows
+    assert main(base + ["--taps", "3"] + other) == 0
+    assert list(json.loads((out / "coupling.json").read_text())["windows"]) == ["3"]
+
+
 def test_half_statistics_match_the_per_atom_groups(experiment):
     """The narrow half's rho from the compute's x-range columns (what measure()
     averages) equals the count of the compute's per-atom groups in the dump."""
