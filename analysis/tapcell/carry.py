@@ -114,9 +114,10 @@ def unpack(carry: Path, folder: Path, echo=print) -> dict:
     folder = Path(folder)
     done = {}
     runs = _runs(carry)
-    for run in runs:
-        if not (run / (RESTART + ".xz")).exists():
-            raise CarryError(f"{run}: no {RESTART}.xz")
+    for run in runs:        # every file of every run is there before any run is written
+        for name in (*COPIED, ROWS, RESTART + ".xz"):
+            if not (run / name).exists():
+                raise CarryError(f"{run}: no {name}")
         if (folder / run.name / "taps.txt").exists():
             raise CarryError(f"{folder / run.name} already has a taps.txt: not overwritten")
     for run in runs:

@@ -186,6 +186,9 @@ def test_carry_refuses_what_it_cannot_do_safely(experiment, tmp_path, capsys):
     assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
     assert main(["carry", "unpack", "--dir", str(folder), "--carry", str(carry)]) == 2
     assert "already has a taps.txt" in capsys.readouterr().err
+    (carry / "pure_0.3" / "rows.txt").unlink()         # nothing is unpacked then
+    assert main(["carry", "unpack", "--dir", str(tmp_path / "y"), "--carry", str(carry)]) == 2
+    assert "no rows.txt" in capsys.readouterr().err and not (tmp_path / "y").exists()
     norestart = tmp_path / "norestart" / "pure_0.2"
     norestart.mkdir(parents=True)
     (norestart / "taps.txt").write_text((folder / "pure_0.2" / "taps.txt").read_text())
