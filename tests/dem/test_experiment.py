@@ -229,3 +229,27 @@ def test_triangles_geometry():
 def test_bad_input_is_named(args, message, tmp_path, capsys):
     assert main(["experiment", "--dir", str(tmp_path), "--lmp", "no-such-lmp"] + args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_half_tops_script_agrees_with_the_window_tops(experiment):
+    """scripts/half_tops.py prints per tap what the table's window averages: the mean
+    of its last two taps is the JSON's top of each half, and the halves hold all grains."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    folder, out = experiment
+    script = Path(__file__).resolve().parents[2] / "scripts" / "half_tops.py"
+    run = subprocess.run([sys.executable, str(script), str(folder / "coupled_0.2_0.3"), "3"],
+                         capture_output=True, text=True, check=True)
+    rows = np.array([line.split() for line in run.stdout.splitlines()
+                     if not line.startswith("#")], dtype=float)
+    assert list(rows[:, 0]) == [0, 1, 2, 3]
+    assert np.all(rows[:, 1] + rows[:, 2] == 276)
+    window = json.loads((out / "coupling.json").read_text())["windows"]["3"]
+    tops = rows[rows[:, 0] >= 2].mean(axis=0)
+    assert tops[3] == pytest.approx(window["top"]["1"], abs=1e-3)    # printed to 3 decimals
+    assert tops[4] == pytest.approx(window["top"]["2"], abs=1e-3)
+    np.testing.assert_allclose(rows[:, 5], rows[:, 4] - rows[:, 3], atol=2e-3)
+    pure = subprocess.run([sys.executable, str(script), str(folder / "pure_0.2"), "3"],
+                          capture_output=True, text=True)
+    assert pure.returncode != 0 and "not a coupled cell" in pure.stderr
