@@ -10,9 +10,7 @@ experiment's tables) and wide minus narrow.
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from tapcell.experiment import _window_frames, top_height
+from tapcell.experiment import _window_frames, half_tops
 from tapcell.report import read_cell
 
 
@@ -21,15 +19,10 @@ def main(folder: str, last_tap: int) -> None:
         sys.exit(f"half_tops: {folder} is not a coupled cell")
     cell, frames = _window_frames(folder, last_tap, last_tap + 1, complete=False)
     dp, length = cell["dp"], cell["length"] * cell["dp"]
-    xa, xb = 0.25 * length, 0.75 * length
     print("# tap grains_narrow grains_wide top_narrow top_wide wide_minus_narrow (d_p)")
     for tap, pos, _ in frames:
-        x, z = pos[:, 0], pos[:, 2]
-        narrow = (x >= xa) & (x < xb)
-        x_wide = np.where(x < xa, x + length, x)     # the outer half as one piece
-        top1 = top_height(x, z, xa, xb, dp) / dp
-        top2 = top_height(x_wide, z, xb, xa + length, dp) / dp
-        print(f"{tap} {narrow.sum()} {(~narrow).sum()} {top1:.3f} {top2:.3f} {top2 - top1:.3f}")
+        n1, n2, top1, top2 = half_tops(pos, length, dp)
+        print(f"{tap} {n1} {n2} {top1:.3f} {top2:.3f} {top2 - top1:.3f}")
 
 
 if __name__ == "__main__":

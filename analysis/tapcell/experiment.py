@@ -185,6 +185,17 @@ def top_height(x, z, lo, hi, dp) -> float:
     return float(tops[np.isfinite(tops)].mean()) if np.isfinite(tops).any() else math.nan
 
 
+def half_tops(pos: np.ndarray, L: float, dp: float) -> tuple:
+    """Grains and top (top_height, d_p) of the coupled cell's narrow middle half,
+    L/4 <= x < 3L/4, and of its wide outer half; positions and lengths in m."""
+    xa, xb = 0.25 * L, 0.75 * L
+    x, z = pos[:, 0], pos[:, 2]
+    narrow = (x >= xa) & (x < xb)
+    x_wide = np.where(x < xa, x + L, x)              # the outer half as one piece
+    return (int(narrow.sum()), int((~narrow).sum()),
+            top_height(x, z, xa, xb, dp) / dp, top_height(x_wide, z, xb, xa + L, dp) / dp)
+
+
 def _window_frames(folder: Path, end: int, length: int, complete: bool = True):
     """The cell, and per jammed state of taps end-length+1..end in jammed.dump its tap,
     positions (m, box origin added) and compute groups; raises if one is missing (unless
@@ -283,11 +294,9 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
         counts = np.bincount(group[mask], minlength=6)[1:6].astype(float)
         per_tap.append(counts / counts.sum() if counts.sum() > 0 else np.full(5, np.nan))
         grains.append(int(mask.sum()))
-        narrow = (pos[:, 0] >= xa) & (pos[:, 0] < xb)
-        counts_per_half.append([narrow.sum(), (~narrow).sum()])
-        x_wide = np.where(pos[:, 0] < xa, pos[:, 0] + L, pos[:, 0])   # outer part as one piece
-        tops.append([top_height(pos[:, 0], pos[:, 2], xa, xb, dp) / dp,
-                     top_height(x_wide, pos[:, 2], xb, xa + L, dp) / dp])
+        n1, n2, top1, top2 = half_tops(pos, L, dp)
+        counts_per_half.append([n1, n2])
+        tops.append([top1, top2])
     rho, err = mean_and_error(np.array(per_tap))
     top, top_err = mean_and_error(np.array(tops))
     return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
