@@ -46,3 +46,14 @@ def test_a_malformed_rows_file_is_named(tmp_path):
     path.write_text("0 69.0\n")
     with pytest.raises(CarryError, match="header"):
         read_rows(path)
+
+
+def test_tops_missing_from_an_older_carry_are_nan_and_others_are_refused():
+    frame = {"1": np.array([34.9]), "2": np.array([35.4]), "top1": np.array([72.1]),
+             "top2": np.array([72.3])}
+    older = (np.array([0]), {"1": np.array([34.5]), "2": np.array([34.5])})
+    taps, columns = merge_rows([1], frame, older, 1, optional=("top1", "top2"))
+    assert list(columns["1"]) == [34.5, 34.9]
+    assert np.isnan(columns["top1"][0]) and columns["top2"][1] == 72.3
+    with pytest.raises(CarryError, match="parts"):         # only the tops may be missing
+        merge_rows([1], frame, older, 1, optional=("top1",))

@@ -8,7 +8,8 @@ need, small enough to commit:
 - ``tap.restart.xz``: the restart file (LIGGGHTS reads it uncompressed: unpack restores it);
 - ``taps.txt`` and ``cell.txt``: the per-tap table (rho_i of every tap) and the cell;
 - ``rows.txt``: grains per lattice row of every tap whose jammed state is in the run's dump
-  (or came with an earlier carry), so that the per-tap series survives without the dump.
+  (or came with an earlier carry), and for the coupled cell the top of each half, so that
+  the per-tap series survives without the dump.
 
 The dump stays behind: a window analysed after unpacking must lie after the carry point.
 """
@@ -22,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 ROWS = "rows.txt"
+TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
 
@@ -30,19 +32,21 @@ class CarryError(RuntimeError):
     """A run cannot be packed or unpacked as asked."""
 
 
-def write_rows(path: Path, taps, grains: dict) -> None:
+def write_rows(path: Path, taps, columns: dict) -> None:
     """rows.txt: one line per tap, its grains per row for each part ('cell', or the
-    coupled cell's halves '1' and '2')."""
-    parts = list(grains)
-    lines = ["# grains per lattice row per jammed state (tapcell.rows), per part of the cell",
-             "tap " + " ".join(parts)]
+    coupled cell's halves '1' and '2') and any further per-tap column (the halves'
+    tops 'top1', 'top2', d_p)."""
+    names = list(columns)
+    lines = ["# per jammed state: grains per lattice row (tapcell.rows) per part of the cell"
+             " and, for a coupled cell, the top of each half (d_p)",
+             "tap " + " ".join(names)]
     for k, tap in enumerate(taps):
-        lines.append(f"{int(tap)} " + " ".join(f"{grains[p][k]:.6f}" for p in parts))
+        lines.append(f"{int(tap)} " + " ".join(f"{columns[p][k]:.6f}" for p in names))
     Path(path).write_text("\n".join(lines) + "\n")
 
 
 def read_rows(path: Path) -> tuple[np.ndarray, dict]:
-    """(taps, {part: grains per row}) from rows.txt."""
+    """(taps, {column: value per tap}) from rows.txt."""
     path = Path(path)
     lines = [l for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
     if not lines or lines[0].split()[0] != "tap":
@@ -56,25 +60,29 @@ def read_rows(path: Path) -> tuple[np.ndarray, dict]:
     return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
 
 
-def merge_rows(frame_taps, frame_grains: dict, carried, end: int):
-    """Grains per row of taps 0..end: from the dump's frames where there is one (a
-    resumed run's own state), else from a carried rows.txt; raises if a tap has neither."""
+def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=()):
+    """Per-tap columns of taps 0..end: from the dump's frames where there is one (a
+    resumed run's own state), else from a carried rows.txt; raises if a tap has neither.
+    A column named in optional may be missing from rows.txt (a carry written before it
+    was kept): NaN for the carried taps."""
     by_tap = {}
     if carried is not None:
-        taps, grains = carried
-        if set(grains) != set(frame_grains):
-            raise CarryError(f"rows.txt has parts {sorted(grains)}, the cell "
-                             f"{sorted(frame_grains)}")
+        taps, columns = carried
+        required = set(frame_columns) - set(optional)
+        if not required <= set(columns) <= set(frame_columns):
+            raise CarryError(f"rows.txt has parts {sorted(columns)}, the cell "
+                             f"{sorted(frame_columns)}")
         for k, tap in enumerate(taps):
-            by_tap[int(tap)] = {p: grains[p][k] for p in grains}
+            by_tap[int(tap)] = {p: columns[p][k] if p in columns else np.nan
+                                for p in frame_columns}
     for k, tap in enumerate(frame_taps):
-        by_tap[int(tap)] = {p: frame_grains[p][k] for p in frame_grains}
+        by_tap[int(tap)] = {p: frame_columns[p][k] for p in frame_columns}
     missing = [t for t in range(end + 1) if t not in by_tap]
     if missing:
         raise CarryError(f"no jammed state (dump frame or rows.txt) of {len(missing)} taps "
                          f"of 0..{end}, the first {missing[0]}")
     taps = np.arange(end + 1)
-    return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_grains}
+    return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_columns}
 
 
 def _runs(folder: Path) -> list[Path]:
@@ -99,7 +107,8 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         target.mkdir(parents=True, exist_ok=True)
         for name in COPIED:
             shutil.copyfile(run / name, target / name)
-        write_rows(target / ROWS, series.row_tap, series.row_grains)
+        write_rows(target / ROWS, series.row_tap, {**series.row_grains, **(
+            {} if series.top is None else {TOPS[k]: v for k, v in series.top.items()})})
         with open(run / RESTART, "rb") as src, lzma.open(target / (RESTART + ".xz"), "wb") as dst:
             shutil.copyfileobj(src, dst)
         done[run.name] = taps

@@ -233,20 +233,29 @@ def _row_parts(cell: dict) -> dict:
             else {"1": (0.25 * L, 0.75 * L), "2": (0.75 * L, 0.25 * L)})
 
 
-def _frame_row_grains(cell: dict, frames) -> dict:
+def _frame_columns(cell: dict, frames) -> dict:
+    """Per frame: grains per row of each part (_row_parts) and, for the coupled cell,
+    the top of each half (half_tops, d_p) under the carry's column names."""
+    from .carry import TOPS
     from .rows import row_grains
     dp, L = cell["dp"], cell["length"]
-    return {key: np.array([row_grains(pos[:, 0] / dp, pos[:, 2] / dp, L, lo, hi)
-                           for _, pos, _ in frames])
-            for key, (lo, hi) in _row_parts(cell).items()}
+    columns = {key: np.array([row_grains(pos[:, 0] / dp, pos[:, 2] / dp, L, lo, hi)
+                              for _, pos, _ in frames])
+               for key, (lo, hi) in _row_parts(cell).items()}
+    if cell["cell"] == "coupled":
+        tops = np.array([half_tops(pos, L * dp, dp)[2:] for _, pos, _ in frames]).reshape(-1, 2)
+        columns.update({TOPS["1"]: tops[:, 0], TOPS["2"]: tops[:, 1]})
+    return columns
 
 
 def tap_series(folder: Path, end: int) -> Results:
     """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
     the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
-    whether a window sits on a plateau and in which row state.  Taps without a dump
-    frame take their row counts from the run's carried rows.txt (tapcell.carry)."""
-    from .carry import ROWS, CarryError, merge_rows, read_rows
+    whether a window sits on a plateau and in which row state; for the coupled cell
+    also the top of each half per tap (d_p; None for a pure cell), the paper's
+    equal-height premise.  Taps without a dump frame take these from the run's carried
+    rows.txt (tapcell.carry); tops missing there (an older carry) are NaN."""
+    from .carry import ROWS, TOPS, CarryError, merge_rows, read_rows
     from .report import table_statistics
     from .taptable import read_tap_table
     folder = Path(folder)
@@ -255,18 +264,22 @@ def tap_series(folder: Path, end: int) -> Results:
     cell, frames = _window_frames(folder, end, end + 1, complete=False)
     try:
         carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
-        row_tap, row_grains = merge_rows([tap for tap, _, _ in frames],
-                                         _frame_row_grains(cell, frames), carried, end)
+        row_tap, columns = merge_rows([tap for tap, _, _ in frames],
+                                      _frame_columns(cell, frames), carried, end,
+                                      optional=TOPS.values())
     except CarryError as err:
         raise ExperimentError(f"{folder}: {err}") from None
+    row_grains = {key: columns[key] for key in _row_parts(cell)}
+    top = None
     if cell["cell"] == "pure":
         rho_a = {"cell": stats["rho"][rows, 0]}
     elif len(stats["range_rho"]) < 2:
         raise ExperimentError(f"{folder}: the coupled table has no per-half x-ranges")
     else:
         rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
-    return Results(tap=stats["tap"][rows], rho_a=rho_a,
-                   row_tap=row_tap, row_grains=row_grains, length=float(cell["length"]))
+        top = {key: columns[name] for key, name in TOPS.items()}
+    return Results(tap=stats["tap"][rows], rho_a=rho_a, row_tap=row_tap,
+                   row_grains=row_grains, top=top, length=float(cell["length"]))
 
 
 def window_rows(series: Results, end: int, length: int) -> Results:

@@ -111,16 +111,21 @@ def plot_window(path, S: int, w) -> None:
 
 def plot_series(path, series: dict, windows, window: int, delta1: float,
                 delta2: float) -> None:
-    """Per tap, rho_a (top) and grains per row over the grains a row holds at N = L
-    (bottom): each pure cell (dashed) and the coupled half of the same width (solid),
-    the averaged windows shaded; series in the order of coupling_cells."""
+    """Per tap, rho_a (top), grains per row over the grains a row holds at N = L
+    (middle): each pure cell (dashed) and the coupled half of the same width (solid);
+    and how much higher the coupled cell's wide half stands than its narrow half
+    (bottom, the paper's equal-height premise; left out for a series without tops).
+    The averaged windows shaded; series in the order of coupling_cells."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     pure1, pure2, coupled = series.values()
     length = pure1.length                   # d_p: the grains of a row at N = L
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6.4), dpi=120, sharex=True,
-                                      gridspec_kw={"height_ratios": [3, 2]})
+    tops = coupled.get("top")
+    ratios = [3, 2, 2] if tops is not None else [3, 2]
+    fig, axes = plt.subplots(len(ratios), 1, figsize=(8, 1.28 * sum(ratios)),
+                             dpi=120, sharex=True, gridspec_kw={"height_ratios": ratios})
+    top, middle = axes[:2]
     for pure, key, delta, colour in ((pure1, "1", delta1, "#d62728"),
                                      (pure2, "2", delta2, "#1f77b4")):
         half = HALF_NAMES[key].split(" (")[0]
@@ -128,19 +133,24 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
                  label=f"pure cell, delta = {delta:g}")
         top.plot(coupled.tap, coupled.rho_a[key], "-", lw=1.2, color=colour,
                  label=f"coupled cell, {half} half")
-        bottom.plot(pure.row_tap, pure.row_grains["cell"] / length, "--", lw=0.9,
+        middle.plot(pure.row_tap, pure.row_grains["cell"] / length, "--", lw=0.9,
                     color=colour)
-        bottom.plot(coupled.row_tap, coupled.row_grains[key] / (0.5 * length), "-", lw=1.2,
+        middle.plot(coupled.row_tap, coupled.row_grains[key] / (0.5 * length), "-", lw=1.2,
                     color=colour)
-    for ax in (top, bottom):
+    if tops is not None:
+        axes[2].plot(coupled.row_tap, np.asarray(tops["2"]) - np.asarray(tops["1"]), "-",
+                     lw=1.0, color="k")
+        axes[2].axhline(0.0, color="k", lw=0.5)
+        axes[2].set_ylabel("top wide − narrow\nhalf / $d_p$")
+    for ax in axes:
         for S in windows:
             ax.axvspan(S - window + 0.5, S + 0.5, color="0.85", zorder=0)
     top.set_ylabel(r"$\rho_a$")
     top.set_title("Per tap (shaded: the averaged windows)", fontsize=10)
     top.legend(fontsize=8, ncol=2)
-    bottom.axhline(1.0, color="k", lw=0.5)
-    bottom.set_ylabel("grains per row / L")
-    bottom.set_xlabel("tap")
+    middle.axhline(1.0, color="k", lw=0.5)
+    middle.set_ylabel("grains per row / L")
+    axes[-1].set_xlabel("tap")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -167,6 +167,9 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
         carried = tap_series(again / name, 3)          # row counts from rows.txt alone
         for part, grains in series.row_grains.items():
             np.testing.assert_allclose(carried.row_grains[part], grains, atol=1e-6)
+        if series.top is not None:                    # and the coupled halves' tops
+            for half, tops in series.top.items():
+                np.testing.assert_allclose(carried.top[half], tops, atol=1e-6)
     out = tmp_path / "results"
     assert main(["experiment", "--dir", str(again), "--taps", "5", "--out", str(out)]
                 + TINY) == 0
@@ -178,6 +181,9 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
             rows = series[name]["row_grains"][part]
             assert len(rows) == 6
             np.testing.assert_allclose(rows[:4], grains, atol=1e-6)
+        if old.top is not None:
+            for half, tops in old.top.items():
+                np.testing.assert_allclose(series[name]["top"][half][:4], tops, atol=1e-6)
 
 
 def test_carry_refuses_what_it_cannot_do_safely(experiment, tmp_path, capsys):
@@ -231,25 +237,15 @@ def test_bad_input_is_named(args, message, tmp_path, capsys):
     assert message in capsys.readouterr().err
 
 
-def test_half_tops_script_agrees_with_the_window_tops(experiment):
-    """scripts/half_tops.py prints per tap what the table's window averages: the mean
-    of its last two taps is the JSON's top of each half, and the halves hold all grains."""
-    import subprocess
-    import sys
-    from pathlib import Path
-    folder, out = experiment
-    script = Path(__file__).resolve().parents[2] / "scripts" / "half_tops.py"
-    run = subprocess.run([sys.executable, str(script), str(folder / "coupled_0.2_0.3"), "3"],
-                         capture_output=True, text=True, check=True)
-    rows = np.array([line.split() for line in run.stdout.splitlines()
-                     if not line.startswith("#")], dtype=float)
-    assert list(rows[:, 0]) == [0, 1, 2, 3]
-    assert np.all(rows[:, 1] + rows[:, 2] == 276)
-    window = json.loads((out / "coupling.json").read_text())["windows"]["3"]
-    tops = rows[rows[:, 0] >= 2].mean(axis=0)
-    assert tops[3] == pytest.approx(window["top"]["1"], abs=1e-3)    # printed to 3 decimals
-    assert tops[4] == pytest.approx(window["top"]["2"], abs=1e-3)
-    np.testing.assert_allclose(rows[:, 5], rows[:, 4] - rows[:, 3], atol=2e-3)
-    pure = subprocess.run([sys.executable, str(script), str(folder / "pure_0.2"), "3"],
-                          capture_output=True, text=True)
-    assert pure.returncode != 0 and "not a coupled cell" in pure.stderr
+def test_the_series_tops_are_what_the_window_averages(experiment):
+    """The coupled series' per-tap tops of both halves (JSON) average over the window's
+    taps to the table's top of each half; a pure cell's series has none."""
+    _, out = experiment
+    data = json.loads((out / "coupling.json").read_text())
+    series, window = data["series"]["coupled_0.2_0.3"], data["windows"]["3"]
+    assert series["row_tap"] == [0, 1, 2, 3]
+    for half in ("1", "2"):
+        tops = np.array(series["top"][half])
+        assert np.all(np.isfinite(tops)) and np.all(tops > 3)   # 12 rows of grains
+        assert tops[2:].mean() == pytest.approx(window["top"][half], rel=1e-12)
+    assert data["series"]["pure_0.2"]["top"] is None
