@@ -26,8 +26,9 @@ def mpi_env() -> dict:
 
 
 def run_lmp(deck, variables=None, ranks=1, cwd=None, timeout=900):
-    """Runs `lmp -in deck -var k v ...`; returns (exit code, screen output)."""
-    cmd = [_lmp_executable(), "-in", str(deck)]
+    """Runs `lmp -in deck -var k v ...`; returns (exit code, screen output).  No
+    log.liggghts in the working directory (the decks log into their out folder)."""
+    cmd = [_lmp_executable(), "-log", "none", "-in", str(deck)]
     for key, value in (variables or {}).items():
         cmd += ["-var", key, str(value)]
     if ranks > 1:

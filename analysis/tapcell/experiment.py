@@ -84,7 +84,10 @@ def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
     # srun (Slurm) counts tasks with -n; mpirun with -np.
     flag = "-n" if Path(mpirun).name == "srun" else "-np"
     command = [mpirun, flag, str(ranks)] if ranks > 1 else []
-    command += [lmp, "-in", str(REPO / "inputs" / cell.deck), "-var", "taps", str(taps),
+    # -log none: the deck logs into its out folder; without it every run would also
+    # write log.liggghts into the working directory, side-by-side runs into one file.
+    command += [lmp, "-log", "none", "-in", str(REPO / "inputs" / cell.deck),
+                "-var", "taps", str(taps),
                 "-var", "out", str(folder), "-var", "resume", "1" if resume else "0"]
     for name, value in {**cell.variables, **protocol}.items():
         command += ["-var", name, str(value)]

@@ -249,3 +249,20 @@ def test_the_series_tops_are_what_the_window_averages(experiment):
         assert np.all(np.isfinite(tops)) and np.all(tops > 3)   # 12 rows of grains
         assert tops[2:].mean() == pytest.approx(window["top"][half], rel=1e-12)
     assert data["series"]["pure_0.2"]["top"] is None
+
+
+def test_a_run_logs_into_its_folder_only(lmp, repo, tmp_path):
+    """Runs side by side must not share a log.liggghts in the working directory (the
+    repository root): the run's log is in its folder."""
+    from tapcell.experiment import cell_from_name, run_cell
+
+    def stray():
+        path = repo / "log.liggghts"
+        return path.stat().st_mtime_ns if path.exists() else None
+    before = stray()
+    folder = tmp_path / "pure_0.3"
+    assert run_cell(cell_from_name("pure_0.3"), folder, 1,
+                    {"ngrains": 138, "restart_every": 0},
+                    lmp=os.environ.get("TAPCELL_LMP", "lmp"), echo=lambda _: None) == "ran"
+    assert stray() == before
+    assert "Neighbor list builds" in (folder / "log.liggghts").read_text()
