@@ -114,18 +114,16 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
     """Per tap, rho_a (top), grains per row over the grains a row holds at N = L
     (middle): each pure cell (dashed) and the coupled half of the same width (solid);
     and how much higher the coupled cell's wide half stands than its narrow half
-    (bottom, the paper's equal-height premise; left out for a series without tops).
-    The averaged windows shaded; series in the order of coupling_cells."""
+    (bottom, the paper's equal-height premise).  The averaged windows shaded; series
+    in the order of coupling_cells (tap_series)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     pure1, pure2, coupled = series.values()
     length = pure1.length                   # d_p: the grains of a row at N = L
-    tops = coupled.get("top")
-    ratios = [3, 2, 2] if tops is not None else [3, 2]
-    fig, axes = plt.subplots(len(ratios), 1, figsize=(8, 1.28 * sum(ratios)),
-                             dpi=120, sharex=True, gridspec_kw={"height_ratios": ratios})
-    top, middle = axes[:2]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9.0), dpi=120, sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2, 2]})
+    top, middle, bottom = axes
     for pure, key, delta, colour in ((pure1, "1", delta1, "#d62728"),
                                      (pure2, "2", delta2, "#1f77b4")):
         half = HALF_NAMES[key].split(" (")[0]
@@ -137,11 +135,10 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
                     color=colour)
         middle.plot(coupled.row_tap, coupled.row_grains[key] / (0.5 * length), "-", lw=1.2,
                     color=colour)
-    if tops is not None:
-        axes[2].plot(coupled.row_tap, np.asarray(tops["2"]) - np.asarray(tops["1"]), "-",
-                     lw=1.0, color="k")
-        axes[2].axhline(0.0, color="k", lw=0.5)
-        axes[2].set_ylabel("top wide − narrow\nhalf / $d_p$")
+    bottom.plot(coupled.row_tap, np.asarray(coupled.top["2"]) - np.asarray(coupled.top["1"]),
+                "-", lw=1.0, color="k")
+    bottom.axhline(0.0, color="k", lw=0.5)
+    bottom.set_ylabel("top wide − narrow\nhalf / $d_p$")
     for ax in axes:
         for S in windows:
             ax.axvspan(S - window + 0.5, S + 0.5, color="0.85", zorder=0)
@@ -150,7 +147,7 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
     top.legend(fontsize=8, ncol=2)
     middle.axhline(1.0, color="k", lw=0.5)
     middle.set_ylabel("grains per row / L")
-    axes[-1].set_xlabel("tap")
+    bottom.set_xlabel("tap")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
