@@ -20,6 +20,7 @@
 #include "dump.h"
 #include "error.h"
 #include "fix_gravity.h"
+#include "fix_property_global.h"
 #include "group.h"
 #include "modify.h"
 #include "output.h"
@@ -33,7 +34,8 @@ using namespace FixConst;
 namespace {
 
 enum VectorEntry {
-  TAPS_DONE, PHASE, STEPS_IN_TAP, KE_TRANS, KE_ROT, HEIGHT, TOP, LAST_RECORDED, VECTOR_SIZE
+  TAPS_DONE, PHASE, STEPS_IN_TAP, KE_TRANS, KE_ROT, HEIGHT, TOP, LAST_RECORDED,
+  DT_OVER_RAYLEIGH, DT_OVER_HERTZ, VECTOR_SIZE
 };
 
 tapcell::TapSettings parse_settings(Error *error, int narg, char **arg)
@@ -57,8 +59,9 @@ FixTap::FixTap(LAMMPS *lmp, int narg, char **arg)
       settings_(parse_settings(error, narg, arg)),
       cycle_(settings_.taps, settings_.threshold, settings_.hold, settings_.max_steps,
              settings_.settle_first, settings_.every),
+      jam_(tapcell::JamSteps{settings_.hold, settings_.every, settings_.max_steps}),
       gravity_(0.0), grain_mass_(0.0), grain_diameter_(0.0), floor_(0.0), ngrains_(0),
-      sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
+      sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dt_over_rayleigh_(0.0), dt_over_hertz_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
       requested_quit_(false), wall_at_last_record_(0.0), wall_at_start_(0.0),
       wall_at_start_of_taps_(0.0), wall_in_fix_(0.0), steps_this_run_(0), taps_at_start_(0)
 {
@@ -169,17 +172,33 @@ void FixTap::setup(int)
   for (int a = 0; a < 3; ++a)
     floor_ -= gravity_dir_[a] * (gravity_dir_[a] < 0.0 ? domain->boxlo[a] : domain->boxhi[a]);
 
+  // The jam test in steps of this run's timestep (the *_time keywords converted).
+  try {
+    jam_ = tapcell::jam_steps(settings_, update->dt);
+  } catch (const tapcell::TapArgumentError &e) {
+    error->all(FLERR, (std::string("Fix tap: ") + e.what()).c_str());
+  }
+  cycle_.set_jam_steps(jam_);
   const double speed = tapcell::lift_speed(settings_.energy, gravity_, grain_diameter_);
   const double flight = tapcell::flight_time(speed, gravity_);
   const long flight_steps = static_cast<long>(ceil(flight / update->dt));
-  if (flight_steps >= settings_.max_steps) {
+  if (flight_steps >= jam_.max_steps) {
     char message[256];
     snprintf(message, sizeof(message),
              "Fix tap 'max_steps' (%ld) must exceed the flight of %ld steps of a lift with "
-             "'energy' %g", settings_.max_steps, flight_steps, settings_.energy);
+             "'energy' %g", jam_.max_steps, flight_steps, settings_.energy);
     error->all(FLERR, message);
   }
   cycle_.set_flight_steps(flight_steps);
+  report_timestep_margin(speed);
+  if (comm->me == 0 && screen)
+    fprintf(screen,
+            "fix tap: dt %g s; lift %.4g m/s, flight %ld steps; jammed when KE < %g m g d_p "
+            "for %ld steps (%.4g s), sampled every %ld steps (%.4g s); at most %ld steps "
+            "(%.4g s) per tap\n",
+            update->dt, speed, flight_steps, settings_.threshold, jam_.hold,
+            jam_.hold * update->dt, jam_.every, jam_.every * update->dt, jam_.max_steps,
+            jam_.max_steps * update->dt);
 
   if (dump_index_ >= 0) output->last_dump[dump_index_] = update->ntimestep;
   if (!table_ready_) open_table();
@@ -198,6 +217,44 @@ void FixTap::setup(int)
   } else if (cycle_.wants_lift_now()) {
     lift();
     cycle_.start_flight();
+  }
+}
+
+// dt against the Rayleigh time and the Hertz contact time of an impact at the lift
+// speed (the shorter of grain on grain and grain on wall), from the deck's
+// youngsModulus and poissonsRatio of the first atom type; printed in screen and log.
+void FixTap::report_timestep_margin(double lift_speed)
+{
+  dt_over_rayleigh_ = dt_over_hertz_ = 0.0;
+  const int ntypes = atom->ntypes;
+  Fix *youngs = modify->find_fix_property("youngsModulus", "property/global", "peratomtype",
+                                          ntypes, 0, style, false);
+  Fix *poisson = modify->find_fix_property("poissonsRatio", "property/global", "peratomtype",
+                                           ntypes, 0, style, false);
+  if (!youngs || !poisson) {
+    if (comm->me == 0) error->warning(FLERR, "Fix tap: no youngsModulus/poissonsRatio "
+                                      "property/global; the timestep's margin is not reported");
+    return;
+  }
+  const double pi = 3.14159265358979323846;
+  const double density =
+      grain_mass_ / (pi / 6.0 * grain_diameter_ * grain_diameter_ * grain_diameter_);
+  const tapcell::ContactTimes times = tapcell::contact_times(
+      grain_diameter_, density, static_cast<FixPropertyGlobal *>(youngs)->compute_vector(0),
+      static_cast<FixPropertyGlobal *>(poisson)->compute_vector(0), lift_speed);
+  const double dt = update->dt;
+  dt_over_rayleigh_ = dt / times.rayleigh;
+  dt_over_hertz_ = dt / fmin(times.hertz_pair, times.hertz_wall);
+  char message[512];
+  snprintf(message, sizeof(message),
+           "fix tap: timestep %g s = %.2f %% of the Rayleigh time %.4g s, %.2f %% of the Hertz "
+           "contact time of an impact at the lift speed %.4g m/s (%.4g s grain on grain, "
+           "%.4g s grain on wall)\n",
+           dt, 100.0 * dt_over_rayleigh_, times.rayleigh, 100.0 * dt_over_hertz_, lift_speed,
+           times.hertz_pair, times.hertz_wall);
+  if (comm->me == 0) {
+    if (screen) fputs(message, screen);
+    if (logfile) fputs(message, logfile);
   }
 }
 
@@ -225,7 +282,7 @@ void FixTap::advance_one_step()
     snprintf(message, sizeof(message),
              "Fix tap: tap %ld did not jam within max_steps = %ld (KE per grain %g m g d_p); "
              "recording it as not jammed and going on",
-             cycle_.recorded_tap(), settings_.max_steps, ke_trans_);
+             cycle_.recorded_tap(), jam_.max_steps, ke_trans_);
     error->warning(FLERR, message);
   }
   record(jammed);
@@ -506,6 +563,8 @@ double FixTap::compute_vector(int n)
       return n == HEIGHT ? height : top;
     }
     case LAST_RECORDED: return static_cast<double>(cycle_.recorded_tap());
+    case DT_OVER_RAYLEIGH: return dt_over_rayleigh_;
+    case DT_OVER_HERTZ: return dt_over_hertz_;
   }
   return 0.0;
 }

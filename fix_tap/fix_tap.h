@@ -40,6 +40,7 @@ class FixTap : public Fix {
  private:
   tapcell::TapSettings settings_;
   tapcell::TapCycle cycle_;
+  tapcell::JamSteps jam_;   // the jam test in steps of the run's timestep (setup)
 
   double gravity_;          // |g|, m/s^2
   double gravity_dir_[3];   // unit vector of g
@@ -51,6 +52,8 @@ class FixTap : public Fix {
   double sim_time_;         // simulated time since the fix started, s (kept over restarts)
   double ke_trans_;         // translational KE per grain, m g d_p (this step)
   double ke_rot_;           // rotational KE per grain, m g d_p (reported only)
+  double dt_over_rayleigh_; // the timestep's margin (setup; 0 if not known)
+  double dt_over_hertz_;
 
   std::vector<class Compute *> computes_;
   int dump_index_;          // index in output->dump, -1 if none
@@ -68,6 +71,7 @@ class FixTap : public Fix {
   void measure_energies();
   void measure_height(double &height, double &top);
   void lift();
+  void report_timestep_margin(double lift_speed);
   void record(bool jammed);
   void open_table();
   void write_table_header();

@@ -12,6 +12,15 @@ TapSettings parse_tap_arguments(const std::vector<std::string> &args)
 {
   TapSettings settings;
   bool have_energy = false, have_taps = false;
+  // A step keyword and its time keyword say the same thing: only one of each pair.
+  std::vector<std::string> given;
+  auto once = [&](const std::string &keyword, const std::string &other) {
+    for (const std::string &g : given)
+      if (g == other)
+        throw TapArgumentError("'" + keyword + "' and '" + other +
+                               "' set the same thing; give one of them");
+    given.push_back(keyword);
+  };
   size_t i = 0;
   // Every keyword takes one value except `compute`, which takes one ID per use
   // and may be repeated, and `restart`, which takes two.
@@ -30,11 +39,23 @@ TapSettings parse_tap_arguments(const std::vector<std::string> &args)
     } else if (keyword == "threshold") {
       settings.threshold = positive_number(keyword, value_of(keyword));
     } else if (keyword == "hold") {
+      once(keyword, "hold_time");
       settings.hold = positive_integer(keyword, value_of(keyword));
     } else if (keyword == "every") {
+      once(keyword, "sample_time");
       settings.every = positive_integer(keyword, value_of(keyword));
     } else if (keyword == "max_steps") {
+      once(keyword, "max_time");
       settings.max_steps = positive_integer(keyword, value_of(keyword));
+    } else if (keyword == "hold_time") {
+      once(keyword, "hold");
+      settings.hold_time = positive_number(keyword, value_of(keyword));
+    } else if (keyword == "sample_time") {
+      once(keyword, "every");
+      settings.sample_time = positive_number(keyword, value_of(keyword));
+    } else if (keyword == "max_time") {
+      once(keyword, "max_steps");
+      settings.max_time = positive_number(keyword, value_of(keyword));
     } else if (keyword == "gravity") {
       settings.gravity = positive_number(keyword, value_of(keyword));
     } else if (keyword == "settle") {
@@ -57,11 +78,45 @@ TapSettings parse_tap_arguments(const std::vector<std::string> &args)
   }
   if (!have_energy) throw TapArgumentError("missing required keyword 'energy'");
   if (!have_taps) throw TapArgumentError("missing required keyword 'taps'");
-  if (settings.hold >= settings.max_steps)
+  // Checked here when both are in the same unit; jam_steps() checks the mixed cases
+  // once the timestep is known.
+  if (settings.hold_time == 0.0 && settings.max_time == 0.0 &&
+      settings.hold >= settings.max_steps)
     throw TapArgumentError("'hold' (" + std::to_string(settings.hold) +
                            ") must be smaller than 'max_steps' (" +
                            std::to_string(settings.max_steps) + ")");
+  if (settings.hold_time > 0.0 && settings.max_time > 0.0 &&
+      settings.hold_time >= settings.max_time)
+    throw TapArgumentError("'hold_time' (" + std::to_string(settings.hold_time) +
+                           " s) must be smaller than 'max_time' (" +
+                           std::to_string(settings.max_time) + " s)");
   return settings;
+}
+
+long steps_in(double seconds, double dt)
+{
+  const double quotient = seconds / dt;
+  const double nearest = std::round(quotient);
+  const double steps =
+      std::fabs(quotient - nearest) <= 1e-9 * std::fmax(1.0, quotient) ? nearest
+                                                                      : std::ceil(quotient);
+  return steps < 1.0 ? 1L : static_cast<long>(steps);
+}
+
+JamSteps jam_steps(const TapSettings &settings, double dt)
+{
+  if (!(dt > 0.0)) throw TapArgumentError("the timestep must be > 0");
+  JamSteps steps;
+  steps.hold = settings.hold_time > 0.0 ? steps_in(settings.hold_time, dt) : settings.hold;
+  steps.every =
+      settings.sample_time > 0.0 ? steps_in(settings.sample_time, dt) : settings.every;
+  steps.max_steps =
+      settings.max_time > 0.0 ? steps_in(settings.max_time, dt) : settings.max_steps;
+  if (steps.hold >= steps.max_steps)
+    throw TapArgumentError("the hold of " + std::to_string(steps.hold) +
+                           " steps must be shorter than the " +
+                           std::to_string(steps.max_steps) + " steps of 'max_steps'/'max_time'");
+  return steps;
 }
 
 double lift_speed(double energy_mgd, double gravity, double diameter)
@@ -79,11 +134,36 @@ double energy_in_mgd(double energy_per_grain, double mass, double gravity, doubl
   return energy_per_grain / (mass * gravity * diameter);
 }
 
+ContactTimes contact_times(double diameter, double density, double youngs, double poisson,
+                           double impact_speed)
+{
+  const double pi = 3.14159265358979323846;
+  const double radius = 0.5 * diameter;
+  const double mass = density * pi / 6.0 * diameter * diameter * diameter;
+  const double shear = youngs / (2.0 * (1.0 + poisson));
+  const double plane = youngs / (1.0 - poisson * poisson);  // E / (1 - nu^2)
+  auto hertz = [&](double m, double r, double e) {
+    return 2.87 * std::pow(m * m / (r * e * e * impact_speed), 0.2);
+  };
+  ContactTimes times;
+  times.rayleigh = pi * radius * std::sqrt(density / shear) / (0.1631 * poisson + 0.8766);
+  times.hertz_pair = hertz(0.5 * mass, 0.5 * radius, 0.5 * plane);
+  times.hertz_wall = hertz(mass, radius, plane);
+  return times;
+}
+
 TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first,
                    long every)
     : taps_(taps), threshold_(threshold), hold_(hold), max_steps_(max_steps),
       settle_first_(settle_first), every_(every < 1 ? 1 : every)
 {
+}
+
+void TapCycle::set_jam_steps(const JamSteps &steps)
+{
+  hold_ = steps.hold;
+  every_ = steps.every < 1 ? 1 : steps.every;
+  max_steps_ = steps.max_steps;
 }
 
 bool TapCycle::needs_sample() const

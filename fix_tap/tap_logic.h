@@ -27,6 +27,11 @@ struct TapSettings {
   long hold = 500;              // ... for this many consecutive steps
   long every = 10;              // sample the kinetic energy every this many steps
   long max_steps = 2000000;     // steps per tap after which the state is recorded anyway
+  // The same three in seconds of simulated time (0 = not given; the step keyword
+  // applies).  A time makes "jammed" independent of the timestep.
+  double hold_time = 0.0;
+  double sample_time = 0.0;
+  double max_time = 0.0;
   double gravity = 0.0;         // m/s^2; 0 means "read it from fix gravity"
   bool settle_first = true;     // record the settled initial pile as tap 0 before tapping
   std::string file;             // per-tap table ("" = none)
@@ -39,6 +44,21 @@ struct TapSettings {
 // Parses the arguments after "fix ID group tap".  Throws TapArgumentError.
 TapSettings parse_tap_arguments(const std::vector<std::string> &args);
 
+// The jam test in timesteps.
+struct JamSteps {
+  long hold;
+  long every;
+  long max_steps;
+};
+
+// Whole timesteps in a time: the nearest integer when the quotient is one up to
+// rounding (3e-3 / 6e-6 is 500, not 501), else rounded up.  At least 1.
+long steps_in(double seconds, double dt);
+
+// The jam test of `settings` in steps of `dt` (s): the *_time keywords converted,
+// the step keywords as given.  Throws TapArgumentError if hold >= max_steps.
+JamSteps jam_steps(const TapSettings &settings, double dt);
+
 // Lift speed for a rigid lift that gives each grain the potential energy
 // energy * m g d_p at the apex: m g h = E m g d_p and v0 = sqrt(2 g h).
 double lift_speed(double energy_mgd, double gravity, double diameter);
@@ -48,6 +68,19 @@ double flight_time(double lift_speed, double gravity);
 
 // Kinetic energy per grain in units of m g d_p.
 double energy_in_mgd(double energy_per_grain, double mass, double gravity, double diameter);
+
+// The timescales that bound the timestep of a Hertz contact model (s): the Rayleigh
+// time pi R sqrt(rho/G) / (0.1631 nu + 0.8766) with G = E / (2 (1 + nu)), and the
+// Hertz contact time 2.87 (m*^2 / (R* E*^2 v))^(1/5) of an impact at speed v, for two
+// grains (m* = m/2, R* = R/2, E* = E / (2 (1 - nu^2))) and for a grain on a wall of
+// the same material (m* = m, R* = R, E* = E / (1 - nu^2)).
+struct ContactTimes {
+  double rayleigh;
+  double hertz_pair;
+  double hertz_wall;
+};
+ContactTimes contact_times(double diameter, double density, double youngs, double poisson,
+                           double impact_speed);
 
 enum class TapPhase { Settling = 0, Flight = 1, Done = 2 };
 
@@ -69,6 +102,8 @@ class TapCycle {
   // Sets the number of timesteps of the ballistic flight, during which the jam
   // test is off (at the apex every grain is at rest for an instant).
   void set_flight_steps(long steps) { flight_steps_ = steps; }
+  // Sets the jam test in steps (the constructor's values until then).
+  void set_jam_steps(const JamSteps &steps);
 
   // One timestep.  The energy is read only on sampling steps (needs_sample()); on
   // the others any value may be passed.

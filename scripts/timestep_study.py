@@ -1,0 +1,291 @@
+#!/usr/bin/env python3
+"""The timestep study: does a larger `dt` change the statistics of tapped packings?
+
+Pure `delta = 0.3` cells (the deck's defaults otherwise) tapped `--taps` times at every
+`--dts` value, one run per (dt, seed), one rank each, `--jobs` runs side by side.  The jam
+test is in seconds (hold_time, sample_time, max_time), so "jammed" means the same at
+every dt.  The first seed of each dt also samples the largest overlaps (grain pairs,
+floor and walls; `overlap_every`, a few per cent slower), so the cost per tap is taken
+from the other seeds.  Runs are resumable: run the same command again.
+
+    python3 scripts/timestep_study.py [--dir out/timestep] [--grains 3036] [--taps 50] \\
+        [--dts 6e-6 1e-5 1.5e-5 2e-5] [--seeds P ...] [--jobs 2] [--analyse-only] \\
+        [--out docs/timestep]
+
+Writes OUT/timestep_study.md, .json and .png: per dt, steps and core-seconds per tap,
+the largest overlaps, rho_a(S) and the height with their spread over seeds, and the group
+fractions over the last window, each against dt = the first of --dts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from tapcell.experiment import Cell, run_cell
+from tapcell.report import table_statistics
+from tapcell.taptable import read_tap_table
+
+GROUPS = "abcde"
+SEEDS = [15485863, 32452843, 49979687, 67867967]   # primes > 10000
+OVERLAP_SAMPLE = 2e-5     # s between overlap samples: a tenth of the contact time or less
+
+
+def run_folder(root: Path, dt: float, seed: int) -> Path:
+    return root / f"dt{dt:g}_seed{seed}"
+
+
+def protocol(dt: float, seed: int, measure_overlaps: bool) -> dict:
+    variables = {"dt": dt, "seed": seed}
+    if measure_overlaps:
+        variables["overlap_every"] = max(1, round(OVERLAP_SAMPLE / dt))
+    return variables
+
+
+def run_all(args) -> None:
+    cell = Cell("pure_0.3", "tap_pure.in", {"delta": 0.3, "ngrains": args.grains}, "pure")
+    jobs = []
+    for k, seed in enumerate(args.seeds):          # whole seeds first: a stopped study
+        for dt in args.dts:                          # still compares every dt
+            jobs.append((dt, seed, k == 0))
+
+    def one(job):
+        dt, seed, overlaps = job
+        folder = run_folder(args.dir, dt, seed)
+        name = f"dt {dt:g} seed {seed}"
+        return run_cell(Cell(name, cell.deck, cell.variables, cell.kind), folder, args.taps,
+                        protocol(dt, seed, overlaps), ranks=1,
+                        echo=lambda line: print(line, flush=True))
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        for result in pool.map(one, jobs):
+            pass
+
+
+def largest_overlaps(folder: Path) -> dict | None:
+    path = folder / "overlap.txt"
+    if not path.exists():
+        return None
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    return {name: float(data[:, k + 1].max())
+            for k, name in enumerate(["pair", "floor", "front", "rear"])}
+
+
+def run_statistics(folder: Path, taps: int, window: int) -> dict:
+    table = read_tap_table(folder / "taps.txt")
+    stats = table_statistics(table, stripes=9)
+    tap = stats["tap"]
+    lifted = (tap >= 1) & (tap <= taps)
+    if lifted.sum() < taps:
+        raise SystemExit(f"{folder}: {lifted.sum()} of {taps} taps in the table")
+    rho_a = np.full(taps + 1, np.nan)
+    height = np.full(taps + 1, np.nan)
+    rho_a[tap.astype(int)] = stats["rho"][:, 0]
+    height[tap.astype(int)] = table["height"]
+    last = (tap > taps - window) & (tap <= taps)
+    return {"rho_a": rho_a.tolist(), "height": height.tolist(),
+            "rho_last": stats["rho"][last].mean(axis=0).tolist(),
+            "steps_per_tap": float(table["steps"][lifted].mean()),
+            "seconds_per_tap": float(table["wall"][lifted].mean()),
+            "jammed": int(table["jammed"][lifted].sum()),
+            "overlaps": largest_overlaps(folder)}
+
+
+def window_means(series: np.ndarray, window: int) -> tuple[list[int], np.ndarray]:
+    """Per run (rows), the mean over the last `window` taps before each S = window, 2 window..."""
+    ends = list(range(window, series.shape[1], window))
+    return ends, np.array([[np.mean(run[end - window + 1:end + 1]) for end in ends]
+                           for run in series])
+
+
+def analyse(args) -> dict:
+    per_dt = {}
+    for dt in args.dts:
+        runs = {}
+        for seed in args.seeds:
+            folder = run_folder(args.dir, dt, seed)
+            if (folder / "taps.txt").exists():
+                runs[seed] = run_statistics(folder, args.taps, args.window)
+        if not runs:
+            continue
+        rho_a = np.array([r["rho_a"] for r in runs.values()])
+        height = np.array([r["height"] for r in runs.values()])
+        ends, rho_windows = window_means(rho_a, args.window)
+        _, height_windows = window_means(height, args.window)
+        n = len(runs)
+        last = np.array([r["rho_last"] for r in runs.values()])
+        timed = [r["seconds_per_tap"] for r in runs.values() if r["overlaps"] is None]
+        overlaps = [r["overlaps"] for r in runs.values() if r["overlaps"]]
+        per_dt[f"{dt:g}"] = {
+            "dt": dt, "seeds": list(runs), "realisations": n, "S": ends,
+            "rho_a": rho_windows.mean(axis=0).tolist(),
+            "rho_a_spread": rho_windows.std(axis=0, ddof=1).tolist() if n > 1 else None,
+            "height": height_windows.mean(axis=0).tolist(),
+            "height_spread": height_windows.std(axis=0, ddof=1).tolist() if n > 1 else None,
+            "rho_last": dict(zip(GROUPS, last.mean(axis=0).tolist())),
+            "rho_last_spread": dict(zip(GROUPS, last.std(axis=0, ddof=1).tolist()))
+            if n > 1 else None,
+            "steps_per_tap": float(np.mean([r["steps_per_tap"] for r in runs.values()])),
+            "core_seconds_per_tap": float(np.mean(timed)) if timed else None,
+            "timed_runs": len(timed),
+            "not_jammed": int(sum(args.taps - r["jammed"] for r in runs.values())),
+            "largest_overlap": overlaps[0] if overlaps else None,
+            "series": {"rho_a": rho_a.tolist(), "height": height.tolist()},
+        }
+    return per_dt
+
+
+def in_spreads(diff, spread):
+    """diff / spread; a difference where both spreads are 0 is infinitely far."""
+    diff, spread = np.asarray(diff, float), np.asarray(spread, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(spread > 0, diff / spread, np.where(diff == 0, 0.0, np.inf))
+
+
+def agreement(per_dt: dict, reference: str) -> dict:
+    """Per dt: each window's rho_a and height and the last window's rho_i minus the
+    reference's, in units of the seed-to-seed spread (the larger of the two dts')."""
+    ref = per_dt[reference]
+    out = {}
+    for key, entry in per_dt.items():
+        if key == reference or entry["realisations"] < 2 or ref["realisations"] < 2:
+            continue
+        worst = 0.0
+        rows = {}
+        for name in ("rho_a", "height"):
+            diff = np.array(entry[name]) - np.array(ref[name])
+            spread = np.maximum(entry[f"{name}_spread"], ref[f"{name}_spread"])
+            rows[name] = in_spreads(diff, spread).tolist()
+            worst = max(worst, float(np.max(np.abs(rows[name]))))
+        last = {g: float(in_spreads(entry["rho_last"][g] - ref["rho_last"][g],
+                                    max(entry["rho_last_spread"][g], ref["rho_last_spread"][g])))
+                for g in GROUPS}
+        rows["rho_last"] = last
+        worst = max(worst, max(abs(v) for v in last.values()))
+        rows["worst"] = worst
+        out[key] = rows
+    return out
+
+
+def plot(path: Path, per_dt: dict) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for key, entry in per_dt.items():
+        for ax, name in zip(axes, ("rho_a", "height")):
+            series = np.array(entry["series"][name])
+            taps = np.arange(series.shape[1])
+            mean = np.nanmean(series, axis=0)
+            line, = ax.plot(taps, mean, label=f"dt {key} s ({entry['realisations']} seeds)")
+            if series.shape[0] > 1:
+                spread = np.nanstd(series, axis=0, ddof=1)
+                ax.fill_between(taps, mean - spread, mean + spread, color=line.get_color(),
+                                alpha=0.15)
+    axes[0].set_ylabel(r"$\rho_a$ per tap (mean, band: spread over seeds)")
+    axes[1].set_ylabel(r"height per tap ($d_p$)")
+    for ax in axes:
+        ax.set_xlabel("tap")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Timestep study: pure cell delta = 0.3")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def fmt(mean, spread):
+    return f"{mean:.3f}" + (f" ± {spread:.3f}" if spread is not None else "")
+
+
+def report(args, per_dt: dict, agree: dict, command: str, commit: str) -> str:
+    lines = [f"# Timestep study ({args.grains} grains, pure delta = 0.3, {args.taps} taps)", "",
+             f"Made by `{command}` at commit {commit}.  One rank per run, "
+             f"{args.jobs} runs side by side; ± is the spread (standard deviation) over seeds.",
+             "", "| dt (s) | seeds | steps per tap | core-s per tap | core-s per tap per 1000 "
+             "grains | largest overlap pair / floor / front / rear (d_p) | taps not jammed |",
+             "|---|---|---|---|---|---|---|"]
+    for key, e in per_dt.items():
+        ov = e["largest_overlap"]
+        overlap = " / ".join(f"{ov[k]:.4f}" for k in ("pair", "floor", "front", "rear")) \
+            if ov else "-"
+        cost = e["core_seconds_per_tap"]
+        lines.append(f"| {key} | {e['realisations']} | {e['steps_per_tap']:.0f} | "
+                     f"{cost:.2f} | {1000 * cost / args.grains:.2f} | {overlap} | "
+                     f"{e['not_jammed']} |" if cost else
+                     f"| {key} | {e['realisations']} | {e['steps_per_tap']:.0f} | - | - | "
+                     f"{overlap} | {e['not_jammed']} |")
+    ends = next(iter(per_dt.values()))["S"]
+    lines += ["", "`rho_a` over the last " f"{args.window} taps before each S:", "",
+              "| dt (s) | " + " | ".join(f"S = {s}" for s in ends) + " |",
+              "|---|" + "---|" * len(ends)]
+    for key, e in per_dt.items():
+        spreads = e["rho_a_spread"] or [None] * len(ends)
+        lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e["rho_a"], spreads))
+                     + " |")
+    lines += ["", "Height (`d_p`, twice the mean grain height) over the same windows:", "",
+              "| dt (s) | " + " | ".join(f"S = {s}" for s in ends) + " |",
+              "|---|" + "---|" * len(ends)]
+    for key, e in per_dt.items():
+        spreads = e["height_spread"] or [None] * len(ends)
+        lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e["height"], spreads))
+                     + " |")
+    lines += ["", f"Group fractions over the last window (taps {args.taps - args.window + 1}.."
+              f"{args.taps}):", "", "| dt (s) | " + " | ".join(f"rho_{g}" for g in GROUPS) + " |",
+              "|---|" + "---|" * 5]
+    for key, e in per_dt.items():
+        spread = e["rho_last_spread"] or {g: None for g in GROUPS}
+        lines.append(f"| {key} | " + " | ".join(fmt(e["rho_last"][g], spread[g])
+                                                for g in GROUPS) + " |")
+    reference = f"{args.dts[0]:g}"
+    lines += ["", f"Difference to dt = {reference} s in units of the seed-to-seed spread "
+              "(the larger of the two): every window's rho_a and height and the last window's "
+              "rho_i; `worst` is the largest magnitude.", "",
+              "| dt (s) | rho_a | height | rho_i (last window) | worst |", "|---|---|---|---|---|"]
+    for key, a in agree.items():
+        lines.append(f"| {key} | " + " ".join(f"{v:+.1f}" for v in a["rho_a"]) + " | "
+                     + " ".join(f"{v:+.1f}" for v in a["height"]) + " | "
+                     + " ".join(f"{g} {v:+.1f}" for g, v in a["rho_last"].items()) + " | "
+                     + f"{a['worst']:.1f} |")
+    lines += ["", "![rho_a and height per tap](timestep_study.png)", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dir", type=Path, default=Path("out/timestep"))
+    parser.add_argument("--grains", type=int, default=3036)
+    parser.add_argument("--taps", type=int, default=50)
+    parser.add_argument("--window", type=int, default=10)
+    parser.add_argument("--dts", type=float, nargs="+", default=[6e-6, 1e-5, 1.5e-5, 2e-5])
+    parser.add_argument("--seeds", type=int, nargs="+", default=SEEDS)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--analyse-only", action="store_true")
+    parser.add_argument("--out", type=Path, default=Path("docs/timestep"))
+    args = parser.parse_args()
+    if not args.analyse_only:
+        run_all(args)
+    per_dt = analyse(args)
+    if not per_dt:
+        sys.exit(f"no runs in {args.dir}")
+    agree = agreement(per_dt, f"{args.dts[0]:g}") if f"{args.dts[0]:g}" in per_dt else {}
+    args.out.mkdir(parents=True, exist_ok=True)
+    command = shlex.join(["python3", "scripts/timestep_study.py"] + sys.argv[1:])
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip() or "unknown"
+    (args.out / "timestep_study.json").write_text(json.dumps(
+        {"command": command, "commit": commit, "grains": args.grains, "taps": args.taps,
+         "window": args.window, "per_dt": per_dt, "agreement": agree}, indent=1) + "\n")
+    (args.out / "timestep_study.md").write_text(report(args, per_dt, agree, command, commit))
+    plot(args.out / "timestep_study.png", per_dt)
+    print((args.out / "timestep_study.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
