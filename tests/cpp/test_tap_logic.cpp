@@ -289,3 +289,80 @@ TEST(TapCycle, ALoudSampleRestartsTheHold)
   }
   FAIL() << "never jammed";
 }
+
+TEST(JamSteps, TimesBecomeStepsOfTheTimestep)
+{
+  const TapSettings settings =
+      parse_tap_arguments(words("energy 3 taps 2 hold_time 3e-3 sample_time 6e-5 max_time 2.4"));
+  // 3e-3 / 6e-6 is 500.00000000000006 in floating point: still 500 steps.
+  const tapcell::JamSteps fine = tapcell::jam_steps(settings, 6e-6);
+  EXPECT_EQ(fine.hold, 500);
+  EXPECT_EQ(fine.every, 10);
+  EXPECT_EQ(fine.max_steps, 400000);
+  // The same times at a coarser timestep: fewer steps, the same seconds (rounded up).
+  const tapcell::JamSteps coarse = tapcell::jam_steps(settings, 1.4e-5);
+  EXPECT_EQ(coarse.hold, 215);        // 214.3 -> 215: never shorter than asked
+  EXPECT_EQ(coarse.every, 5);         // 4.29 -> 5
+  EXPECT_EQ(coarse.max_steps, 171429);
+  EXPECT_GE(coarse.hold * 1.4e-5, 3e-3);
+  // A sampling interval shorter than the timestep samples every step.
+  EXPECT_EQ(tapcell::steps_in(1e-7, 6e-6), 1);
+}
+
+TEST(JamSteps, StepKeywordsStayInSteps)
+{
+  const TapSettings settings = parse_tap_arguments(words("energy 3 taps 2 hold 70 every 7"));
+  const tapcell::JamSteps steps = tapcell::jam_steps(settings, 2e-5);
+  EXPECT_EQ(steps.hold, 70);
+  EXPECT_EQ(steps.every, 7);
+  EXPECT_EQ(steps.max_steps, 2000000);
+}
+
+TEST(JamSteps, OneKeywordOfEachPairAndHoldShorterThanMax)
+{
+  EXPECT_NE(parse_error("energy 3 taps 2 hold 5 hold_time 1e-3").find("'hold_time' and 'hold'"),
+            std::string::npos);
+  EXPECT_NE(parse_error("energy 3 taps 2 sample_time 1e-4 every 3").find("'every' and "
+                                                                        "'sample_time'"),
+            std::string::npos);
+  EXPECT_NE(parse_error("energy 3 taps 2 max_time 2 max_steps 5").find("'max_steps'"),
+            std::string::npos);
+  EXPECT_NE(parse_error("energy 3 taps 2 hold_time 0").find("'hold_time'"), std::string::npos);
+  EXPECT_NE(parse_error("energy 3 taps 2 hold_time 1 max_time 0.5").find("smaller than "
+                                                                        "'max_time'"),
+            std::string::npos);
+  // Mixed units are checked once dt is known: 0.01 s is 1000 steps of 1e-5, max 500 steps.
+  const TapSettings mixed = parse_tap_arguments(words("energy 3 taps 2 hold_time 0.01 "
+                                                      "max_steps 500"));
+  EXPECT_THROW(tapcell::jam_steps(mixed, 1e-5), TapArgumentError);
+  EXPECT_NO_THROW(tapcell::jam_steps(mixed, 1e-4));
+}
+
+TEST(JamSteps, TheCycleUsesTheStepsSetForTheRun)
+{
+  // Constructed with a hold of 1000 steps, set to 20 for the run's timestep.
+  TapCycle cycle(1, 1e-3, 1000, 100000, true, 1);
+  cycle.set_jam_steps(tapcell::JamSteps{20, 1, 100000});
+  long step = 0;
+  while (cycle.advance(0.0) == TapEvent::None) ++step;
+  EXPECT_EQ(step + 1, 20);
+}
+
+TEST(ContactTimes, TheCellsGrains)
+{
+  // d_p 2 mm, rho 2500 kg/m^3, E 5e6 Pa, nu 0.45; impact at the lift speed of 3 m g d_p.
+  const double speed = tapcell::lift_speed(3.0, 9.81, 0.002);
+  const tapcell::ContactTimes t = tapcell::contact_times(0.002, 2500, 5e6, 0.45, speed);
+  // Rayleigh: pi R sqrt(rho/G)/(0.1631 nu + 0.8766), G = E/(2(1+nu)) = 1.7241e6 Pa.
+  EXPECT_NEAR(t.rayleigh, 3.14159265 * 0.001 * std::sqrt(2500 / 1.72413793e6) / 0.950,
+              1e-9);
+  EXPECT_NEAR(t.rayleigh, 1.259e-4, 1e-7);
+  // Hertz, two grains: m* = m/2 = 5.236e-6 kg, R* = 0.5 mm, E* = 3.135e6 Pa.
+  EXPECT_NEAR(t.hertz_pair, 3.163e-4, 1e-7);
+  // A wall doubles m* and R* and E*: the time scales as (4 / (2 * 4))^(1/5).
+  EXPECT_NEAR(t.hertz_wall / t.hertz_pair, std::pow(0.5, 0.2), 1e-12);
+  // Faster impacts are shorter: t ~ v^(-1/5).
+  const tapcell::ContactTimes fast = tapcell::contact_times(0.002, 2500, 5e6, 0.45, 32 * speed);
+  EXPECT_NEAR(fast.hertz_pair / t.hertz_pair, 0.5, 1e-12);
+  EXPECT_EQ(fast.rayleigh, t.rayleigh);
+}

@@ -146,3 +146,57 @@ def test_thermo_reads_the_fix_vector(lmp, tmp_path):
     code, output = lmp(path, cwd=tmp_path, timeout=300)
     assert code == 0, output[-2000:]
     assert "taps done: 1" in output
+
+
+def test_times_and_steps_give_the_same_taps(lmp, tmp_path):
+    # At dt 6e-6 s, hold_time 3e-3 s and sample_time 6e-5 s are 500 and 10 steps.
+    runs = {}
+    for name, keywords in {"steps": "hold 500 every 10 max_steps 400000",
+                           "times": "hold_time 3e-3 sample_time 6e-5 max_time 2.4"}.items():
+        folder = tmp_path / name
+        folder.mkdir()
+        code, output = run_deck(lmp, folder, f"fix t all tap energy 1 taps 2 {keywords} "
+                                "file taps.txt")
+        assert code == 0, output[-2000:]
+        assert "for 500 steps (0.003 s), sampled every 10 steps (6e-05 s)" in output
+        from tapcell.taptable import read_tap_table
+        runs[name] = read_tap_table(folder / "taps.txt")
+    assert list(runs["steps"]["step"]) == list(runs["times"]["step"])
+
+
+def test_the_jam_test_keeps_its_seconds_at_another_timestep(lmp, tmp_path):
+    deck = DECK.replace("timestep 6e-6", "timestep 1.5e-5")
+    (tmp_path / "deck.in").write_text(deck.format(
+        gravity=GRAVITY, tap="fix t all tap energy 1 taps 1 hold_time 3e-3 sample_time 6e-5"))
+    code, output = lmp(tmp_path / "deck.in", cwd=tmp_path, timeout=300)
+    assert code == 0, output[-2000:]
+    assert "for 200 steps (0.003 s), sampled every 4 steps (6e-05 s)" in output
+
+
+def test_the_timestep_margin_is_reported(lmp, tmp_path):
+    (tmp_path / "deck.in").write_text(DECK.format(gravity=GRAVITY,
+                                                  tap="fix t all tap energy 3 taps 1")
+                                      + 'print "margin $(f_t[9]) $(f_t[10])"\n')
+    code, output = lmp(tmp_path / "deck.in", cwd=tmp_path, timeout=300)
+    assert code == 0, output[-2000:]
+    # The deck's grains (2 mm, 2500 kg/m^3, E 5e6 Pa, nu 0.45): T_R = 1.2592e-4 s, and the
+    # grain-on-wall Hertz time of an impact at 0.3431 m/s, 2.754e-4 s, is the shorter.
+    assert ("timestep 6e-06 s = 4.76 % of the Rayleigh time 0.0001259 s, 2.18 % of the "
+            "Hertz contact time") in output
+    words = next(l for l in output.splitlines() if l.startswith("margin ")).split()
+    assert abs(float(words[1]) - 6e-6 / 1.2592e-4) < 1e-5
+    assert abs(float(words[2]) - 6e-6 / 2.7537e-4) < 1e-5
+
+
+def test_without_material_properties_the_margin_is_a_warning(lmp, tmp_path):
+    # No granular pair style and no youngsModulus: fix tap still runs (setup of run 0).
+    deck = (DECK.replace("atom_modify map array", "atom_modify map array sort 0 0")
+            .replace("fix m1 all property/global youngsModulus peratomtype 5e6\n", "")
+            .replace("pair_style gran", "#").replace("pair_coeff", "#")
+            .replace("fix bottom", "#").replace("run 200000", "run 0"))
+    (tmp_path / "deck.in").write_text(deck.format(gravity=GRAVITY,
+                                                  tap="fix t all tap energy 1 taps 1"))
+    code, output = lmp(tmp_path / "deck.in", cwd=tmp_path, timeout=300)
+    assert code == 0, output[-2000:]
+    assert "WARNING: Fix tap: no youngsModulus/poissonsRatio property/global; the " \
+        "timestep's margin is not reported" in output
