@@ -13,9 +13,10 @@ ranks=${RANKS:-2}
 mkdir -p "$out"
 echo "main job: coupled cell, 6000 grains, $taps taps on $ranks ranks -> $out"
 start=$(date +%s)
+# Everything LIGGGHTS prints goes to screen.txt; the tap lines are shown as they come.
 mpirun -np "$ranks" lmp -in "$here/inputs/tap_coupled.in" \
-  -var taps "$taps" -var ngrains 6000 -var out "$out" > "$out/screen.txt"
-grep "^fix tap:" "$out/screen.txt" || true
+  -var taps "$taps" -var ngrains 6000 -var out "$out" 2>&1 | tee "$out/screen.txt" |
+  { grep --line-buffered -E "^(fix tap:|ERROR|WARNING)" || true; }
 echo "main job: DEM took $(( $(date +%s) - start )) s"
 tapcell taps "$out/taps.txt" --plot "$out/height.png"
 # The coupled cell's geometry as in inputs/tap_coupled.in (defaults): d_p = 2 mm,

@@ -9,4 +9,4 @@ echo "== C++ unit tests"
 ctest --test-dir "$here/build" --output-on-failure
 echo "== Python and DEM tests"
 cd "$here"
-python3 -m pytest tests "$@"
+"$here/.venv/bin/python" -m pytest tests "$@"

@@ -43,7 +43,7 @@ def run_folder(root: Path, dt: float, seed: int) -> Path:
 
 
 def protocol(dt: float, seed: int, measure_overlaps: bool) -> dict:
-    variables = {"dt": dt, "seed": seed}
+    variables = {"dt": dt, "seed": seed, "restart_every": 1}   # a stop loses one tap
     if measure_overlaps:
         variables["overlap_every"] = max(1, round(OVERLAP_SAMPLE / dt))
     return variables

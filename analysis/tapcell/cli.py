@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -423,7 +424,7 @@ def _cmd_experiment(args) -> dict:
         exp = CouplingExperiment(args.dir, taps=args.taps, grains=args.grains,
                                  delta1=args.delta1, delta2=args.delta2, window=args.window,
                                  ranks=args.ranks, protocol=protocol, model=args.model,
-                                 lmp=args.lmp, mpirun=args.mpirun,
+                                 lmp=args.lmp, mpirun=args.mpirun, decks=args.decks,
                                  echo=lambda m: print(f"experiment: {m}", flush=True))
     except ValueError as err:
         raise UsageError(str(err)) from None
@@ -474,6 +475,15 @@ def _cmd_carry(args) -> dict:
     return {"action": args.action, "taps": done}
 
 
+def _dem_options(p) -> None:
+    """How a DEM run is started: lmp, its decks, mpirun or srun."""
+    p.add_argument("--lmp", default="lmp", help="the lmp to run (default: lmp on PATH)")
+    p.add_argument("--decks", default=None,
+                   help="folder of tap_pure.in and tap_coupled.in (default: inputs/ of the "
+                        "checkout tapcell is installed from)")
+    p.add_argument("--mpirun", default="mpirun", help="mpirun, or srun on Slurm")
+
+
 def _deck_variables(pairs, reserved) -> dict:
     """--var NAME VALUE pairs as deck variables; the reserved ones the command sets."""
     out = {}
@@ -505,10 +515,13 @@ def _cmd_dem(args) -> dict:
     start = time.time()
     status = {"cell": args.cell, "dir": str(folder), "taps": args.taps,
               "seed": args.seed, "ranks": args.ranks}
+    if "SLURM_JOB_ID" in os.environ:     # the scheduler's record of this run
+        status["slurm_job"] = int(os.environ["SLURM_JOB_ID"])
     try:
         status["action"] = run_cell(cell, folder, args.taps, protocol, args.ranks,
                                     args.lmp, args.mpirun,
-                                    echo=lambda m: print(f"dem: {m}", flush=True))
+                                    echo=lambda m: print(f"dem: {m}", flush=True),
+                                    decks=args.decks)
         status["status"] = "ok"
     except (ExperimentError, OSError) as err:
         status["status"] = "failed"
@@ -590,8 +603,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="prime > 10000 (the realisation)")
     p.add_argument("--ranks", type=int, default=1)
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
-    p.add_argument("--lmp", default="lmp")
-    p.add_argument("--mpirun", default="mpirun", help="mpirun, or srun on Slurm")
+    _dem_options(p)
     p.add_argument("--status", help="write the outcome here as JSON and exit 0 even when "
                                     "the run failed (a failed run does not stop a workflow)")
     p.add_argument("--json", action="store_true")
@@ -620,8 +632,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cell", action="append",
                    help="run only this cell (pure_D, coupled_D1_D2; repeat), no analysis: "
                         "to spread the cells over cores or machines")
-    p.add_argument("--lmp", default="lmp")
-    p.add_argument("--mpirun", default="mpirun")
+    _dem_options(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_experiment)
 

@@ -25,6 +25,9 @@ from .results import HasResults, Results
 from .study import mean_and_error
 
 REPO = Path(__file__).resolve().parents[2]
+# The decks of the checkout this package is installed from; `--decks` (and the
+# workflow, which passes its own) says otherwise.
+DECKS = REPO / "inputs"
 TAN30 = math.tan(math.radians(30.0))
 LAYER = math.sqrt(3.0) / 2.0          # row spacing of the triangular lattice, d_p
 
@@ -79,14 +82,15 @@ def taps_done(folder: Path) -> int:
 
 
 def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
-                resume: bool, lmp: str = "lmp", mpirun: str = "mpirun") -> list[str]:
+                resume: bool, lmp: str = "lmp", mpirun: str = "mpirun",
+                decks: Path = DECKS) -> list[str]:
     """The deck command line of one run (the variables of cell and protocol)."""
     # srun (Slurm) counts tasks with -n; mpirun with -np.
     flag = "-n" if Path(mpirun).name == "srun" else "-np"
     command = [mpirun, flag, str(ranks)] if ranks > 1 else []
     # -log none: the deck logs into its out folder; without it every run would also
     # write log.liggghts into the working directory, side-by-side runs into one file.
-    command += [lmp, "-log", "none", "-in", str(REPO / "inputs" / cell.deck),
+    command += [lmp, "-log", "none", "-in", str(Path(decks) / cell.deck),
                 "-var", "taps", str(taps),
                 "-var", "out", str(folder), "-var", "resume", "1" if resume else "0"]
     for name, value in {**cell.variables, **protocol}.items():
@@ -95,15 +99,22 @@ def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
 
 
 def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1,
-             lmp: str = "lmp", mpirun: str = "mpirun", echo=print) -> str:
-    """Start, resume or skip one DEM run; returns what was done."""
-    folder = Path(folder)
+             lmp: str = "lmp", mpirun: str = "mpirun", echo=print,
+             decks: Path | None = None) -> str:
+    """Start, resume or skip one DEM run; returns what was done.  Relative paths
+    (folder, decks, an lmp with a '/') are relative to the working directory."""
+    folder = Path(folder).absolute()
+    decks = Path(decks if decks is not None else DECKS).absolute()
+    if "/" in lmp:
+        lmp = str(Path(lmp).absolute())
+    if not (decks / cell.deck).is_file():
+        raise ExperimentError(f"{cell.name}: no deck {decks / cell.deck} (--decks)")
     done = taps_done(folder)
     if done >= taps:
         echo(f"{cell.name}: {done} taps there already")
         return "skipped"
     resume = done > 0 and (folder / "tap.restart").exists()
-    command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun)
+    command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun, decks)
     folder.mkdir(parents=True, exist_ok=True)
     echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "
          f"{taps} taps on {ranks} rank(s)")
@@ -113,7 +124,7 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
     with open(folder / "screen.txt", "a") as screen:
         screen.write(f"# {shlex.join(command)}\n")
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                   text=True, env=env, cwd=REPO)
+                                   text=True, env=env)
         for line in process.stdout:
             screen.write(line)
             screen.flush()
@@ -371,6 +382,7 @@ class CouplingExperiment(HasResults):
     model: str = "paper"
     lmp: str = "lmp"
     mpirun: str = "mpirun"
+    decks: Path | None = None      # None: DECKS
     echo: object = print
 
     def __post_init__(self):
@@ -410,7 +422,7 @@ class CouplingExperiment(HasResults):
                     continue
                 actions[cell.name] = run_cell(cell, self.folder / cell.name, self.taps[-1],
                                               protocol, self.ranks, self.lmp, self.mpirun,
-                                              self.echo)
+                                              self.echo, self.decks)
         dem_seconds = time.time() - start
         if not analyse:
             self._results = Results(windows={}, actions=actions, dem_seconds=dem_seconds,
