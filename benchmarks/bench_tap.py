@@ -4,6 +4,12 @@ seconds per tap and taps per minute, against the same deck tapped by an
 input-script loop (benchmarks/tap_loop.in), on 1 and 2 MPI ranks.
 
     python3 benchmarks/bench_tap.py [--grains 6000] [--taps 3] [--ranks 1 2]
+        [--dts 6e-6 1.5e-5] [--cutoffs 2.7 1.3] [--only-dts]
+
+--dts: core-seconds per tap per 1000 grains at each timestep (the decks' jam test in
+seconds, so the same "jammed" at every dt), from the same prepared state, side by side.
+--cutoffs: cost per step of plain DEM steps (no compute) at each ghost cutoff (d_p): the
+decks' 2.7 d_p that compute configgroups needs once per tap, against the contacts' 1.2.
 
 Run it on an idle machine: with another process busy on a core, Open MPI's busy
 polling makes the 2-rank timings meaningless.  It prints one table; nothing is
@@ -53,6 +59,55 @@ def last_step(output):
     return int(steps[-1]) if steps else None
 
 
+def timestep_costs(args, pure, restart, work):
+    """Taps from one prepared state at every --dts value and rank count."""
+    rows = []
+    for ranks in args.ranks:
+        for dt in args.dts:
+            out, _ = lmp(pure, {"ngrains": args.grains, "taps": 1 + args.taps, "resume": 1,
+                                "restart_from": restart, "dt": dt, "restart_every": 0,
+                                "out": work / f"dt{dt:g}_{ranks}"}, ranks, work)
+            seconds, _ = loop_time(out)
+            steps = [int(n) for n in re.findall(r"jammed at step \d+ after (\d+) steps", out)]
+            per_tap = ranks * seconds / args.taps
+            rows.append((ranks, dt, sum(steps) / len(steps), seconds / args.taps, per_tap,
+                         1000 * per_tap / grains_of(out, args.grains)))
+            print(f"# dt {dt:g} on {ranks} rank(s) done", flush=True)
+    print(f"\ntimestep: {args.grains} grains, {args.taps} taps from one state, 3 m g d_p "
+          f"lifts; host {os.uname().nodename}, {os.cpu_count()} cores")
+    print(f"{'ranks':>5} {'dt (s)':>8} {'steps/tap':>9} {'s/tap':>7} {'core-s/tap':>10} "
+          f"{'core-s/tap/1000':>15}")
+    for r in rows:
+        print(f"{r[0]:>5} {r[1]:>8.2g} {r[2]:>9.0f} {r[3]:>7.2f} {r[4]:>10.2f} {r[5]:>15.2f}")
+    base = {r[0]: r[4] for r in rows if r[1] == args.dts[0]}
+    for r in rows:
+        if r[1] != args.dts[0]:
+            print(f"{r[0]} rank(s): dt {r[1]:g} costs {r[4] / base[r[0]]:.2f} of dt "
+                  f"{args.dts[0]:g} per tap")
+
+
+def cutoff_costs(args, loop, restart, work):
+    """Plain DEM steps (one lift, no compute) at every --cutoffs value and rank count."""
+    steps = 5000
+    print(f"\nghost cutoff: {args.grains} grains, {steps} steps after a lift, no compute")
+    print(f"{'ranks':>5} {'cutoff (d_p)':>12} {'us/step':>8} {'relative':>8}")
+    for ranks in args.ranks:
+        base = None
+        for cutoff in args.cutoffs:
+            out, _ = lmp(loop, {"restart_from": restart, "plain": 1, "steps": steps,
+                                "cutoff": cutoff}, ranks, work)
+            seconds, n = loop_time(out)
+            per_step = 1e6 * seconds / n
+            base = base or per_step
+            print(f"{ranks:>5} {cutoff:>12.2f} {per_step:>8.1f} {per_step / base:>8.3f}")
+
+
+def grains_of(output, default):
+    found = re.findall(r"^\s*(\d+) atoms in group all", output, re.M) or \
+        re.findall(r"Loop time of [\d.eE+-]+ on \d+ procs for \d+ steps with (\d+) atoms", output)
+    return int(found[-1]) if found else default
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grains", type=int, default=6000)
@@ -62,6 +117,12 @@ def main():
                         help="give fix tap the script loop's jam test (hold 1, every 500)")
     parser.add_argument("--no-coupled", dest="coupled", action="store_false",
                         help="skip the coupled-against-pure cost per step")
+    parser.add_argument("--dts", type=float, nargs="+", default=[],
+                        help="timesteps (s) to compare in core-seconds per tap")
+    parser.add_argument("--cutoffs", type=float, nargs="+", default=[],
+                        help="ghost cutoffs (d_p) to compare in cost per step")
+    parser.add_argument("--only-dts", action="store_true",
+                        help="only the --dts and --cutoffs sections")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_tap_"))
     pure, loop = REPO / "inputs" / "tap_pure.in", REPO / "benchmarks" / "tap_loop.in"
@@ -73,6 +134,13 @@ def main():
     start_step = last_step(out)
     print(f"# prepared in {wall:.0f} s; restart at step {start_step}", flush=True)
 
+    if args.dts:
+        timestep_costs(args, pure, restart, work)
+    if args.cutoffs:
+        cutoff_costs(args, loop, restart, work)
+    if args.only_dts:
+        shutil.rmtree(work, ignore_errors=True)
+        return
     rows = []
     for ranks in args.ranks:
         # Whole taps: fix tap against the script loop.

@@ -60,6 +60,7 @@ def run_all(args) -> None:
         dt, seed, overlaps = job
         folder = run_folder(args.dir, dt, seed)
         name = f"dt {dt:g} seed {seed}"
+        update_overlap_max(folder)       # before a resumed part overwrites overlap.txt
         return run_cell(Cell(name, cell.deck, cell.variables, cell.kind), folder, args.taps,
                         protocol(dt, seed, overlaps), ranks=1,
                         echo=lambda line: print(line, flush=True))
@@ -69,13 +70,32 @@ def run_all(args) -> None:
             pass
 
 
-def largest_overlaps(folder: Path) -> dict | None:
-    path = folder / "overlap.txt"
+OVERLAPS = ["pair", "floor", "front", "rear"]
+
+
+def update_overlap_max(folder: Path) -> None:
+    """overlap_max.txt: the largest overlaps (d_p) of every part of the run so far.  The
+    deck's overlap.txt holds only the current part (a resumed run starts it again), so
+    this is called before and after every part; tapcell carry takes it along."""
+    path, summary = folder / "overlap.txt", folder / "overlap_max.txt"
     if not path.exists():
-        return None
+        return
     data = np.loadtxt(path, comments="#", ndmin=2)
-    return {name: float(data[:, k + 1].max())
-            for k, name in enumerate(["pair", "floor", "front", "rear"])}
+    if not len(data):
+        return
+    largest = data[:, 1:5].max(axis=0)
+    if summary.exists():
+        largest = np.maximum(largest, np.loadtxt(summary, ndmin=1))
+    summary.write_text("# largest overlap (d_p): " + " ".join(OVERLAPS) + "\n"
+                       + " ".join(f"{v:.6g}" for v in largest) + "\n")
+
+
+def largest_overlaps(folder: Path) -> dict | None:
+    update_overlap_max(folder)
+    summary = folder / "overlap_max.txt"
+    if not summary.exists():
+        return None
+    return dict(zip(OVERLAPS, map(float, np.loadtxt(summary, ndmin=1))))
 
 
 def run_statistics(folder: Path, taps: int, window: int) -> dict:

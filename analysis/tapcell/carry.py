@@ -26,6 +26,9 @@ ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
+# Small summaries that a run folder may hold (the timestep study's largest overlaps):
+# carried when they are there.
+OPTIONAL = ("overlap_max.txt",)
 
 
 class CarryError(RuntimeError):
@@ -105,7 +108,7 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         series = tap_series(run, taps)
         target = carry / run.name
         target.mkdir(parents=True, exist_ok=True)
-        for name in COPIED:
+        for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
             shutil.copyfile(run / name, target / name)
         write_rows(target / ROWS, series.row_tap, {**series.row_grains, **(
             {} if series.top is None else {TOPS[k]: v for k, v in series.top.items()})})
@@ -132,7 +135,7 @@ def unpack(carry: Path, folder: Path, echo=print) -> dict:
     for run in runs:
         target = folder / run.name
         target.mkdir(parents=True, exist_ok=True)
-        for name in (*COPIED, ROWS):
+        for name in (*COPIED, ROWS, *(n for n in OPTIONAL if (run / n).exists())):
             shutil.copyfile(run / name, target / name)
         with lzma.open(run / (RESTART + ".xz"), "rb") as src, open(target / RESTART, "wb") as dst:
             shutil.copyfileobj(src, dst)

@@ -98,11 +98,11 @@ def test_a_job_cancelled_by_the_scheduler_resumes(cluster, tmp_path):
     env = slurm_env()
     proc = subprocess.Popen([shutil.which("snakemake"), "--nolock", "--profile",
                              "workflow/profiles/slurm", "--retries", "0", target, *STUDY,
-                             "mpi=srun", "taps=8", "windows=[8]", f"out={out}", *ACCOUNT],
+                             "mpi=srun", "taps=8", f"out={out}", *ACCOUNT],
                             cwd=REPO, env=env, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     started, cancelled = time.time(), None
-    while time.time() - started < 600 and cancelled is None:
+    while time.time() - started < 600 and cancelled is None and proc.poll() is None:
         table = run / "taps.txt"
         if table.exists() and (run / "tap.restart").exists():
             rows = [l for l in table.read_text().splitlines() if l[:1].isdigit()]
@@ -128,7 +128,7 @@ def test_a_job_cancelled_by_the_scheduler_resumes(cluster, tmp_path):
     assert completed_jobs(cluster)[cancelled][0] == "CANCELLED"
 
     code, log = snakemake("--profile", "workflow/profiles/slurm", target, *STUDY,
-                          "mpi=srun", "taps=8", "windows=[8]", f"out={out}", *ACCOUNT, env=env)
+                          "mpi=srun", "taps=8", f"out={out}", *ACCOUNT, env=env)
     assert code == 0, log[-4000:]
     status = json.loads((run / "status.json").read_text())
     assert status["action"] == "resumed" and status["taps_done"] == 8
