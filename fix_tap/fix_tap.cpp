@@ -61,7 +61,8 @@ FixTap::FixTap(LAMMPS *lmp, int narg, char **arg)
              settings_.settle_first, settings_.every),
       jam_(tapcell::JamSteps{settings_.hold, settings_.every, settings_.max_steps}),
       gravity_(0.0), grain_mass_(0.0), grain_diameter_(0.0), floor_(0.0), ngrains_(0),
-      sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dt_over_rayleigh_(0.0), dt_over_hertz_(0.0), dump_index_(-1), table_(NULL), table_ready_(false),
+      sim_time_(0.0), ke_trans_(0.0), ke_rot_(0.0), dt_over_rayleigh_(0.0), dt_over_hertz_(0.0),
+      dump_index_(-1), table_(NULL), table_ready_(false),
       requested_quit_(false), wall_at_last_record_(0.0), wall_at_start_(0.0),
       wall_at_start_of_taps_(0.0), wall_in_fix_(0.0), steps_this_run_(0), taps_at_start_(0)
 {
