@@ -236,26 +236,19 @@ def report(args, per_dt: dict, agree: dict, command: str, commit: str) -> str:
         overlap = " / ".join(f"{ov[k]:.4f}" for k in ("pair", "floor", "front", "rear")) \
             if ov else "-"
         cost = e["core_seconds_per_tap"]
-        lines.append(f"| {key} | {e['realisations']} | {e['steps_per_tap']:.0f} | "
-                     f"{cost:.2f} | {1000 * cost / args.grains:.2f} | {overlap} | "
-                     f"{e['not_jammed']} |" if cost else
-                     f"| {key} | {e['realisations']} | {e['steps_per_tap']:.0f} | - | - | "
+        costs = f"{cost:.2f} | {1000 * cost / args.grains:.2f}" if cost else "- | -"
+        lines.append(f"| {key} | {e['realisations']} | {e['steps_per_tap']:.0f} | {costs} | "
                      f"{overlap} | {e['not_jammed']} |")
     ends = next(iter(per_dt.values()))["S"]
-    lines += ["", "`rho_a` over the last " f"{args.window} taps before each S:", "",
-              "| dt (s) | " + " | ".join(f"S = {s}" for s in ends) + " |",
-              "|---|" + "---|" * len(ends)]
-    for key, e in per_dt.items():
-        spreads = e["rho_a_spread"] or [None] * len(ends)
-        lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e["rho_a"], spreads))
-                     + " |")
-    lines += ["", "Height (`d_p`, twice the mean grain height) over the same windows:", "",
-              "| dt (s) | " + " | ".join(f"S = {s}" for s in ends) + " |",
-              "|---|" + "---|" * len(ends)]
-    for key, e in per_dt.items():
-        spreads = e["height_spread"] or [None] * len(ends)
-        lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e["height"], spreads))
-                     + " |")
+    for name, title in (("rho_a", f"`rho_a` over the last {args.window} taps before each S:"),
+                        ("height", "Height (`d_p`, twice the mean grain height) over the same "
+                                   "windows:")):
+        lines += ["", title, "", "| dt (s) | " + " | ".join(f"S = {s}" for s in ends) + " |",
+                  "|---|" + "---|" * len(ends)]
+        for key, e in per_dt.items():
+            spreads = e[f"{name}_spread"] or [None] * len(ends)
+            lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e[name], spreads))
+                         + " |")
     lines += ["", f"Group fractions over the last window (taps {args.taps - args.window + 1}.."
               f"{args.taps}):", "", "| dt (s) | " + " | ".join(f"rho_{g}" for g in GROUPS) + " |",
               "|---|" + "---|" * 5]
