@@ -138,3 +138,23 @@ def test_classify_errors(capsys, tmp_path):
     code, _, err = run(capsys, "classify", str(dump), "--plot-state", str(tmp_path / "s.png"),
                        "--frame", "5")
     assert code == 2 and "--frame" in err
+
+
+def test_mc_uses_the_per_configuration_areas_by_default(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path))
+    from tapcell.minimal_areas import minimal_area_table
+    from tapcell.montecarlo import order_parameter_curve
+    code, text, _ = run(capsys, "mc", "--delta", "0.3", "--dA", "0.75", "--runs", "2",
+                        "--size", "24", "--json")
+    out = json.loads(text)
+    assert code == 0 and out["areas"] == "computed" and out["rule_at_zero"] == "strict"
+    # the same curve as the model with the computed areas, not with the group areas
+    computed = order_parameter_curve(0.3, [0.75], runs=2, size=24,
+                                     per_configuration=minimal_area_table(0.3))
+    assert out["curves"][0]["rho_a"] == computed["rho_a"]
+    code, text, _ = run(capsys, "mc", "--delta", "0.3", "--dA", "0.75", "--runs", "2",
+                        "--size", "24", "--areas", "paper", "--rule-at-zero", "inclusive",
+                        "--json")
+    paper = json.loads(text)
+    assert paper["rule_at_zero"] == "inclusive" and paper["curves"][0]["rho_a"] == order_parameter_curve(0.3, [0.75], runs=2,
+                                                                size=24)["rho_a"]

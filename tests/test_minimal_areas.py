@@ -40,3 +40,41 @@ def test_results_do_not_depend_on_the_seed():
     # Every configuration lies between the ground state and the flat lattice.
     assert np.all(a >= 6 * area_isosceles(0.3) - 1e-9)
     assert np.all(a <= 6 * area_equilateral() + 1e-9)
+
+
+def test_tables_are_kept_on_disk_and_a_bad_cache_is_recomputed(tmp_path, monkeypatch):
+    import json
+    from tapcell import minimal_areas as ma
+    monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path / "cache"))
+    calls = []
+
+    def fake(configuration, delta, starts, seed):
+        calls.append(configuration)
+        return 0.8 + configuration / 1000, None
+    monkeypatch.setattr(ma, "minimal_area", fake)
+    ma._table.cache_clear()
+    first = ma.minimal_area_table(0.27, starts=3, seed=10007)
+    assert len(calls) == 13
+    ma._table.cache_clear()
+    assert list(ma.minimal_area_table(0.27, starts=3, seed=10007)) == list(first)
+    assert len(calls) == 13                                  # read back, not recomputed
+    (path,) = (tmp_path / "cache").glob("minimal_areas_0.27_3_10007.json")
+    assert json.loads(path.read_text())["areas"] == list(first)
+    path.write_text("{not json")                              # a damaged cache file
+    ma._table.cache_clear()
+    assert list(ma.minimal_area_table(0.27, starts=3, seed=10007)) == list(first)
+    assert len(calls) == 26
+    ma._table.cache_clear()
+
+
+def test_an_unwritable_cache_is_only_a_warning(tmp_path, monkeypatch):
+    import pytest
+    from tapcell import minimal_areas as ma
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("TAPCELL_CACHE", str(blocker / "cache"))   # under a file: fails
+    monkeypatch.setattr(ma, "minimal_area", lambda c, d, s, r: (0.8, None))
+    ma._table.cache_clear()
+    with pytest.warns(UserWarning, match="not cached"):
+        assert len(ma.minimal_area_table(0.21, starts=2, seed=10009)) == 13
+    ma._table.cache_clear()

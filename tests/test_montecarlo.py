@@ -64,3 +64,58 @@ def test_per_configuration_areas_are_accepted_and_checked():
     assert model.total_area() == pytest.approx(areas[CONFIG_OF_CODE[model.codes] - 1].sum())
     with pytest.raises(ValueError):
         SpinModel(size=12, per_configuration=areas[:5])
+
+
+def stripes(size=20):
+    return np.arange(size * size) % size % 2
+
+
+def test_a_flip_costing_exactly_a_positive_dA_is_accepted():
+    # In the stripe state every flip costs exactly 13.4 (A1 - A2) (134 tenths).
+    model = SpinModel(size=20, delta=0.3, sides=stripes())
+    assert set(model.flip_quanta()) == {134}
+    assert model.acceptable(13.4).all()              # dA > 0: inclusive
+    assert not model.acceptable(13.39).any()
+    assert SpinModel(size=20, delta=0.3, sides=stripes()).run(13.39, 2) == 0
+    assert SpinModel(size=20, delta=0.3, sides=stripes()).run(13.4, 2) > 0
+
+
+def test_a_flip_gaining_exactly_a_negative_dA_is_refused():
+    sides = stripes()
+    sides[45] = 1 - sides[45]                         # one defect: flipping back gains 13.4
+    model = SpinModel(size=20, delta=0.3, sides=sides)
+    assert model.flip_quanta().min() == model.flip_quanta()[45] == -134
+    assert not model.acceptable(-13.4).any()         # dA < 0: strict
+    assert model.run(-13.4, 5) == 0
+    assert list(np.flatnonzero(model.acceptable(-13.3))) == [45]
+    assert model.run(-13.3, 5) >= 1 and model.sides[45] == stripes()[45]
+
+
+@pytest.mark.parametrize("rule", ["strict", "inclusive"])
+def test_the_rule_at_zero_is_the_option(rule):
+    model = SpinModel(size=60, delta=0.3, seed=15485863, rule_at_zero=rule)
+    change = model.flip_quanta()
+    assert np.mean(change == 0) > 0.02               # ties at dA = 0 are common
+    expected = change <= 0 if rule == "inclusive" else change < 0
+    np.testing.assert_array_equal(model.acceptable(0.0), expected)
+    with pytest.raises(ValueError, match="rule_at_zero"):
+        SpinModel(size=12, rule_at_zero="sometimes")
+
+
+def test_equal_areas_give_exactly_zero_changes():
+    # Every configuration the same area: every flip changes the area by exactly 0, so
+    # the strict rule freezes the lattice and the inclusive one accepts every flip.
+    areas = np.full(13, 0.8437)
+    strict = SpinModel(size=12, delta=0.3, per_configuration=areas)
+    assert set(strict.flip_quanta()) == {0}
+    assert strict.run(0.0, 3) == 0
+    inclusive = SpinModel(size=12, delta=0.3, per_configuration=areas, rule_at_zero="inclusive")
+    assert inclusive.run(0.0, 1) == 144
+
+
+def test_thresholds_on_the_grid_are_whole_quanta():
+    from tapcell.montecarlo import threshold_units
+    unit = 0.01
+    assert threshold_units(0.3, unit, unit / 10) == 3.0
+    assert threshold_units(-1.5, unit, unit / 10) == -15.0
+    assert threshold_units(0.25, unit, unit / 10) == 2.5

@@ -383,15 +383,17 @@ def _cmd_mc(args) -> dict:
         from .minimal_areas import minimal_area_table
         return minimal_area_table(delta)
     curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
-                                    seed=args.seed, per_configuration=per_configuration(d))
+                                    seed=args.seed, per_configuration=per_configuration(d),
+                                    rule_at_zero=args.rule_at_zero)
               for d in args.delta]
-    result = {"curves": curves}
+    result = {"curves": curves, "areas": args.areas, "rule_at_zero": args.rule_at_zero}
     if args.flips:
         # In random states (every neighbourhood equally likely: the "average
         # neighbourhood") and in states relaxed at dA = 0 for 50 sweeps.
         result["flip_change_per_group"] = [
             {"delta": d, "state": state, **dict(zip("abcde", flip_statistics(
-                d, size=args.size, seed=args.seed, sweeps=sweeps)["mean_change"]))}
+                d, size=args.size, seed=args.seed, sweeps=sweeps,
+                per_configuration=per_configuration(d))["mean_change"]))}
             for d in args.delta for state, sweeps in (("random", 0.0), ("relaxed dA=0", 50.0))]
     if args.plot:
         plot_curves(curves, args.plot)
@@ -671,8 +673,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--size", type=int, default=120, help="lattice of size x size grains")
     p.add_argument("--seed", type=int, default=15485863)
-    p.add_argument("--areas", choices=["paper", "computed"], default="paper",
-                   help="group areas of the paper, or minimal areas per configuration")
+    p.add_argument("--areas", choices=["computed", "paper"], default="computed",
+                   help="minimal areas per configuration (tapcell areas; the paper's "
+                        "Methods; default), or the paper's five group areas")
+    p.add_argument("--rule-at-zero", choices=["strict", "inclusive"], default="strict",
+                   help="at dA = 0, accept a flip whose area change is exactly 0? strict "
+                        "(no; Methods: 'less than') or inclusive; dA < 0 is always strict, "
+                        "dA > 0 inclusive (the paper's text)")
     p.add_argument("--flips", action="store_true",
                    help="also the mean area change of a flip per group")
     p.add_argument("--plot", help="PNG of rho_a against dA")

@@ -14,8 +14,12 @@ random starts; the smallest area wins.
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import warnings
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
@@ -113,9 +117,37 @@ def minimal_area(configuration: int, delta: float, starts: int = 40, seed: int =
     return best_area, best_points
 
 
+def cache_folder() -> Path:
+    """Where computed tables are kept between runs: $TAPCELL_CACHE, else
+    $XDG_CACHE_HOME/tapcell, else ~/.cache/tapcell."""
+    if os.environ.get("TAPCELL_CACHE"):
+        return Path(os.environ["TAPCELL_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "tapcell"
+
+
 @lru_cache(maxsize=16)
 def _table(delta: float, starts: int, seed: int) -> tuple:
-    return tuple(minimal_area(c, delta, starts, seed)[0] for c in range(1, 14))
+    """The 13 minimal areas, from the disk cache when this (delta, starts, seed) was
+    computed before (a table costs seconds of optimisation), else computed and kept.
+    A cache that cannot be read or written is only a warning."""
+    path = cache_folder() / f"minimal_areas_{delta!r}_{starts}_{seed}.json"
+    try:
+        values = json.loads(path.read_text())["areas"]
+        if len(values) == 13 and all(isinstance(v, float) for v in values):
+            return tuple(values)
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    values = tuple(minimal_area(c, delta, starts, seed)[0] for c in range(1, 14))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(".partial")
+        partial.write_text(json.dumps({"delta": delta, "starts": starts, "seed": seed,
+                                       "areas": list(values)}))
+        partial.replace(path)
+    except OSError as err:
+        warnings.warn(f"minimal areas not cached in {path.parent}: {err}")
+    return values
 
 
 def minimal_area_table(delta: float, starts: int = 40, seed: int = 15485863) -> np.ndarray:

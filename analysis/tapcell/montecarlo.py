@@ -4,9 +4,16 @@ described by Monte Carlo simulations"; Methods, "Monte Carlo model").
 Grains on a periodic triangular lattice are two-state spins (front/rear wall).  The
 energy is the total area: the sum over grains of the minimal area of each grain's
 configuration.  The elementary step is one grain switching sides; instead of a
-temperature, a step is accepted when the change of total area is below dA (in units
-of A1 - A2): dA < 0 accepts only steps that reduce the area by more than |dA|,
-dA > 0 also accepts slightly unfavourable ones.
+temperature, a step is accepted by the change of total area against dA (in units of
+A1 - A2), as the paper's text says: for dA < 0 a step is allowed only if it reduces the
+area by more than |dA| (change < dA, strict); for dA > 0 only steps that increase the
+area by more than dA are suppressed (change <= dA, inclusive).  At dA = 0 the rule is an
+option (`rule_at_zero`): strict by default (Methods: "volume change less than Delta V").
+
+Area changes are exact: areas are integers in a quantum of the area (a tenth of
+A1 - A2 for the paper's group areas, whose changes all lie on that grid; 1e-9 (A1 - A2)
+for per-configuration areas), so a change that equals the threshold, or a sum of
+changes that is zero, is decided by the rule and not by floating-point rounding.
 
 The kernel keeps every grain's 6-bit ring code (bit k: neighbour k on the grain's
 own wall), so a flip changes 7 codes and the area change is 7 table look-ups.
@@ -18,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
-from .model import area_equilateral, area_isosceles, minimal_areas
+from .model import AREA_COEFFICIENTS, area_equilateral, area_isosceles, minimal_areas
 
 try:
     from numba import njit
@@ -65,14 +72,54 @@ def area_of_code(delta: float, per_configuration=None) -> np.ndarray:
     return areas[CONFIG_OF_CODE - 1]
 
 
+RULES_AT_ZERO = ("strict", "inclusive")
+PER_CONFIGURATION_QUANTUM = 1e-9      # of A1 - A2
+
+
+def area_units(delta: float, per_configuration=None) -> tuple[np.ndarray, float]:
+    """Each ring code's minimal area as an integer number of quanta above 6 A1, and
+    the quantum (d_p^2): exact for the paper's group areas A_i = 6 A1 - c_i (A1 - A2)
+    (a tenth of A1 - A2; c_i in tenths), 1e-9 (A1 - A2) for per-configuration areas."""
+    unit = area_equilateral() - area_isosceles(delta)
+    if per_configuration is None:
+        tenths = np.rint(10 * AREA_COEFFICIENTS).astype(np.int64)
+        if not np.allclose(tenths, 10 * AREA_COEFFICIENTS, rtol=0, atol=1e-9):
+            raise ValueError("group coefficients c_i must be whole tenths")
+        return -tenths[GROUP_OF_CODE], unit / 10
+    quantum = unit * PER_CONFIGURATION_QUANTUM
+    areas = area_of_code(delta, per_configuration)
+    return np.rint((areas - 6 * area_equilateral()) / quantum).astype(np.int64), quantum
+
+
+def threshold_units(dA: float, unit: float, quantum: float) -> float:
+    """dA (units of A1 - A2) in quanta; a whole number of quanta up to rounding is
+    that whole number (0.3 is 3 tenths, not 3.0000000000000004)."""
+    value = dA * unit / quantum
+    nearest = round(value)
+    return float(nearest) if abs(value - nearest) <= 1e-6 * max(1.0, abs(value)) else value
+
+
+def accepts_ties(dA: float, rule_at_zero: str = "strict") -> bool:
+    """The paper's rule: strict for dA < 0, inclusive for dA > 0; at 0 the option."""
+    if rule_at_zero not in RULES_AT_ZERO:
+        raise ValueError(f"rule_at_zero must be one of {RULES_AT_ZERO}, got {rule_at_zero!r}")
+    return dA > 0 or (dA == 0 and rule_at_zero == "inclusive")
+
+
 @njit(cache=True)
-def _sweep(sides, codes, table, slot, area_code, threshold, attempts, seed_state):
-    """`attempts` flip attempts; returns the accepted count and the area change.
-    seed_state is a one-element uint64 array (xorshift64*), updated in place."""
+def _accepts(change, threshold, inclusive):
+    return change < threshold or (inclusive and change == threshold)
+
+
+@njit(cache=True)
+def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, attempts, seed_state):
+    """`attempts` flip attempts; returns the accepted count and the area change (in the
+    integer quanta of area_code).  seed_state is a one-element uint64 array
+    (xorshift64*), updated in place."""
     n = sides.shape[0]
     state = seed_state[0]
     accepted = 0
-    total_change = 0.0
+    total_change = 0
     for _ in range(attempts):
         state ^= state >> np.uint64(12)
         state ^= state << np.uint64(25)
@@ -84,7 +131,7 @@ def _sweep(sides, codes, table, slot, area_code, threshold, attempts, seed_state
             j = table[i, k]
             bit = 1 << slot[i, k]
             change += area_code[codes[j] ^ bit] - area_code[codes[j]]
-        if change < threshold:
+        if _accepts(change, threshold, inclusive):
             sides[i] = 1 - sides[i]
             codes[i] = code_i ^ 63
             for k in range(6):
@@ -105,13 +152,16 @@ class SpinModel:
     """
 
     def __init__(self, size: int = 120, delta: float = 0.3, seed: int = 15485863,
-                 sides=None, per_configuration=None):
+                 sides=None, per_configuration=None, rule_at_zero: str = "strict"):
         self.size = int(size)
         self.table = neighbour_table(self.size)
         self.slot = reverse_slot(self.table)
         self.delta = float(delta)
         self.area_code = area_of_code(delta, per_configuration)
+        self.units, self.quantum = area_units(delta, per_configuration)
         self.unit = area_equilateral() - area_isosceles(delta)   # A1 - A2
+        accepts_ties(0.0, rule_at_zero)                           # checks the option
+        self.rule_at_zero = rule_at_zero
         rng = np.random.default_rng(seed)
         n = self.size * self.size
         self.sides = (rng.integers(0, 2, n) if sides is None
@@ -119,7 +169,8 @@ class SpinModel:
         self.sides = self.sides.astype(np.int64)
         self.codes = ring_codes(self.sides, self.table)
         self.seed_state = np.array([np.uint64(rng.integers(1, 2**63))], dtype=np.uint64)
-        self.area = self.total_area()
+        self.area_quanta = int(self.units[self.codes].sum())   # above 6 A1 per grain
+        self.area = len(self.sides) * 6 * area_equilateral() + self.area_quanta * self.quantum
         self.attempts = 0
         self.accepted = 0
 
@@ -129,9 +180,12 @@ class SpinModel:
     def run(self, dA: float, sweeps: float) -> int:
         """Attempts sweeps * N flips with threshold dA (units of A1 - A2)."""
         attempts = int(round(sweeps * len(self.sides)))
-        accepted, change = _sweep(self.sides, self.codes, self.table, self.slot,
-                                  self.area_code, dA * self.unit, attempts, self.seed_state)
-        self.area += change
+        accepted, change = _sweep(self.sides, self.codes, self.table, self.slot, self.units,
+                                  threshold_units(dA, self.unit, self.quantum),
+                                  accepts_ties(dA, self.rule_at_zero), attempts,
+                                  self.seed_state)
+        self.area_quanta += int(change)
+        self.area = len(self.sides) * 6 * area_equilateral() + self.area_quanta * self.quantum
         self.attempts += attempts
         self.accepted += accepted
         return accepted
@@ -142,14 +196,24 @@ class SpinModel:
     def order_parameter(self) -> float:
         return float(self.group_fractions()[0])
 
-    def flip_changes(self) -> np.ndarray:
-        """Area change (units of A1 - A2) of flipping each grain in the current state."""
-        change = self.area_code[self.codes ^ 63] - self.area_code[self.codes]
+    def flip_quanta(self) -> np.ndarray:
+        """Exact area change (integer quanta) of flipping each grain in the current state."""
+        change = self.units[self.codes ^ 63] - self.units[self.codes]
         for k in range(6):
             j = self.table[:, k]
             bit = 1 << self.slot[:, k]
-            change = change + self.area_code[self.codes[j] ^ bit] - self.area_code[self.codes[j]]
-        return change / self.unit
+            change = change + self.units[self.codes[j] ^ bit] - self.units[self.codes[j]]
+        return change
+
+    def flip_changes(self) -> np.ndarray:
+        """Area change (units of A1 - A2) of flipping each grain in the current state."""
+        return self.flip_quanta() * (self.quantum / self.unit)
+
+    def acceptable(self, dA: float) -> np.ndarray:
+        """Which grains' flips the rule accepts now at dA (the kernel's own test)."""
+        threshold = threshold_units(dA, self.unit, self.quantum)
+        inclusive = accepts_ties(dA, self.rule_at_zero)
+        return np.array([_accepts(c, threshold, inclusive) for c in self.flip_quanta()])
 
 
 def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2e-3,
@@ -177,7 +241,7 @@ def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2
 
 def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 120,
                           seed: int = 15485863, per_configuration=None,
-                          **relax_options) -> dict:
+                          rule_at_zero: str = "strict", **relax_options) -> dict:
     """rho_a (mean and standard deviation over `runs` independent random starts)
     against the threshold dA (paper's Fig. 5)."""
     rng = np.random.default_rng(seed)
@@ -186,7 +250,7 @@ def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 
         values, used = [], []
         for _ in range(runs):
             model = SpinModel(size=size, delta=delta, seed=int(rng.integers(1, 2**62)),
-                              per_configuration=per_configuration)
+                              per_configuration=per_configuration, rule_at_zero=rule_at_zero)
             out = relax(model, dA, **relax_options)
             values.append(out["rho_a"])
             used.append(out["sweeps"])
@@ -194,15 +258,16 @@ def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 
         stds.append(float(np.std(values)))
         sweeps.append(float(np.mean(used)))
     return {"delta": delta, "dA": [float(t) for t in thresholds], "rho_a": means,
-            "rho_a_std": stds, "sweeps": sweeps, "runs": runs, "size": size}
+            "rho_a_std": stds, "sweeps": sweeps, "runs": runs, "size": size,
+            "rule_at_zero": rule_at_zero}
 
 
 def flip_statistics(delta: float, size: int = 120, seed: int = 15485863, dA: float = 0.0,
-                    sweeps: float = 50.0) -> dict:
+                    sweeps: float = 50.0, per_configuration=None) -> dict:
     """Mean area change (units of A1 - A2) of flipping a grain, per group of its
     configuration, in states relaxed at dA (the paper: flipping a group-c grain in its
     average neighbourhood increases the area on average)."""
-    model = SpinModel(size=size, delta=delta, seed=seed)
+    model = SpinModel(size=size, delta=delta, seed=seed, per_configuration=per_configuration)
     model.run(dA, sweeps)
     change = model.flip_changes()
     groups = GROUP_OF_CODE[model.codes]
