@@ -158,3 +158,13 @@ def test_mc_uses_the_per_configuration_areas_by_default(capsys, tmp_path, monkey
     paper = json.loads(text)
     assert paper["rule_at_zero"] == "inclusive" and paper["curves"][0]["rho_a"] == order_parameter_curve(0.3, [0.75], runs=2,
                                                                 size=24)["rho_a"]
+
+
+def test_mc_at_temperatures(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path))
+    code, text, _ = run(capsys, "mc", "--delta", "0.3", "--temperature", "1", "5", "--runs",
+                        "1", "--size", "24", "--areas", "paper", "--json")
+    curve = json.loads(text)["curves"][0]
+    assert code == 0 and curve["T"] == [1.0, 5.0] and curve["rho_a"][0] > curve["rho_a"][1]
+    code, _, err = run(capsys, "mc", "--delta", "0.3", "--temperature", "nan")
+    assert code == 2 and "--temperature" in err

@@ -119,3 +119,54 @@ def test_thresholds_on_the_grid_are_whole_quanta():
     assert threshold_units(0.3, unit, unit / 10) == 3.0
     assert threshold_units(-1.5, unit, unit / 10) == -15.0
     assert threshold_units(0.25, unit, unit / 10) == 2.5
+
+
+def test_metropolis_samples_the_boltzmann_distribution_of_a_tiny_lattice():
+    """3 x 3 sites: all 512 states enumerated.  Each flip's exact change is the
+    difference of the enumerated areas, so exp(-A/T) satisfies detailed balance for
+    min(1, exp(-change/T)); and the kernel's chain visits states with those weights."""
+    import itertools
+    model = SpinModel(size=3, delta=0.3, seed=15485863)
+    states = np.array(list(itertools.product([0, 1], repeat=9)))
+    powers = 1 << np.arange(9)[::-1]
+    area = np.array([model.units[ring_codes(s, model.table)].sum() for s in states])
+    probe = SpinModel(size=3, delta=0.3)
+    for index in (0, 5, 77, 300, 511):
+        probe = SpinModel(size=3, delta=0.3, sides=states[index])
+        for i, change in enumerate(probe.flip_quanta()):
+            flipped = states[index].copy()
+            flipped[i] ^= 1
+            assert change == area[flipped @ powers] - area[index]
+    T = 3.0
+    energy = area * model.quantum / model.unit
+    weight = np.exp(-(energy - energy.min()) / T)
+    expected = weight / weight.sum()
+    counts = np.zeros(512)
+    for _ in range(200000):
+        model.run(0.0, 1 / 9, temperature=T)
+        counts[model.sides @ powers] += 1
+    measured = counts / counts.sum()
+    levels = np.round(energy, 6)
+    for level in np.unique(levels):
+        sel = levels == level
+        assert abs(measured[sel].sum() - expected[sel].sum()) < 0.01
+    assert 0.5 * np.abs(measured - expected).sum() < 0.06
+    # A chain that ignored the temperature (the dA = 0 rule) would not: it freezes.
+    frozen = SpinModel(size=3, delta=0.3, seed=15485863)
+    frozen.run(0.0, 2000)
+    assert frozen.run(0.0, 200) == 0
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_bad_temperature_is_refused(bad):
+    with pytest.raises(ValueError, match="temperature"):
+        SpinModel(size=6).run(0.0, 1, temperature=bad)
+
+
+def test_a_finite_temperature_compactifies_more_than_zero():
+    # The paper: the system "compactifies more at finite temperature than at zero".
+    from tapcell.montecarlo import temperature_curve
+    curve = temperature_curve(0.3, [0.5, 50.0], runs=2, size=36)
+    zero = order_parameter_curve(0.3, [0.0], runs=2, size=36)["rho_a"][0]
+    assert curve["rho_a"][0] > zero            # a low T orders more than dA = 0 ...
+    assert curve["rho_a"][1] < curve["rho_a"][0]   # ... and a huge T randomises

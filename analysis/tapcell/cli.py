@@ -382,10 +382,19 @@ def _cmd_mc(args) -> dict:
             return None
         from .minimal_areas import minimal_area_table
         return minimal_area_table(delta)
-    curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
-                                    seed=args.seed, per_configuration=per_configuration(d),
-                                    rule_at_zero=args.rule_at_zero)
-              for d in args.delta]
+    if args.temperature:
+        from .montecarlo import temperature_curve
+        for t in args.temperature:
+            if not (t > 0 and np.isfinite(t)):
+                raise UsageError(f"--temperature must be finite numbers > 0, got {t}")
+        curves = [temperature_curve(d, args.temperature, runs=args.runs, size=args.size,
+                                    seed=args.seed, per_configuration=per_configuration(d))
+                  for d in args.delta]
+    else:
+        curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
+                                        seed=args.seed, per_configuration=per_configuration(d),
+                                        rule_at_zero=args.rule_at_zero)
+                  for d in args.delta]
     result = {"curves": curves, "areas": args.areas, "rule_at_zero": args.rule_at_zero}
     if args.flips:
         # In random states (every neighbourhood equally likely: the "average
@@ -404,8 +413,9 @@ def _cmd_mc(args) -> dict:
 def _print_mc(result: dict) -> None:
     for curve in result["curves"]:
         print(f"delta = {curve['delta']}: {curve['runs']} runs on {curve['size']}^2 grains")
-        print(f"{'dA/(A1-A2)':>11} {'rho_a':>8} {'std':>8} {'sweeps':>7}")
-        for row in zip(curve["dA"], curve["rho_a"], curve["rho_a_std"], curve["sweeps"]):
+        key = "T" if "T" in curve else "dA"
+        print(f"{key + '/(A1-A2)':>11} {'rho_a':>8} {'std':>8} {'sweeps':>7}")
+        for row in zip(curve[key], curve["rho_a"], curve["rho_a_std"], curve["sweeps"]):
             print(f"{row[0]:>11.3f} {row[1]:>8.4f} {row[2]:>8.4f} {row[3]:>7.0f}")
     for flips in result.get("flip_change_per_group", []):
         print(f"mean area change of a flip (A1 - A2), delta {flips['delta']}, "
@@ -676,6 +686,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--areas", choices=["computed", "paper"], default="computed",
                    help="minimal areas per configuration (tapcell areas; the paper's "
                         "Methods; default), or the paper's five group areas")
+    p.add_argument("--temperature", type=float, nargs="+",
+                   help="Metropolis flips at these temperatures (units of A1 - A2) instead "
+                        "of the energy control dA: rho_a against T")
     p.add_argument("--rule-at-zero", choices=["strict", "inclusive"], default="strict",
                    help="at dA = 0, accept a flip whose area change is exactly 0? strict "
                         "(no; Methods: 'less than') or inclusive; dA < 0 is always strict, "

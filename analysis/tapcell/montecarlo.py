@@ -112,10 +112,12 @@ def _accepts(change, threshold, inclusive):
 
 
 @njit(cache=True)
-def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, attempts, seed_state):
+def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, beta, attempts,
+           seed_state):
     """`attempts` flip attempts; returns the accepted count and the area change (in the
-    integer quanta of area_code).  seed_state is a one-element uint64 array
-    (xorshift64*), updated in place."""
+    integer quanta of area_code).  beta = 0: the energy control (threshold, inclusive);
+    beta > 0: Metropolis, a flip accepted with probability min(1, exp(-beta change)).
+    seed_state is a one-element uint64 array (xorshift64*), updated in place."""
     n = sides.shape[0]
     state = seed_state[0]
     accepted = 0
@@ -131,7 +133,18 @@ def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, attempts,
             j = table[i, k]
             bit = 1 << slot[i, k]
             change += area_code[codes[j] ^ bit] - area_code[codes[j]]
-        if _accepts(change, threshold, inclusive):
+        if beta > 0.0:
+            ok = change <= 0
+            if not ok:
+                state ^= state >> np.uint64(12)
+                state ^= state << np.uint64(25)
+                state ^= state >> np.uint64(27)
+                uniform = float((state * np.uint64(2685821657736338717)) >> np.uint64(11)) \
+                    * (1.0 / 9007199254740992.0)
+                ok = uniform < np.exp(-beta * change)
+        else:
+            ok = _accepts(change, threshold, inclusive)
+        if ok:
             sides[i] = 1 - sides[i]
             codes[i] = code_i ^ 63
             for k in range(6):
@@ -177,12 +190,17 @@ class SpinModel:
     def total_area(self) -> float:
         return float(self.area_code[ring_codes(self.sides, self.table)].sum())
 
-    def run(self, dA: float, sweeps: float) -> int:
-        """Attempts sweeps * N flips with threshold dA (units of A1 - A2)."""
+    def run(self, dA: float, sweeps: float, temperature: float | None = None) -> int:
+        """Attempts sweeps * N flips with threshold dA (units of A1 - A2), or, with a
+        temperature T (units of A1 - A2), Metropolis flips: accepted with probability
+        min(1, exp(-change / T)); dA is then not used."""
         attempts = int(round(sweeps * len(self.sides)))
+        if temperature is not None and not (temperature > 0 and np.isfinite(temperature)):
+            raise ValueError(f"temperature must be a finite number > 0, got {temperature}")
+        beta = 0.0 if temperature is None else self.quantum / (self.unit * temperature)
         accepted, change = _sweep(self.sides, self.codes, self.table, self.slot, self.units,
                                   threshold_units(dA, self.unit, self.quantum),
-                                  accepts_ties(dA, self.rule_at_zero), attempts,
+                                  accepts_ties(dA, self.rule_at_zero), beta, attempts,
                                   self.seed_state)
         self.area_quanta += int(change)
         self.area = len(self.sides) * 6 * area_equilateral() + self.area_quanta * self.quantum
@@ -217,16 +235,17 @@ class SpinModel:
 
 
 def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2e-3,
-          max_sweeps: float = 2000.0) -> dict:
+          max_sweeps: float = 2000.0, temperature: float | None = None) -> dict:
     """Runs until rho_a is stationary: the mean over a window of `window` sweeps
     changes by less than `tolerance` from the previous window, or no flip is accepted
-    in a window (a frozen state), or max_sweeps is reached."""
+    in a window (a frozen state), or max_sweeps is reached.  With a temperature the
+    flips are Metropolis ones (SpinModel.run), under the same stopping rule."""
     previous = None
     sweeps = 0.0
     while True:
         samples, accepted = [], 0
         for _ in range(5):
-            accepted += model.run(dA, window / 5)
+            accepted += model.run(dA, window / 5, temperature)
             samples.append(model.order_parameter())
         sweeps += window
         mean = float(np.mean(samples))
@@ -262,6 +281,27 @@ def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 
             "rule_at_zero": rule_at_zero}
 
 
+def temperature_curve(delta: float, temperatures, runs: int = 10, size: int = 120,
+                      seed: int = 15485863, per_configuration=None, **relax_options) -> dict:
+    """rho_a (mean and standard deviation over `runs` random starts) against the
+    temperature T (units of A1 - A2) of Metropolis flips, stopped as the dA curve."""
+    rng = np.random.default_rng(seed)
+    means, stds, sweeps = [], [], []
+    for temperature in temperatures:
+        values, used = [], []
+        for _ in range(runs):
+            model = SpinModel(size=size, delta=delta, seed=int(rng.integers(1, 2**62)),
+                              per_configuration=per_configuration)
+            out = relax(model, 0.0, temperature=float(temperature), **relax_options)
+            values.append(out["rho_a"])
+            used.append(out["sweeps"])
+        means.append(float(np.mean(values)))
+        stds.append(float(np.std(values)))
+        sweeps.append(float(np.mean(used)))
+    return {"delta": delta, "T": [float(t) for t in temperatures], "rho_a": means,
+            "rho_a_std": stds, "sweeps": sweeps, "runs": runs, "size": size}
+
+
 def flip_statistics(delta: float, size: int = 120, seed: int = 15485863, dA: float = 0.0,
                     sweeps: float = 50.0, per_configuration=None) -> dict:
     """Mean area change (units of A1 - A2) of flipping a grain, per group of its
@@ -283,10 +323,13 @@ def plot_curves(curves, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3.4), dpi=120)
+    key = "T" if "T" in curves[0] else "dA"
     for curve, colour in zip(curves, ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]):
-        ax.errorbar(curve["dA"], curve["rho_a"], yerr=curve["rho_a_std"], fmt="o-", ms=3,
+        ax.errorbar(curve[key], curve["rho_a"], yerr=curve["rho_a_std"], fmt="o-", ms=3,
                     capsize=2, color=colour, label=rf"$\delta = {curve['delta']}$")
-    ax.set_xlabel(r"$dA / (A_1 - A_2)$")
+    if key == "T":
+        ax.set_xscale("log")
+    ax.set_xlabel(r"$T / (A_1 - A_2)$ (Metropolis)" if key == "T" else r"$dA / (A_1 - A_2)$")
     ax.set_ylabel(r"$\rho_a$")
     ax.set_title(f"Monte Carlo, {curves[0]['size']}$^2$ grains, {curves[0]['runs']} runs",
                  fontsize=10)
