@@ -25,5 +25,5 @@ tapcell classify "$out/jammed.dump" --walls 0 0.0026 --rear 0.0345 0.1035 0.0024
   --xrange 0.0345 0.1035 --xrange 0.1035 0.0345 \
   --plot-state "$out/state.png" --plot-rho "$out/rho.png" | tee "$out/classify.txt"
 # Figures and a Markdown summary of the run (paper Fig. 4 per half, SM Figs. S2, S3).
-tapcell report "$out" --out "$out/report" --window 5
+tapcell report "$out" --out "$out/report" --window $(( taps < 5 ? taps : 5 ))
 echo "main job: report in $out/report/report.md"

@@ -166,5 +166,34 @@ def test_mc_at_temperatures(capsys, tmp_path, monkeypatch):
                         "1", "--size", "24", "--areas", "paper", "--json")
     curve = json.loads(text)["curves"][0]
     assert code == 0 and curve["T"] == [1.0, 5.0] and curve["rho_a"][0] > curve["rho_a"][1]
-    code, _, err = run(capsys, "mc", "--delta", "0.3", "--temperature", "nan")
-    assert code == 2 and "--temperature" in err
+    with pytest.raises(SystemExit) as stop:
+        main(["mc", "--delta", "0.3", "--temperature", "nan"])
+    assert stop.value.code == 2 and "--temperature" in capsys.readouterr().err
+    code, _, err = run(capsys, "mc", "--delta", "0.3", "--temperature", "0")
+    assert code == 2 and "--temperature must be finite numbers > 0" in err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["edwards", "--delta", "0.3", "--X", "inf"], "--X: must be a finite number"),
+    (["mc", "--delta", "0.3", "--dA", "nan"], "--dA: must be a finite number"),
+    (["fit", "--delta", "0.3", "--rho-a", "nan"], "--rho-a: must be a finite number"),
+    (["experiment", "--dir", "x", "--taps", "5", "--grains", "0"], "grains must be >= 2"),
+])
+def test_bad_numbers_are_one_line_errors(capsys, argv, needle):
+    try:
+        code = main(argv)
+    except SystemExit as stop:          # argparse's own errors: also exit code 2
+        code = stop.code
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and "Traceback" not in err
+
+
+def test_a_value_the_library_refuses_is_a_usage_error(capsys, monkeypatch):
+    # Any ValueError from below the CLI is one line and exit code 2, not a traceback.
+    import tapcell.cli as cli
+
+    def refuse(args):
+        raise ValueError("X must be > 0, got inf")
+    monkeypatch.setattr(cli, "_cmd_cij", refuse)      # the parser binds it when built
+    assert cli.main(["cij"]) == 2
+    assert capsys.readouterr().err.strip() == "tapcell cij: error: X must be > 0, got inf"

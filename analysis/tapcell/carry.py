@@ -95,15 +95,32 @@ def _runs(folder: Path) -> list[Path]:
     return runs
 
 
+def _check_replaceable(run: Path, target: Path, taps_done) -> None:
+    """A carry of a run may be replaced by a later state of the same run only: not by
+    fewer taps (a forgotten resume, a stale run folder) nor by another run."""
+    if not (target / "taps.txt").exists():
+        return
+    if (target / "cell.txt").exists() and \
+            (target / "cell.txt").read_text() != (run / "cell.txt").read_text():
+        raise CarryError(f"{target} is the carry of another run (its cell.txt differs from "
+                         f"{run / 'cell.txt'}): not replaced")
+    carried, now = taps_done(target), taps_done(run)
+    if carried > now:
+        raise CarryError(f"{target} holds {carried} taps, {run} only {now}: not replaced")
+
+
 def pack(folder: Path, carry: Path, echo=print) -> dict:
     """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
     done per run.  Stop the runs first: a run still going writes on."""
     from .experiment import tap_series, taps_done
     carry = Path(carry)
     done = {}
-    for run in _runs(folder):
+    runs = _runs(folder)
+    for run in runs:        # every run is checked before any carry is written
         if not (run / RESTART).exists():
             raise CarryError(f"{run}: no {RESTART}, nothing to resume from")
+        _check_replaceable(run, carry / run.name, taps_done)
+    for run in runs:
         taps = taps_done(run)
         series = tap_series(run, taps)
         target = carry / run.name

@@ -19,6 +19,17 @@ class UsageError(Exception):
     """Bad input that the user can fix: printed as one line, exit code 2."""
 
 
+def finite_float(text: str) -> float:
+    """argparse type of every real-valued option: nan and inf are refused."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
 def _cmd_stepwall(args) -> dict:
     from .stepped_wall import (CoupledCell, smallest_angle_degrees,
                                stepped_wall_triangles, write_ascii_stl)
@@ -561,11 +572,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("stepwall", help="write the coupled cell's stepped rear wall (STL)")
-    p.add_argument("--length", type=float, required=True, help="cell length L, m")
-    p.add_argument("--height", type=float, required=True, help="cell height H, m")
-    p.add_argument("--dp", type=float, required=True, help="grain diameter, m")
-    p.add_argument("--delta1", type=float, required=True, help="delta of the middle half")
-    p.add_argument("--delta2", type=float, required=True, help="delta of the outer half")
+    p.add_argument("--length", type=finite_float, required=True, help="cell length L, m")
+    p.add_argument("--height", type=finite_float, required=True, help="cell height H, m")
+    p.add_argument("--dp", type=finite_float, required=True, help="grain diameter, m")
+    p.add_argument("--delta1", type=finite_float, required=True, help="delta of the middle half")
+    p.add_argument("--delta2", type=finite_float, required=True, help="delta of the outer half")
     p.add_argument("--out", required=True, help="STL file to write")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_stepwall)
@@ -578,32 +589,32 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--model", default="paper", choices=["paper", "text"],
                        help="model conventions (default: paper, calibrated; text: literal)")
         p.add_argument("--M", type=int, default=6000, help="number of grains (6000)")
-        p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
+        p.add_argument("--L", type=finite_float, default=69.0, help="cell length in d_p (69)")
         p.add_argument("--areas", choices=["paper", "computed"], default="paper",
                        help="group areas: the paper's approximations or computed minima")
         p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("edwards", help="<rho_i>, <A_i>, <V_f> of the pure cell at X")
-    p.add_argument("--delta", type=float, required=True)
-    p.add_argument("--X", type=float, required=True, help="compactivity")
+    p.add_argument("--delta", type=finite_float, required=True)
+    p.add_argument("--X", type=finite_float, required=True, help="compactivity")
     p.add_argument("--grand", action="store_true",
                    help="also sum Z(N) over grains per row N and report <N>")
     model_options(p)
     p.set_defaults(func=_cmd_edwards)
 
     p = sub.add_parser("coupled", help="joint ensemble of the coupled cell: rho_i per half")
-    p.add_argument("--delta1", type=float, required=True, help="delta of half 1")
-    p.add_argument("--delta2", type=float, required=True, help="delta of half 2")
-    p.add_argument("--X", type=float, help="compactivity")
-    p.add_argument("--X1", type=float, help="pure compactivity of half 1 (with --X2: mean)")
-    p.add_argument("--X2", type=float, help="pure compactivity of half 2")
+    p.add_argument("--delta1", type=finite_float, required=True, help="delta of half 1")
+    p.add_argument("--delta2", type=finite_float, required=True, help="delta of half 2")
+    p.add_argument("--X", type=finite_float, help="compactivity")
+    p.add_argument("--X1", type=finite_float, help="pure compactivity of half 1 (with --X2: mean)")
+    p.add_argument("--X2", type=finite_float, help="pure compactivity of half 2")
     p.add_argument("--coupling", default="equal-height",
                    choices=["independent", "equal-height", "equal-c", "all"])
     p.add_argument("--method", choices=["fast", "exact"], default="fast",
                    help="fast (saddle point and quadrature) or exact (small M)")
     p.add_argument("--model", default="paper", choices=["paper", "text"])
     p.add_argument("--M", type=int, default=6000, help="grains of the whole cell (6000)")
-    p.add_argument("--L", type=float, default=69.0, help="cell length in d_p (69)")
+    p.add_argument("--L", type=finite_float, default=69.0, help="cell length in d_p (69)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_coupled, printer=_print_coupled)
 
@@ -627,8 +638,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--taps", type=int, nargs="+", default=[100],
                    help="windows end at these S; the runs go to the largest (100)")
     p.add_argument("--grains", type=int, default=6000, help="grains per cell (6000)")
-    p.add_argument("--delta1", type=float, default=0.2, help="narrow half (0.2)")
-    p.add_argument("--delta2", type=float, default=0.3, help="wide half (0.3)")
+    p.add_argument("--delta1", type=finite_float, default=0.2, help="narrow half (0.2)")
+    p.add_argument("--delta2", type=finite_float, default=0.3, help="wide half (0.3)")
     p.add_argument("--window", type=int, default=10, help="taps averaged per window (10)")
     p.add_argument("--ranks", type=int, default=1, help="MPI ranks per DEM run (1)")
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
@@ -657,8 +668,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_carry)
 
     p = sub.add_parser("fit", help="compactivity X for a measured rho_a")
-    p.add_argument("--delta", type=float, required=True)
-    p.add_argument("--rho-a", type=float, dest="rho_a")
+    p.add_argument("--delta", type=finite_float, required=True)
+    p.add_argument("--rho-a", type=finite_float, dest="rho_a")
     p.add_argument("table", nargs="?", help="a per-tap table instead of --rho-a")
     p.add_argument("--column", default="c_cg[2]",
                    help="the table's column holding rho_a (default c_cg[2]: the decks' "
@@ -670,14 +681,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="fit s and lambda to (delta, X, rho_a) triples")
     p.add_argument("data", help="file of 'delta X rho_a [S]' rows")
     p.add_argument("--M", type=int, default=6000)
-    p.add_argument("--L", type=float, default=69.0)
+    p.add_argument("--L", type=finite_float, default=69.0)
     p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("mc", help="Monte Carlo spin model: rho_a against dA (Fig. 5)")
-    p.add_argument("--delta", type=float, nargs="+", default=[0.2, 0.3])
-    p.add_argument("--dA", type=float, nargs="+", default=[-2, -1, -0.5, 0, 0.5, 1, 1.5, 2],
+    p.add_argument("--delta", type=finite_float, nargs="+", default=[0.2, 0.3])
+    p.add_argument("--dA", type=finite_float, nargs="+", default=[-2, -1, -0.5, 0, 0.5, 1, 1.5, 2],
                    help="thresholds in units of A1 - A2 (or LO HI STEP with --dA-range)")
     p.add_argument("--dA-range", action="store_true")
     p.add_argument("--runs", type=int, default=10)
@@ -686,7 +697,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--areas", choices=["computed", "paper"], default="computed",
                    help="minimal areas per configuration (tapcell areas; the paper's "
                         "Methods; default), or the paper's five group areas")
-    p.add_argument("--temperature", type=float, nargs="+",
+    p.add_argument("--temperature", type=finite_float, nargs="+",
                    help="Metropolis flips at these temperatures (units of A1 - A2) instead "
                         "of the energy control dA: rho_a against T")
     p.add_argument("--rule-at-zero", choices=["strict", "inclusive"], default="strict",
@@ -709,7 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
                    printer=lambda r: print(f"report: {r['report']} ({len(r['runs'])} runs)"))
 
     p = sub.add_parser("areas", help="minimal Voronoi area of each configuration at delta")
-    p.add_argument("--delta", type=float, required=True)
+    p.add_argument("--delta", type=finite_float, required=True)
     p.add_argument("--starts", type=int, default=30, help="random starts per configuration")
     p.add_argument("--seed", type=int, default=15485863)
     p.add_argument("--json", action="store_true")
@@ -717,12 +728,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("classify", help="configurations of every jammed state of a dump")
     p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")
-    p.add_argument("--dp", type=float, default=0.002, help="grain diameter, m (0.002)")
-    p.add_argument("--walls", type=float, nargs=2, metavar=("YFRONT", "YREAR"),
+    p.add_argument("--dp", type=finite_float, default=0.002, help="grain diameter, m (0.002)")
+    p.add_argument("--walls", type=finite_float, nargs=2, metavar=("YFRONT", "YREAR"),
                    help="wall positions, m (default: the dump's y bounds)")
-    p.add_argument("--rear", type=float, nargs=3, action="append",
+    p.add_argument("--rear", type=finite_float, nargs=3, action="append",
                    metavar=("XLO", "XHI", "YREAR"), help="rear wall in an x-range (repeat)")
-    p.add_argument("--xrange", type=float, nargs=2, action="append", metavar=("XLO", "XHI"),
+    p.add_argument("--xrange", type=finite_float, nargs=2, action="append", metavar=("XLO", "XHI"),
                    help="measure this x-range on its own (repeat; XLO > XHI wraps)")
     p.add_argument("--stripes", type=int, default=9)
     p.add_argument("--plot-state", help="PNG of a jammed state (see --frame)")
@@ -745,7 +756,9 @@ def main(argv=None) -> int:
     args.argv = list(sys.argv[2:] if argv is None else argv[1:])
     try:
         result = args.func(args)
-    except UsageError as err:
+    except (UsageError, ValueError) as err:
+        # A value the library refuses (ValueError names it) is the user's to fix, too:
+        # one line and exit code 2, never a traceback.
         print(f"tapcell {args.command}: error: {err}", file=sys.stderr)
         return 2
     if getattr(args, "json", False):

@@ -27,6 +27,10 @@ class JammedState:
     box_hi: np.ndarray       # (3,)
 
 
+class DumpWarning(UserWarning):
+    """Something in a dump that the reader passed over."""
+
+
 def dump_box_bounds(path):
     """Lower and upper box bounds of every frame, read from the dump's text."""
     bounds = []
@@ -65,6 +69,13 @@ def read_jammed_states(path) -> list[JammedState]:
     has_v = all(c in columns for c in ("vx", "vy", "vz"))
     universe = open_dump(path, ["radius"] + (["vx", "vy", "vz"] if has_v else []))
     bounds = dump_box_bounds(path)
+    with open(path) as handle:
+        headers = sum(1 for line in handle if line.startswith("ITEM: TIMESTEP"))
+    if headers > len(universe.trajectory):
+        # MDAnalysis drops an incomplete last frame without a word.
+        warnings.warn(f"{path}: {headers - len(universe.trajectory)} incomplete frame(s) at "
+                      f"the end (a run stopped while writing?); {len(universe.trajectory)} "
+                      "complete frames read", DumpWarning, stacklevel=2)
     states = []
     for frame, ts in enumerate(universe.trajectory):
         lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]

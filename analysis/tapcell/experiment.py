@@ -395,13 +395,14 @@ class CouplingExperiment(HasResults):
         self.taps = sorted(int(s) for s in self.taps)
         if not self.taps or self.taps[0] < 1:
             raise ValueError(f"taps must be positive, got {self.taps}")
-        if not 1 <= self.window <= self.taps[0]:
-            raise ValueError(f"window must be between 1 and the smallest S "
-                             f"({self.taps[0]}), got {self.window}")
+        # The cell before the protocol: a wrong --grains is named first.
         if self.grains < 2:
             raise ValueError(f"grains must be >= 2, got {self.grains}")
         if self.ranks < 1:
             raise ValueError(f"ranks must be >= 1, got {self.ranks}")
+        if not 1 <= self.window <= self.taps[0]:
+            raise ValueError(f"window must be between 1 and the smallest S "
+                             f"({self.taps[0]}), got {self.window}")
         self.cells = coupling_cells(self.delta1, self.delta2)
         self._results = None
         self._missing_call = "run()"

@@ -160,7 +160,11 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
         stats = table_statistics(table, stripes)
         name = run.name
         tapped = stats["tap"] > 0
-        last = slice(max(0, len(stats["tap"]) - window), None)
+        if window > tapped.sum():
+            # The settled filling (tap 0) is no jammed state of tapping: never averaged.
+            raise ValueError(f"{run}: --window {window} is more than the {int(tapped.sum())} "
+                             "taps in its table (tap 0, the settled filling, is not averaged)")
+        last = slice(len(stats["tap"]) - window, None)
         taps = stats["tap"]
         rho_mean = stats["rho"][last].mean(axis=0)
         area_mean = stats["area"][last].mean(axis=0)

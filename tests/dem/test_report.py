@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from tapcell import report as report_module
 from tapcell.report import make_report
@@ -35,3 +36,12 @@ def test_report_of_a_pure_and_a_coupled_run(pure_run, coupled_run, tmp_path, mon
     again = report_module.fitted_compactivities(
         pure_run, 0.3, table["tap"][1:], table["c_cg[2]"][1:])
     assert np.all(np.isfinite(again))
+
+
+def test_a_window_longer_than_the_run_is_refused(pure_run, tmp_path, capsys):
+    # pure_run has 4 taps: a window of 5 would average the settled filling (tap 0) in.
+    with pytest.raises(ValueError, match="--window 5 is more than the 4 taps"):
+        make_report([pure_run], tmp_path / "r", window=5)
+    from tapcell.cli import main
+    assert main(["report", str(pure_run), "--out", str(tmp_path / "r"), "--window", "5"]) == 2
+    assert "more than the 4 taps" in capsys.readouterr().err
