@@ -9,6 +9,10 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+#include <sys/statvfs.h>
+
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -27,11 +31,29 @@
 #include "signal_handling.h"
 #include "update.h"
 #include "write_restart.h"
+#include "private_access.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
+
+// Free bytes of the file system that holds `path` (a file or the folder it would be
+// in); a negative value when that cannot be asked.
+double available_bytes(const std::string &path)
+{
+  const size_t slash = path.rfind('/');
+  const std::string folder = slash == std::string::npos ? "." : path.substr(0, slash + 1);
+  struct statvfs info;
+  if (statvfs(folder.c_str(), &info) != 0) return -1.0;
+  return static_cast<double>(info.f_bavail) * static_cast<double>(info.f_frsize);
+}
+
+double file_size(const std::string &path)
+{
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 ? static_cast<double>(info.st_size) : -1.0;
+}
 
 enum VectorEntry {
   TAPS_DONE, PHASE, STEPS_IN_TAP, KE_TRANS, KE_ROT, HEIGHT, TOP, LAST_RECORDED,
@@ -102,8 +124,15 @@ void FixTap::init()
     error->all(FLERR, message.c_str());
   }
 
-  if (settings_.gravity == 0.0 && modify->n_fixes_style("gravity") == 0)
-    error->all(FLERR, "Fix tap needs a 'fix gravity' in the deck or the 'gravity' keyword");
+  if (modify->n_fixes_style("gravity") == 0)
+    error->all(FLERR, "Fix tap needs a 'fix gravity' (downward, along -z) in the deck");
+  // One tap cycle per run: two would lift the grains twice and share the table.
+  for (int i = 0; i < modify->nfix; ++i)
+    if (modify->fix[i] != this && strcmp(modify->fix[i]->style, "tap") == 0) {
+      std::string message = std::string("Only one fix tap per run: '") + id + "' and '" +
+                            modify->fix[i]->id + "'";
+      error->all(FLERR, message.c_str());
+    }
 
   computes_.clear();
   for (size_t k = 0; k < settings_.computes.size(); ++k) {
@@ -154,20 +183,19 @@ void FixTap::setup(int)
 {
   // Gravity is read here, after every fix's init() has run (fix gravity sets its
   // direction in init()).
-  if (settings_.gravity > 0.0) {
-    gravity_ = settings_.gravity;
-  } else {
-    double g[3] = {0.0, 0.0, 0.0};
-    for (int i = 0; i < modify->nfix; ++i)
-      if (strcmp(modify->fix[i]->style, "gravity") == 0) {
-        double gi[3];
-        static_cast<FixGravity *>(modify->fix[i])->get_gravity(gi);
-        for (int a = 0; a < 3; ++a) g[a] += gi[a];
-      }
-    gravity_ = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    if (gravity_ == 0.0) error->all(FLERR, "Fix tap: fix gravity has zero magnitude");
-    for (int a = 0; a < 3; ++a) gravity_dir_[a] = g[a] / gravity_;
+  double g[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < modify->nfix; ++i)
+    if (strcmp(modify->fix[i]->style, "gravity") == 0) {
+      double gi[3];
+      static_cast<FixGravity *>(modify->fix[i])->get_gravity(gi);
+      for (int a = 0; a < 3; ++a) g[a] += gi[a];
+    }
+  try {
+    gravity_ = tapcell::checked_gravity(g, domain->zperiodic, settings_.gravity);
+  } catch (const tapcell::TapArgumentError &e) {
+    error->all(FLERR, (std::string("Fix tap ") + e.what()).c_str());
   }
+  for (int a = 0; a < 3; ++a) gravity_dir_[a] = g[a] / gravity_;
   // Height is measured against gravity from the lowest box face.
   floor_ = 0.0;
   for (int a = 0; a < 3; ++a)
@@ -411,7 +439,12 @@ void FixTap::record(bool jammed)
               cycle_.steps_in_tap(), height, top, ke_trans_, ke_rot_, wall);
       for (size_t k = 0; k < values.size(); ++k) fprintf(table_, " %.10g", values[k]);
       fprintf(table_, "\n");
-      fflush(table_);
+      if (fflush(table_) != 0 || ferror(table_)) {
+        std::string message = "Fix tap 'file': writing " + settings_.file +
+                              " failed (no space left on the device?); its rows up to tap " +
+                              std::to_string(tap - 1) + " are kept";
+        error->one(FLERR, message.c_str());
+      }
     }
     if (screen) {
       // Time left from the mean of this run's taps (the initial settle excluded).
@@ -437,6 +470,13 @@ void FixTap::record(bool jammed)
     output->last_dump[dump_index_] = update->ntimestep;
     modify->addstep_compute(update->ntimestep + 1);
   }
+  // The dump's own writes go unchecked in LIGGGHTS: a file system with no byte left has
+  // cut one of this tap's writes short.  End the run while the restart is intact.
+  if (comm->me == 0 && !settings_.file.empty() && available_bytes(settings_.file) == 0.0) {
+    std::string message = "Fix tap: the disk of " + settings_.file + " is full after tap " +
+                          std::to_string(tap) + "; the run ends, its last restart file is kept";
+    error->one(FLERR, message.c_str());
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -450,6 +490,7 @@ void FixTap::open_table()
   if (resumed && existing.good()) {
     existing.close();
     keep_table_rows_up_to(cycle_.recorded_tap());
+    keep_dump_frames_up_to(update->ntimestep);
     table_ = fopen(settings_.file.c_str(), "a");
   } else {
     table_ = fopen(settings_.file.c_str(), "w");
@@ -499,6 +540,29 @@ void FixTap::keep_table_rows_up_to(long tap)
   out << kept.str();
 }
 
+// The same for the dump: frames written after the restart point belong to a tap that
+// the resumed run makes again (the dump appends, O_APPEND, so cutting the file here is
+// enough).  A dump with one file per frame ('*' in its name) is left alone.
+void FixTap::keep_dump_frames_up_to(bigint step)
+{
+  if (dump_index_ < 0) return;
+  const std::string name = tapcell::access::dump_filename(output->dump[dump_index_]);
+  if (name.find('*') != std::string::npos) return;
+  std::ifstream in(name.c_str(), std::ios::binary);
+  if (!in.good()) return;
+  const long long cut = tapcell::dump_cut_offset(in, static_cast<long long>(step));
+  in.close();
+  if (cut < 0) return;
+  if (truncate(name.c_str(), static_cast<off_t>(cut)) != 0) {
+    std::string message = "Fix tap 'dump': cannot drop the frames after step " +
+                          std::to_string(static_cast<long long>(step)) + " from " + name;
+    error->one(FLERR, message.c_str());
+  }
+  if (screen)
+    fprintf(screen, "fix tap: dropped the frames after step " BIGINT_FORMAT " from %s\n",
+            step, name.c_str());
+}
+
 void FixTap::write_restart_file(long tap)
 {
   std::string name = settings_.restart_file;
@@ -518,10 +582,34 @@ void FixTap::write_restart_file(long tap)
     for (int k = 0; k < 3; ++k) unwrapped[3 * i + k] = atom->x[i][k];
     domain->remap(atom->x[i], atom->image[i]);
   }
+  // LIGGGHTS' WriteRestart does not check its writes: make sure the file fits before,
+  // and that nothing was cut short after, or keep the previous restart file.
+  const double previous = file_size(name);
+  // Without a previous file, about 400 bytes per grain (measured: 360 at 276 grains).
+  const double needed = previous > 0.0 ? previous : 400.0 * static_cast<double>(atom->natoms);
+  const std::string kept = previous > 0.0 ? "the previous restart " + name + " is kept"
+                                          : "no restart file was written yet";
+  int room = 1;
+  if (comm->me == 0) room = tapcell::disk_has_room(available_bytes(name), needed) ? 1 : 0;
+  MPI_Bcast(&room, 1, MPI_INT, 0, world);
+  if (!room)
+    error->all(FLERR, ("Fix tap: no room for restart file " + name + " (no space left on " +
+                       "the device?); " + kept).c_str());
   WriteRestart writer(lmp);
   std::vector<char> path(partial.begin(), partial.end());
   path.push_back('\0');
   writer.write(&path[0]);
+  int whole = 1;
+  if (comm->me == 0) {
+    const double written = file_size(partial);
+    whole = written > 0.0 && available_bytes(partial) != 0.0 &&
+            (previous <= 0.0 || written >= 0.5 * previous) ? 1 : 0;
+    if (!whole) remove(partial.c_str());
+  }
+  MPI_Bcast(&whole, 1, MPI_INT, 0, world);
+  if (!whole)
+    error->all(FLERR, ("Fix tap: writing restart file " + partial + " failed (no space " +
+                       "left on the device?); " + kept).c_str());
   for (int i = 0; i < nlocal; ++i) {
     for (int k = 0; k < 3; ++k) atom->x[i][k] = unwrapped[3 * i + k];
     atom->image[i] = image[i];

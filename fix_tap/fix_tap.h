@@ -76,6 +76,7 @@ class FixTap : public Fix {
   void open_table();
   void write_table_header();
   void keep_table_rows_up_to(long tap);
+  void keep_dump_frames_up_to(bigint step);
   void write_restart_file(long tap);
   void finish_run();
 };

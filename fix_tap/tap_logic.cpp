@@ -152,6 +152,55 @@ ContactTimes contact_times(double diameter, double density, double youngs, doubl
   return times;
 }
 
+double checked_gravity(const double g[3], bool z_periodic, double keyword_gravity)
+{
+  const double magnitude = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  if (magnitude == 0.0)
+    throw TapArgumentError("needs a downward 'fix gravity' (along -z): without it the grains "
+                           "float and no state is jammed");
+  if (std::fabs(g[0]) > 1e-9 * magnitude || std::fabs(g[1]) > 1e-9 * magnitude || g[2] > 0.0)
+    throw TapArgumentError("needs gravity along -z (down onto the floor), but fix gravity "
+                           "points along (" + std::to_string(g[0] / magnitude) + ", " +
+                           std::to_string(g[1] / magnitude) + ", " +
+                           std::to_string(g[2] / magnitude) + ")");
+  if (z_periodic)
+    throw TapArgumentError("needs a floor: the box is periodic in z, along gravity");
+  if (keyword_gravity > 0.0 && std::fabs(keyword_gravity - magnitude) > 1e-6 * magnitude)
+    throw TapArgumentError("'gravity' " + std::to_string(keyword_gravity) +
+                           " m/s^2 disagrees with fix gravity, " + std::to_string(magnitude) +
+                           " m/s^2");
+  return magnitude;
+}
+
+bool disk_has_room(double available, double needed)
+{
+  if (available < 0.0) return true;   // the file system cannot be asked: do not block
+  return available > 0.0 && available >= needed;
+}
+
+long long dump_cut_offset(std::istream &dump, long long step)
+{
+  std::string line;
+  long long offset = 0;
+  while (true) {
+    const long long here = offset;
+    if (!std::getline(dump, line)) return -1;
+    offset += static_cast<long long>(line.size()) + 1;
+    if (line.compare(0, 14, "ITEM: TIMESTEP") != 0) continue;
+    std::string number;
+    // Cut off after its header, or inside its step (no line end after it).
+    if (!std::getline(dump, number) || dump.eof()) return here;
+    offset += static_cast<long long>(number.size()) + 1;
+    try {
+      size_t used = 0;
+      const long long frame_step = std::stoll(number, &used);
+      if (used != number.size() || frame_step > step) return here;
+    } catch (const std::exception &) {
+      return here;                                    // a step that cannot be read
+    }
+  }
+}
+
 TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first,
                    long every)
     : taps_(taps), threshold_(threshold), hold_(hold), max_steps_(max_steps),

@@ -10,6 +10,7 @@
 #ifndef TAPCELL_TAP_LOGIC_H
 #define TAPCELL_TAP_LOGIC_H
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,23 @@ struct ContactTimes {
 };
 ContactTimes contact_times(double diameter, double density, double youngs, double poisson,
                            double impact_speed);
+
+// Checks the deck's gravity (the sum of its fix gravity vectors, m/s^2) for tapping:
+// present, along -z (down onto the floor; z must not be periodic), and equal to the
+// 'gravity' keyword if one was given (0: none).  Returns |g|; throws TapArgumentError
+// with a message that says what is wrong.
+double checked_gravity(const double g[3], bool z_periodic, double keyword_gravity);
+
+// Whether a write of `needed` bytes into a file system with `available` bytes free
+// leaves room: a restart file needs at least the size of the previous one (or an
+// estimate), and a file system with nothing left has cut a write short.  A negative
+// `available` (the file system cannot be asked) never blocks.
+bool disk_has_room(double available, double needed);
+
+// Where a dump file should end for a run resumed at `step`: the byte offset of the first
+// frame ("ITEM: TIMESTEP" and its step on the next line) whose step is larger, or of a
+// last frame too short to read its step; -1 when every frame is kept.
+long long dump_cut_offset(std::istream &dump, long long step);
 
 enum class TapPhase { Settling = 0, Flight = 1, Done = 2 };
 

@@ -22,6 +22,10 @@ struct CommandMapTag {
   typedef CommandMap *LAMMPS_NS::Input::*type;
   friend type member_pointer(CommandMapTag);
 };
+struct DumpFilenameTag {
+  typedef char *LAMMPS_NS::Dump::*type;
+  friend type member_pointer(DumpFilenameTag);
+};
 
 // Instantiating Grab<Tag, &Class::member> defines member_pointer(Tag).
 template <typename Tag, typename Tag::type Member>
@@ -34,6 +38,7 @@ struct Grab {
 template struct Grab<FixMapTag, &LAMMPS_NS::Modify::fix_map>;
 template struct Grab<ComputeMapTag, &LAMMPS_NS::Modify::compute_map>;
 template struct Grab<CommandMapTag, &LAMMPS_NS::Input::command_map>;
+template struct Grab<DumpFilenameTag, &LAMMPS_NS::Dump::filename>;
 
 FixMap &fix_map(LAMMPS_NS::Modify *modify)
 {
@@ -48,6 +53,11 @@ ComputeMap &compute_map(LAMMPS_NS::Modify *modify)
 CommandMap &command_map(LAMMPS_NS::Input *input)
 {
   return *(input->*member_pointer(CommandMapTag()));
+}
+
+const char *dump_filename(LAMMPS_NS::Dump *dump)
+{
+  return dump->*member_pointer(DumpFilenameTag());
 }
 
 }  // namespace access

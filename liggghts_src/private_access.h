@@ -1,8 +1,8 @@
-/* tapcell: a standard-conforming way to reach two non-public members of LIGGGHTS 3.8.
+/* tapcell: a standard-conforming way to reach non-public members of LIGGGHTS 3.8.
 
    Modify::fix_map and Modify::compute_map are private (their only friend is
-   `class Info`, which libliggghts already defines) and Input::command_map is
-   protected.  The C++ standard exempts the template arguments of an *explicit
+   `class Info`, which libliggghts already defines), Input::command_map and
+   Dump::filename are protected.  The C++ standard exempts the template arguments of an *explicit
    instantiation* from access checking ([temp.explicit], C++11 14.7.2/12, C++17
    17.7.2/12), so an explicit instantiation may name &Modify::fix_map.  The template
    below stores that pointer-to-member in a friend function, which is then callable
@@ -19,6 +19,7 @@
 #include <map>
 #include <string>
 
+#include "dump.h"
 #include "input.h"
 #include "modify.h"
 
@@ -39,6 +40,8 @@ typedef std::map<std::string, CommandCreator> CommandMap;
 FixMap &fix_map(LAMMPS_NS::Modify *modify);
 ComputeMap &compute_map(LAMMPS_NS::Modify *modify);
 CommandMap &command_map(LAMMPS_NS::Input *input);
+// The file name a dump was given (fix tap drops a resumed run's abandoned frames).
+const char *dump_filename(LAMMPS_NS::Dump *dump);
 
 }  // namespace access
 }  // namespace tapcell

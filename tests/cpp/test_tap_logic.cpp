@@ -2,6 +2,7 @@
 // the tap cycle with its jam detection, and its restart state.
 
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -365,4 +366,53 @@ TEST(ContactTimes, TheCellsGrains)
   const tapcell::ContactTimes fast = tapcell::contact_times(0.002, 2500, 5e6, 0.45, 32 * speed);
   EXPECT_NEAR(fast.hertz_pair / t.hertz_pair, 0.5, 1e-12);
   EXPECT_EQ(fast.rayleigh, t.rayleigh);
+}
+
+TEST(DumpCut, FramesAfterTheRestartStepGo)
+{
+  const std::string frame1 = "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id\n1\n";
+  const std::string frame2 = "ITEM: TIMESTEP\n250\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id\n1\n";
+  const std::string frame3 = "ITEM: TIMESTEP\n400\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id\n1\n";
+  const std::string dump = frame1 + frame2 + frame3;
+  auto cut = [&](const std::string &text, long long step) {
+    std::istringstream in(text);
+    return tapcell::dump_cut_offset(in, step);
+  };
+  EXPECT_EQ(cut(dump, 250), static_cast<long long>((frame1 + frame2).size()));
+  EXPECT_EQ(cut(dump, 100), static_cast<long long>(frame1.size()));
+  EXPECT_EQ(cut(dump, 99), 0);
+  EXPECT_EQ(cut(dump, 400), -1);                       // every frame is kept
+  // A frame cut off after its header, or inside its step, goes too.
+  EXPECT_EQ(cut(frame1 + "ITEM: TIMESTEP\n", 1000), static_cast<long long>(frame1.size()));
+  EXPECT_EQ(cut(frame1 + "ITEM: TIMESTEP\n2x", 1000), static_cast<long long>(frame1.size()));
+}
+
+TEST(Gravity, DownwardAlongMinusZOnly)
+{
+  const double down[3] = {0.0, 0.0, -9.81};
+  EXPECT_DOUBLE_EQ(tapcell::checked_gravity(down, false, 0.0), 9.81);
+  EXPECT_DOUBLE_EQ(tapcell::checked_gravity(down, false, 9.81), 9.81);
+  auto message = [](const double g[3], bool periodic, double keyword) -> std::string {
+    try {
+      tapcell::checked_gravity(g, periodic, keyword);
+    } catch (const TapArgumentError &e) {
+      return e.what();
+    }
+    return "";
+  };
+  const double none[3] = {0.0, 0.0, 0.0}, sideways[3] = {9.81, 0.0, 0.0},
+               up[3] = {0.0, 0.0, 9.81};
+  EXPECT_NE(message(none, false, 0.0).find("float"), std::string::npos);
+  EXPECT_NE(message(sideways, false, 0.0).find("along -z"), std::string::npos);
+  EXPECT_NE(message(up, false, 0.0).find("along -z"), std::string::npos);
+  EXPECT_NE(message(down, true, 0.0).find("periodic in z"), std::string::npos);
+  EXPECT_NE(message(down, false, 19.62).find("disagrees"), std::string::npos);
+}
+
+TEST(DiskRoom, AFullDiskHasNoRoom)
+{
+  EXPECT_TRUE(tapcell::disk_has_room(2e6, 1e6));
+  EXPECT_FALSE(tapcell::disk_has_room(5e5, 1e6));
+  EXPECT_FALSE(tapcell::disk_has_room(0.0, 0.0));     // nothing left: a write was cut
+  EXPECT_TRUE(tapcell::disk_has_room(-1.0, 10.0));    // cannot be asked: not blocked
 }

@@ -200,3 +200,18 @@ def test_without_material_properties_the_margin_is_a_warning(lmp, tmp_path):
     assert code == 0, output[-2000:]
     assert "WARNING: Fix tap: no youngsModulus/poissonsRatio property/global; the " \
         "timestep's margin is not reported" in output
+
+
+@pytest.mark.parametrize("gravity, tap, needle", [
+    ("fix gravity all gravity 9.81 vector 1 0 0", "fix t all tap energy 1 taps 1",
+     "needs gravity along -z"),
+    ("fix gravity all gravity 9.81 vector 0 0 1", "fix t all tap energy 1 taps 1",
+     "needs gravity along -z"),
+    (GRAVITY, "fix t all tap energy 1 taps 1 gravity 19.62", "disagrees with fix gravity"),
+    (GRAVITY, "fix t all tap energy 1 taps 1\nfix u all tap energy 1 taps 1",
+     "Only one fix tap per run: 't' and 'u'"),
+])
+def test_gravity_and_the_one_fix_tap_are_checked(lmp, tmp_path, gravity, tap, needle):
+    code, output = run_deck(lmp, tmp_path, tap, gravity=gravity)
+    assert code != 0
+    assert "ERROR: " in output and needle in output
