@@ -58,6 +58,12 @@ ComputeConfigGroups::ComputeConfigGroups(LAMMPS *lmp, int &iarg, int narg, char 
     settings_.yfront = domain->boxlo[1];
     settings_.yrear = domain->boxhi[1];
   }
+  try {
+    tapcell::check_against_box(settings_, domain->boxlo[0], domain->boxhi[0],
+                               domain->boxlo[1], domain->boxhi[1]);
+  } catch (const tapcell::ConfigArgumentError &e) {
+    error->all(FLERR, (std::string("Illegal compute configgroups command: ") + e.what()).c_str());
+  }
 }
 
 ComputeConfigGroups::~ComputeConfigGroups()

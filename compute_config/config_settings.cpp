@@ -3,6 +3,7 @@
 #include "config_settings.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace tapcell {
 
@@ -55,6 +56,43 @@ ConfigSettings parse_config_arguments(const std::vector<std::string> &args)
     }
   }
   return s;
+}
+
+namespace {
+
+std::string number(double value)
+{
+  char text[32];
+  snprintf(text, sizeof(text), "%g", value);
+  return text;
+}
+
+void check_x(const std::string &keyword, const XRange &range, double xlo, double xhi)
+{
+  for (double x : {range.xlo, range.xhi})
+    if (x < xlo || x > xhi)
+      throw ConfigArgumentError("'" + keyword + "' " + number(range.xlo) + " " +
+                                number(range.xhi) + " lies outside the box's x range " +
+                                number(xlo) + " .. " + number(xhi));
+}
+
+}  // namespace
+
+void check_against_box(const ConfigSettings &settings, double xlo, double xhi, double ylo,
+                       double yhi)
+{
+  if (settings.yfront < ylo || settings.yrear > yhi)
+    throw ConfigArgumentError("'walls' " + number(settings.yfront) + " " +
+                              number(settings.yrear) + " lie outside the box's y range " +
+                              number(ylo) + " .. " + number(yhi));
+  for (const RearStep &step : settings.rear_steps) {
+    check_x("rear", step.range, xlo, xhi);
+    if (step.yrear <= settings.yfront || step.yrear > yhi)
+      throw ConfigArgumentError("'rear' wall at y = " + number(step.yrear) +
+                                " must lie between the front wall " + number(settings.yfront) +
+                                " and the box's top " + number(yhi) + " in y");
+  }
+  for (const XRange &range : settings.xranges) check_x("xrange", range, xlo, xhi);
 }
 
 }  // namespace tapcell

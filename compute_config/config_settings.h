@@ -38,6 +38,13 @@ struct ConfigSettings {
 // Parses the arguments after "compute ID group configgroups".
 ConfigSettings parse_config_arguments(const std::vector<std::string> &args);
 
+// The settings against the simulation box (m): the walls inside its y range, every
+// stepped rear wall between the front wall and the box's top in y, every x-range
+// (and the x-range of a rear step) inside its x range.  Throws ConfigArgumentError
+// naming the keyword; a wall outside the box would put every grain on one side.
+void check_against_box(const ConfigSettings &settings, double xlo, double xhi, double ylo,
+                       double yhi);
+
 // Length of the global vector and where its parts start (0-based).
 struct VectorLayout {
   static const int kHead = 14;   // classified, rho a..e, A a..e, rear, neither, grains

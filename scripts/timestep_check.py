@@ -38,7 +38,7 @@ def main() -> None:
     this = measure(args.run, args.S, args.window)
     rows = window_rows(tap_series(args.run, args.S), args.S, args.window)
     screen = (args.run / "screen.txt").read_text()
-    dt = next((w.split()[2] for w in screen.splitlines() if w.startswith("fix tap: dt ")), "?")
+    dt = next((w.split()[3] for w in screen.splitlines() if w.startswith("fix tap: dt ")), "?")
     from tapcell.taptable import read_tap_table
     table = read_tap_table(args.run / "taps.txt")
     lifted = (table["tap"] >= 1) & (table["tap"] <= args.S)

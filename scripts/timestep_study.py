@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.experiment import Cell, run_cell
+from tapcell.experiment import Cell, run_cell, tap_series
 from tapcell.report import table_statistics
 from tapcell.taptable import read_tap_table
 
@@ -110,7 +110,11 @@ def run_statistics(folder: Path, taps: int, window: int) -> dict:
     rho_a[tap.astype(int)] = stats["rho"][:, 0]
     height[tap.astype(int)] = table["height"]
     last = (tap > taps - window) & (tap <= taps)
+    # Grains per lattice row (69 at N = L): a row that takes a 70th grain is another state.
+    series = tap_series(folder, taps)
+    rows = series.row_grains["cell"][(series.row_tap > taps - window) & (series.row_tap <= taps)]
     return {"rho_a": rho_a.tolist(), "height": height.tolist(),
+            "grains_per_row": float(np.mean(rows)),
             "rho_last": stats["rho"][last].mean(axis=0).tolist(),
             "steps_per_tap": float(table["steps"][lifted].mean()),
             "seconds_per_tap": float(table["wall"][lifted].mean()),
@@ -152,6 +156,7 @@ def analyse(args) -> dict:
             "rho_last": dict(zip(GROUPS, last.mean(axis=0).tolist())),
             "rho_last_spread": dict(zip(GROUPS, last.std(axis=0, ddof=1).tolist()))
             if n > 1 else None,
+            "grains_per_row": [r["grains_per_row"] for r in runs.values()],
             "steps_per_tap": float(np.mean([r["steps_per_tap"] for r in runs.values()])),
             "core_seconds_per_tap": float(np.mean(timed)) if timed else None,
             "timed_runs": len(timed),
@@ -249,6 +254,10 @@ def report(args, per_dt: dict, agree: dict, command: str, commit: str) -> str:
             spreads = e[f"{name}_spread"] or [None] * len(ends)
             lines.append(f"| {key} | " + " | ".join(fmt(m, s) for m, s in zip(e[name], spreads))
                          + " |")
+    lines += ["", f"Grains per lattice row over the last window, per seed (69 at N = L):", "",
+              "| dt (s) | per seed |", "|---|---|"]
+    for key, e in per_dt.items():
+        lines.append(f"| {key} | " + " ".join(f"{g:.2f}" for g in e["grains_per_row"]) + " |")
     lines += ["", f"Group fractions over the last window (taps {args.taps - args.window + 1}.."
               f"{args.taps}):", "", "| dt (s) | " + " | ".join(f"rho_{g}" for g in GROUPS) + " |",
               "|---|" + "---|" * 5]

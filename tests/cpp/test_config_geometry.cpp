@@ -195,3 +195,39 @@ TEST(ConfigSettings, ErrorsNameTheArgument)
   EXPECT_NE(settings_error({"rear", "1", "1", "0.002"}).find("'rear'"), std::string::npos);
   EXPECT_NE(settings_error({"bogus"}).find("'bogus'"), std::string::npos);
 }
+
+TEST(ConfigSettings, CheckedAgainstTheBox)
+{
+  // The coupled deck's box: 0.138 m long, y from -eps to W2 + eps; its walls and steps.
+  const double L = 0.138, eps = 2e-5, W2 = 0.0026;
+  auto check = [&](const std::string &text) -> std::string {
+    std::vector<std::string> args;
+    std::string word;
+    for (char c : text + " ") {
+      if (c == ' ') {
+        if (!word.empty()) args.push_back(word);
+        word.clear();
+      } else {
+        word += c;
+      }
+    }
+    try {
+      tapcell::check_against_box(tapcell::parse_config_arguments(args), 0.0, L, -eps, W2 + eps);
+    } catch (const tapcell::ConfigArgumentError &e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(check("walls 0 0.0026 rear 0.0345 0.1035 0.0024 xrange 0.0345 0.1035 "
+                  "xrange 0.1035 0.0345"), "");
+  EXPECT_NE(check("walls -1 1").find("'walls' -1 1 lie outside the box's y range"),
+            std::string::npos);
+  EXPECT_NE(check("walls 0 0.0026 xrange 0.1 0.2").find("'xrange' 0.1 0.2 lies outside"),
+            std::string::npos);
+  EXPECT_NE(check("walls 0 0.0026 rear 0.0345 0.1035 0.003").find("'rear' wall at y = 0.003"),
+            std::string::npos);
+  EXPECT_NE(check("walls 0.001 0.0026 rear 0.0345 0.1035 0.0005").find("'rear' wall"),
+            std::string::npos);
+  EXPECT_NE(check("walls 0 0.0026 rear -0.01 0.1 0.0024").find("'rear' -0.01 0.1 lies outside"),
+            std::string::npos);
+}
