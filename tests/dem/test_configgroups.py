@@ -124,7 +124,7 @@ def test_one_and_two_ranks_classify_the_same_state_identically(lmp, tmp_path, pu
         check_ok(*lmp(deck, cwd=tmp_path, ranks=ranks))
         text = (tmp_path / f"state{ranks}.dump").read_text().split("ITEM: ATOMS", 1)[1]
         dumps.append(text)
-    assert dumps[0] == dumps[1]           # bit for bit, areas included
+    assert dumps[0] == dumps[1]           # to the dump's digits (areas: %.10g), groups exactly
     rows = np.loadtxt(dumps[0].splitlines()[1:])
     assert (rows[:, 1] > 0).sum() > 0.7 * SMALL
 

@@ -215,3 +215,13 @@ def test_gravity_and_the_one_fix_tap_are_checked(lmp, tmp_path, gravity, tap, ne
     code, output = run_deck(lmp, tmp_path, tap, gravity=gravity)
     assert code != 0
     assert "ERROR: " in output and needle in output
+
+
+def test_compute_walls_outside_the_box_are_refused(lmp, tmp_path):
+    # The minimal deck's box is 0 .. 0.0026 in y: walls at -1 and 1 would put every
+    # grain on the front, touching neither wall (rho_a 0 without a word).
+    code, output = run_deck(lmp, tmp_path, "compute cg all configgroups walls -1 1\n"
+                            "fix t all tap energy 1 taps 1 compute cg")
+    assert code != 0
+    assert "ERROR: Illegal compute configgroups command: 'walls' -1 1 lie outside the " \
+        "box's y range 0 .. 0.0026" in output
