@@ -7,6 +7,7 @@
 #include "modify.h"
 #include "private_access.h"
 
+#include "check_cell.h"
 #include "compute_configgroups.h"
 #include "fix_tap.h"
 
@@ -65,6 +66,7 @@ void register_tapcell_styles(LAMMPS_NS::LAMMPS *lmp)
   wrap_box_command<0>(commands);
   wrap_box_command<1>(commands);
   wrap_box_command<2>(commands);
+  commands["check_cell"] = &check_cell_command;
 }
 
 

@@ -63,7 +63,7 @@ def run_all(args) -> None:
         update_overlap_max(folder)       # before a resumed part overwrites overlap.txt
         return run_cell(Cell(name, cell.deck, cell.variables, cell.kind), folder, args.taps,
                         protocol(dt, seed, overlaps), ranks=1,
-                        echo=lambda line: print(line, flush=True))
+                        echo=lambda line: print(line, flush=True), decks=args.decks)
 
     with ThreadPoolExecutor(args.jobs) as pool:
         for result in pool.map(one, jobs):
@@ -288,6 +288,8 @@ def main() -> None:
     parser.add_argument("--dts", type=float, nargs="+", default=[6e-6, 1e-5, 1.5e-5, 2e-5])
     parser.add_argument("--seeds", type=int, nargs="+", default=SEEDS)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--decks", type=Path, default=None,
+                        help="folder of tap_pure.in (default: the checkout's inputs/)")
     parser.add_argument("--analyse-only", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("docs/timestep"))
     args = parser.parse_args()

@@ -56,8 +56,16 @@ def open_dump(path, extra_columns=("radius",)):
     import MDAnalysis as mda
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # masses are not in a dump
-        return mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                            additional_columns=list(extra_columns))
+        universe = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
+                                additional_columns=list(extra_columns))
+    with open(path) as handle:
+        headers = sum(1 for line in handle if line.startswith("ITEM: TIMESTEP"))
+    if headers > len(universe.trajectory):
+        # MDAnalysis drops an incomplete last frame without a word.
+        warnings.warn(f"{path}: {headers - len(universe.trajectory)} incomplete frame(s) at "
+                      f"the end (a run stopped while writing?); {len(universe.trajectory)} "
+                      "complete frames read", DumpWarning, stacklevel=2)
+    return universe
 
 
 def read_jammed_states(path) -> list[JammedState]:
@@ -69,13 +77,6 @@ def read_jammed_states(path) -> list[JammedState]:
     has_v = all(c in columns for c in ("vx", "vy", "vz"))
     universe = open_dump(path, ["radius"] + (["vx", "vy", "vz"] if has_v else []))
     bounds = dump_box_bounds(path)
-    with open(path) as handle:
-        headers = sum(1 for line in handle if line.startswith("ITEM: TIMESTEP"))
-    if headers > len(universe.trajectory):
-        # MDAnalysis drops an incomplete last frame without a word.
-        warnings.warn(f"{path}: {headers - len(universe.trajectory)} incomplete frame(s) at "
-                      f"the end (a run stopped while writing?); {len(universe.trajectory)} "
-                      "complete frames read", DumpWarning, stacklevel=2)
     states = []
     for frame, ts in enumerate(universe.trajectory):
         lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]

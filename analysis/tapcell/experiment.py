@@ -114,6 +114,13 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
         echo(f"{cell.name}: {done} taps there already")
         return "skipped"
     resume = done > 0 and (folder / "tap.restart").exists()
+    if done > 0 and not resume:
+        raise ExperimentError(f"{cell.name}: {folder} has {done} taps but no tap.restart to "
+                              "continue from; move the folder away to start again")
+    # A folder with the settled filling only (a run stopped before its first restart)
+    # starts again: the deck is told that replacing it is meant.
+    if not resume and (folder / "taps.txt").exists():
+        protocol = {**protocol, "overwrite": 1}
     command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun, decks)
     folder.mkdir(parents=True, exist_ok=True)
     echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "

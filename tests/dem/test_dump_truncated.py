@@ -20,3 +20,15 @@ def test_an_incomplete_last_frame_is_a_warning(pure_run, tmp_path, where):
 def test_a_complete_dump_reads_without_that_warning(pure_run, recwarn):
     read_jammed_states(pure_run / "jammed.dump")
     assert not [w for w in recwarn if issubclass(w.category, DumpWarning)]
+
+
+def test_classify_warns_too(pure_run, tmp_path):
+    import subprocess
+    import sys
+    text = (pure_run / "jammed.dump").read_text()
+    cut = text.rfind("ITEM: ATOMS") + 300
+    (tmp_path / "cut.dump").write_text(text[:cut])
+    proc = subprocess.run([sys.executable, "-m", "tapcell.cli", "classify",
+                           str(tmp_path / "cut.dump")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "1 incomplete frame(s) at the end" in proc.stderr

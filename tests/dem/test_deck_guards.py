@@ -1,0 +1,68 @@
+"""The decks' guard (check_cell) before they write anything: a bad variable is an ERROR
+that names it and its range, a fresh run does not overwrite a run folder, and a resume
+must ask for the cell its folder holds."""
+
+import pytest
+
+from tapcell.taptable import read_tap_table
+
+
+@pytest.mark.parametrize("deck, variables, needle", [
+    ("tap_pure.in", {"delta": -0.1}, "'delta' must be a number with 0 < delta < 0.45"),
+    ("tap_pure.in", {"delta": 0}, "'delta' must be"),
+    ("tap_pure.in", {"delta": 0.6}, "'delta' must be"),
+    ("tap_pure.in", {"seed": 4}, "'seed' must be a prime > 10000, got 4"),
+    ("tap_pure.in", {"seed": -7}, "'seed' must be a prime > 10000"),
+    ("tap_pure.in", {"ngrains": 5}, "'ngrains' must be a whole number >= length"),
+    ("tap_pure.in", {"ngrains": 0}, "'ngrains'"),
+    ("tap_pure.in", {"fill": "nonsense"}, "'fill' must be random or stripes, got nonsense"),
+    ("tap_coupled.in", {"delta1": 0.3, "delta2": 0.2}, "'delta1' must be smaller than delta2"),
+    ("tap_coupled.in", {"delta1": 0.3, "delta2": 0.3}, "'delta1' must be smaller than delta2"),
+])
+def test_a_bad_variable_is_named_before_anything_is_written(lmp, repo, tmp_path, deck,
+                                                             variables, needle):
+    out = tmp_path / "run"
+    code, output = lmp(repo / "inputs" / deck, {"out": out, "taps": 1, **variables})
+    assert code != 0
+    assert any(l.startswith("ERROR: check_cell: deck variable") and needle in l
+               for l in output.splitlines()), output[-2000:]
+    assert not out.exists()
+
+
+def test_a_fresh_run_does_not_overwrite_a_run(lmp, repo, tmp_path):
+    out = tmp_path / "run"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"out": out, "ngrains": 276, "taps": 1, "restart_every": 1}
+    assert lmp(deck, small)[0] == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    code, output = lmp(deck, {**small, "taps": 2})            # resume forgotten
+    assert code != 0 and "holds a run already (taps.txt): continue it with -var resume 1" \
+        in output
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    code, output = lmp(deck, {**small, "overwrite": 1})       # meant: starts again
+    assert code == 0, output[-2000:]
+    assert list(read_tap_table(out / "taps.txt")["tap"]) == [0, 1]
+
+
+@pytest.mark.parametrize("other", [{"delta": 0.2}, {"ngrains": 6000}, {"seed": 32452843}])
+def test_a_resume_asks_for_the_cell_its_folder_holds(lmp, repo, tmp_path, other):
+    out = tmp_path / "run"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"out": out, "ngrains": 276, "taps": 1, "restart_every": 1}
+    assert lmp(deck, small)[0] == 0
+    cell = (out / "cell.txt").read_text()
+    table = (out / "taps.txt").read_text()
+    code, output = lmp(deck, {**small, "taps": 2, "resume": 1, **other})
+    assert code != 0 and "cannot resume the run in" in output
+    name = next(iter(other))
+    assert f"{name} " in output.split("other cell variables (", 1)[1]
+    assert (out / "cell.txt").read_text() == cell and (out / "taps.txt").read_text() == table
+    code, output = lmp(deck, {**small, "taps": 2, "resume": 1})
+    assert code == 0, output[-2000:]
+    assert (out / "cell.txt").read_text() == cell
+
+
+def test_a_resume_needs_a_run(lmp, repo, tmp_path):
+    code, output = lmp(repo / "inputs" / "tap_pure.in",
+                       {"out": tmp_path / "none", "resume": 1})
+    assert code != 0 and "has no cell.txt: there is no run to continue" in output
