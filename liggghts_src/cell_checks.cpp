@@ -10,7 +10,8 @@ namespace tapcell {
 namespace {
 
 // Not part of cell.txt: they say how the run goes on, not which cell it is.
-const char *const kRunVariables[] = {"taps", "dt", "out", "resume", "overwrite"};
+const char *const kRunVariables[] = {"taps", "dt", "out", "resume", "overwrite",
+                                     "restart_from"};
 
 bool is_run_variable(const std::string &name)
 {

@@ -65,4 +65,20 @@ def test_a_resume_asks_for_the_cell_its_folder_holds(lmp, repo, tmp_path, other)
 def test_a_resume_needs_a_run(lmp, repo, tmp_path):
     code, output = lmp(repo / "inputs" / "tap_pure.in",
                        {"out": tmp_path / "none", "resume": 1})
-    assert code != 0 and "has no cell.txt: there is no run to continue" in output
+    assert code != 0 and "has a cell.txt: there is no run to continue" in output
+
+
+def test_a_resume_from_another_folders_restart_compares_with_that_folders_cell(lmp, repo,
+                                                                                tmp_path):
+    run, branch = tmp_path / "run", tmp_path / "branch"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"ngrains": 276, "taps": 1, "restart_every": 1}
+    assert lmp(deck, {**small, "out": run})[0] == 0
+    restart = run / "tap.restart"
+    code, output = lmp(deck, {**small, "out": branch, "taps": 2, "resume": 1,
+                              "restart_from": restart, "delta": 0.2})
+    assert code != 0 and f"cannot resume the run in {run}" in output
+    code, output = lmp(deck, {**small, "out": branch, "taps": 2, "resume": 1,
+                              "restart_from": restart})
+    assert code == 0, output[-2000:]
+    assert (branch / "cell.txt").read_text() == (run / "cell.txt").read_text()
