@@ -22,7 +22,8 @@ add_library(tapcell_core STATIC
   compute_config/config_geometry.cpp
   compute_config/config_settings.cpp
   liggghts_src/style_arguments.cpp
-  liggghts_src/cell_checks.cpp)
+  liggghts_src/cell_checks.cpp
+  liggghts_src/restart_record.cpp)
 target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -45,7 +46,7 @@ if(TAPCELL_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   include(GoogleTest)
-  foreach(name test_tap_logic test_config_geometry test_cell_checks)
+  foreach(name test_tap_logic test_config_geometry test_cell_checks test_restart_record)
     add_executable(${name} tests/cpp/${name}.cpp)
     target_link_libraries(${name} PRIVATE tapcell_core GTest::gtest_main)
     gtest_discover_tests(${name})

@@ -32,6 +32,7 @@
 #include "update.h"
 #include "write_restart.h"
 #include "private_access.h"
+#include "restart_record.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -584,6 +585,11 @@ void FixTap::write_restart_file(long tap)
   }
   // LIGGGHTS' WriteRestart does not check its writes: make sure the file fits before,
   // and that nothing was cut short after, or keep the previous restart file.
+  const std::string previous_copy = tapcell::previous_path(name);
+  if (comm->me == 0 && !previous_copy.empty()) {     // its room is needed now
+    remove(previous_copy.c_str());
+    remove(tapcell::record_path(previous_copy).c_str());
+  }
   const double previous = file_size(name);
   // Without a previous file, about 400 bytes per grain (measured: 360 at 276 grains).
   const double needed = previous > 0.0 ? previous : 400.0 * static_cast<double>(atom->natoms);
@@ -604,7 +610,22 @@ void FixTap::write_restart_file(long tap)
     const double written = file_size(partial);
     whole = written > 0.0 && available_bytes(partial) != 0.0 &&
             (previous <= 0.0 || written >= 0.5 * previous) ? 1 : 0;
-    if (!whole) remove(partial.c_str());
+    // Its size and CRC-32 beside it, for check_cell to test before a resume reads it.
+    tapcell::RestartRecord record;
+    record.tap = tap;
+    if (whole) whole = tapcell::measure_file(partial, record) && record.bytes == written;
+    if (whole) {
+      FILE *out = fopen(tapcell::record_path(partial).c_str(), "w");
+      whole = out != NULL;
+      if (out) {
+        whole = fprintf(out, "%s\n", tapcell::record_line(record).c_str()) > 0;
+        whole = (fclose(out) == 0) && whole;
+      }
+    }
+    if (!whole) {
+      remove(partial.c_str());
+      remove(tapcell::record_path(partial).c_str());
+    }
   }
   MPI_Bcast(&whole, 1, MPI_INT, 0, world);
   if (!whole)
@@ -614,8 +635,16 @@ void FixTap::write_restart_file(long tap)
     for (int k = 0; k < 3; ++k) atom->x[i][k] = unwrapped[3 * i + k];
     atom->image[i] = image[i];
   }
-  if (comm->me == 0 && rename(partial.c_str(), name.c_str()) != 0)
-    error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
+  if (comm->me == 0) {
+    // The old file stays as NAME.previous (a hard link: no copy, no extra write), in
+    // case the new one is damaged later; where links are not possible there is none.
+    if (!previous_copy.empty() && previous > 0.0 &&
+        link(name.c_str(), previous_copy.c_str()) == 0)
+      link(tapcell::record_path(name).c_str(), tapcell::record_path(previous_copy).c_str());
+    if (rename(partial.c_str(), name.c_str()) != 0)
+      error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
+    rename(tapcell::record_path(partial).c_str(), tapcell::record_path(name).c_str());
+  }
   MPI_Barrier(world);   // the file is in place before any rank goes on
   if (comm->me == 0 && screen) fprintf(screen, "fix tap: wrote restart %s\n", name.c_str());
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cell_checks.h"
+#include "restart_record.h"
 #include "comm.h"
 #include "error.h"
 #include "lammps.h"
@@ -68,6 +69,8 @@ std::string folder_problem(const CellRequest &request)
     if (!differences.empty())
       return "cannot resume the run in " + source + " with other cell variables (" +
              differences + "); nothing was written";
+    const std::string damaged = restart_problem(request.value("restart_from"));
+    if (!damaged.empty()) return damaged + "; nothing was written";
   } else if (has_table && request.value("overwrite") != "1") {
     return out + " holds a run already (taps.txt): continue it with -var resume 1, or "
                  "start it again with -var overwrite 1";

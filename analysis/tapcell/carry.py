@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import lzma
 import shutil
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +27,10 @@ ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
-# Small summaries that a run folder may hold (the timestep study's largest overlaps):
-# carried when they are there.
-OPTIONAL = ("overlap_max.txt",)
+# fix tap's record of the restart file (size, CRC-32, tap), and small summaries that a
+# run folder may hold (the timestep study's largest overlaps): carried when they are there.
+RESTART_RECORD = RESTART + ".check"
+OPTIONAL = (RESTART_RECORD, "overlap_max.txt")
 
 
 class CarryError(RuntimeError):
@@ -109,6 +111,22 @@ def _check_replaceable(run: Path, target: Path, taps_done) -> None:
         raise CarryError(f"{target} holds {carried} taps, {run} only {now}: not replaced")
 
 
+def restart_damage(run: Path) -> str:
+    """'' if run's restart file matches fix tap's record of it (or has none), else what
+    differs."""
+    record = Path(run) / RESTART_RECORD
+    if not record.exists():
+        return ""
+    words = record.read_text().split()
+    if len(words) != 7 or words[:2] != ["restart", "bytes"]:
+        return f"{record} is not a restart record"
+    data = (Path(run) / RESTART).read_bytes()
+    if len(data) != int(words[2]) or f"{zlib.crc32(data):08x}" != words[4]:
+        return (f"{Path(run) / RESTART} is damaged: {len(data)} bytes, but fix tap wrote "
+                f"{words[2]} after tap {words[6]}")
+    return ""
+
+
 def pack(folder: Path, carry: Path, echo=print) -> dict:
     """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
     done per run.  Stop the runs first: a run still going writes on."""
@@ -119,6 +137,10 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
     for run in runs:        # every run is checked before any carry is written
         if not (run / RESTART).exists():
             raise CarryError(f"{run}: no {RESTART}, nothing to resume from")
+        damage = restart_damage(run)
+        if damage:
+            raise CarryError(f"{damage}: not packed (resume the run from its "
+                             f"{RESTART}.previous first)")
         _check_replaceable(run, carry / run.name, taps_done)
     for run in runs:
         taps = taps_done(run)

@@ -39,7 +39,10 @@ def test_a_full_disk_ends_the_run_and_keeps_the_last_restart(lmp, repo, small_di
     code, output = lmp(deck, variables)
     assert code != 0
     error = next(l for l in output.splitlines() if l.startswith("ERROR"))
-    assert "no space left on the device?" in error and str(run) in error
+    # Which write finds the disk full first depends on the sizes: the restart file's or
+    # the check after the tap's table row and dump frame.
+    assert ("no space left on the device?" in error or "is full after tap" in error), error
+    assert str(run) in error
     assert "is kept" in error
     done = read_tap_table(run / "taps.txt")["tap"]
     assert 1 <= done.max() < 6

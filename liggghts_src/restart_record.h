@@ -1,0 +1,47 @@
+/* tapcell: the record fix tap keeps of each restart file it writes, free of LIGGGHTS.
+
+   LIGGGHTS reads a truncated or corrupted restart file with messages that do not name it
+   ("Invalid flag in header", "Did not assign all atoms correctly").  fix tap therefore
+   writes beside every restart file FILE a one-line record FILE.check (its size, CRC-32
+   and tap), and keeps the restart before it as FILE.previous; `check_cell` compares a
+   resume's restart file with its record before `read_restart` reads it. */
+
+#ifndef TAPCELL_RESTART_RECORD_H
+#define TAPCELL_RESTART_RECORD_H
+
+#include <stdint.h>
+
+#include <string>
+
+namespace tapcell {
+
+struct RestartRecord {
+  long long bytes = -1;     // -1: not read
+  uint32_t crc32 = 0;       // CRC-32 (IEEE 802.3, as zlib and Python's zlib.crc32)
+  long tap = -1;            // the last tap the restart file holds
+};
+
+// The standard CRC-32 of data, continuing from crc (0 to start).
+uint32_t crc32_update(uint32_t crc, const unsigned char *data, size_t size);
+
+// Size and CRC-32 of a file; false if it cannot be read.
+bool measure_file(const std::string &path, RestartRecord &measured);
+
+// "restart bytes 2412345 crc32 1a2b3c4d tap 25"
+std::string record_line(const RestartRecord &record);
+// false if text is not such a line.
+bool parse_record_line(const std::string &text, RestartRecord &record);
+
+// The record file of a restart file, and the name under which the restart before it is
+// kept (restart files numbered with '*' keep their predecessors under their own names).
+std::string record_path(const std::string &restart_file);
+std::string previous_path(const std::string &restart_file);
+
+// "" if restart_file is there and matches its record (or has no record but is not
+// empty), else what is wrong with it and, when the previous restart is intact, how
+// to resume from it.  Reads the files named.
+std::string restart_problem(const std::string &restart_file);
+
+}  // namespace tapcell
+
+#endif

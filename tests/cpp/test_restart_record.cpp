@@ -1,0 +1,143 @@
+// Unit tests of the restart records (restart_record.h): the CRC-32 against its standard
+// check value, the record line, and what check_cell says of intact, truncated,
+// corrupted and missing restart files, with and without a previous one.
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "restart_record.h"
+
+using tapcell::RestartRecord;
+
+namespace {
+
+class RestartFiles : public ::testing::Test {
+ protected:
+  void SetUp() override
+  {
+    char name[] = "/tmp/tapcell_restart_XXXXXX";
+    ASSERT_NE(mkdtemp(name), nullptr);
+    folder_ = name;
+    file_ = folder_ + "/tap.restart";
+  }
+  void TearDown() override { ASSERT_EQ(system(("rm -rf " + folder_).c_str()), 0); }
+
+  // A restart file and its record, as fix tap leaves them.
+  void write_restart(const std::string &path, const std::string &bytes, long tap)
+  {
+    std::ofstream(path.c_str(), std::ios::binary) << bytes;
+    RestartRecord record;
+    ASSERT_TRUE(tapcell::measure_file(path, record));
+    record.tap = tap;
+    std::ofstream(tapcell::record_path(path).c_str()) << tapcell::record_line(record) << "\n";
+  }
+
+  std::string folder_, file_;
+};
+
+}  // namespace
+
+TEST(Crc32, StandardCheckValue)
+{
+  const std::string text = "123456789";
+  EXPECT_EQ(tapcell::crc32_update(0, reinterpret_cast<const unsigned char *>(text.data()),
+                                  text.size()),
+            0xCBF43926u);
+  // In two pieces the same as in one.
+  uint32_t crc = tapcell::crc32_update(0, reinterpret_cast<const unsigned char *>("1234"), 4);
+  crc = tapcell::crc32_update(crc, reinterpret_cast<const unsigned char *>("56789"), 5);
+  EXPECT_EQ(crc, 0xCBF43926u);
+}
+
+TEST(RecordLine, RoundTripAndRejects)
+{
+  RestartRecord record;
+  record.bytes = 2412345;
+  record.crc32 = 0x0a2b3c4du;
+  record.tap = 25;
+  const std::string line = tapcell::record_line(record);
+  EXPECT_EQ(line, "restart bytes 2412345 crc32 0a2b3c4d tap 25");
+  RestartRecord back;
+  ASSERT_TRUE(tapcell::parse_record_line(line, back));
+  EXPECT_EQ(back.bytes, record.bytes);
+  EXPECT_EQ(back.crc32, record.crc32);
+  EXPECT_EQ(back.tap, record.tap);
+  for (const char *bad : {"", "restart bytes 10 crc32 zz tap 1", "restart bytes -1 crc32 0 tap 1",
+                          "restart bytes 10 crc32 0 tap 1 more", "bytes 10 crc32 0 tap 1"})
+    EXPECT_FALSE(tapcell::parse_record_line(bad, back)) << bad;
+}
+
+TEST(Paths, PreviousOnlyForOneFileName)
+{
+  EXPECT_EQ(tapcell::record_path("out/tap.restart"), "out/tap.restart.check");
+  EXPECT_EQ(tapcell::previous_path("out/tap.restart"), "out/tap.restart.previous");
+  EXPECT_EQ(tapcell::previous_path("out/tap*.restart"), "");
+}
+
+TEST_F(RestartFiles, IntactFileHasNoProblem)
+{
+  write_restart(file_, std::string(5000, 'r'), 7);
+  EXPECT_EQ(tapcell::restart_problem(file_), "");
+}
+
+TEST_F(RestartFiles, TruncatedFileIsNamedWithTheRecordedTap)
+{
+  write_restart(file_, std::string(5000, 'r'), 7);
+  ASSERT_EQ(truncate(file_.c_str(), 1200), 0);
+  const std::string problem = tapcell::restart_problem(file_);
+  EXPECT_NE(problem.find("restart file " + file_ + " is damaged: 1200 bytes"), std::string::npos)
+      << problem;
+  EXPECT_NE(problem.find("fix tap wrote 5000 bytes"), std::string::npos) << problem;
+  EXPECT_NE(problem.find("after tap 7"), std::string::npos) << problem;
+  EXPECT_NE(problem.find("no intact previous restart"), std::string::npos) << problem;
+}
+
+TEST_F(RestartFiles, CorruptedByteOfTheSameSizeIsFound)
+{
+  std::string bytes(5000, 'r');
+  write_restart(file_, bytes, 7);
+  bytes[2500] = 'x';
+  std::ofstream(file_.c_str(), std::ios::binary) << bytes;
+  EXPECT_NE(tapcell::restart_problem(file_).find("is damaged: 5000 bytes"), std::string::npos);
+}
+
+TEST_F(RestartFiles, IntactPreviousIsOffered)
+{
+  write_restart(tapcell::previous_path(file_), std::string(4000, 'p'), 6);
+  write_restart(file_, std::string(5000, 'r'), 7);
+  ASSERT_EQ(truncate(file_.c_str(), 10), 0);
+  const std::string problem = tapcell::restart_problem(file_);
+  EXPECT_NE(problem.find("the previous restart " + file_ + ".previous (after tap 6) is intact: "
+                         "resume from it with -var restart_from " + file_ + ".previous"),
+            std::string::npos)
+      << problem;
+  // A damaged previous one is not offered.
+  ASSERT_EQ(truncate(tapcell::previous_path(file_).c_str(), 10), 0);
+  EXPECT_NE(tapcell::restart_problem(file_).find("no intact previous"), std::string::npos);
+}
+
+TEST_F(RestartFiles, RecordLeftUnderThePartialNameIsAccepted)
+{
+  // Killed between fix tap's renames: the new file is in place, its record still
+  // carries the partial file's name, the old record is stale.
+  write_restart(file_ + ".partial", std::string(5000, 'n'), 8);
+  write_restart(file_, std::string(4000, 'o'), 7);
+  ASSERT_EQ(rename((file_ + ".partial").c_str(), file_.c_str()), 0);
+  EXPECT_EQ(tapcell::restart_problem(file_), "");
+}
+
+TEST_F(RestartFiles, MissingEmptyAndUnrecordedFiles)
+{
+  EXPECT_NE(tapcell::restart_problem(file_).find("cannot be read"), std::string::npos);
+  std::ofstream(file_.c_str()) << "";
+  EXPECT_NE(tapcell::restart_problem(file_).find("is empty"), std::string::npos);
+  // A file without a record (written before records existed) is read as it is.
+  std::ofstream(file_.c_str()) << "restart";
+  EXPECT_EQ(tapcell::restart_problem(file_), "");
+}
