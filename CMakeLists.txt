@@ -23,7 +23,8 @@ add_library(tapcell_core STATIC
   compute_config/config_settings.cpp
   liggghts_src/style_arguments.cpp
   liggghts_src/cell_checks.cpp
-  liggghts_src/restart_record.cpp)
+  liggghts_src/restart_record.cpp
+  liggghts_src/stepped_wall.cpp)
 target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -33,6 +34,7 @@ add_executable(lmp
   liggghts_src/tapcell_styles.cpp
   liggghts_src/private_access.cpp
   liggghts_src/check_cell.cpp
+  liggghts_src/stepwall.cpp
   fix_tap/fix_tap.cpp
   compute_config/compute_configgroups.cpp)
 target_include_directories(lmp PRIVATE liggghts_src ${LIGGGHTS_INCLUDE_DIR})
@@ -46,7 +48,7 @@ if(TAPCELL_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   include(GoogleTest)
-  foreach(name test_tap_logic test_config_geometry test_cell_checks test_restart_record)
+  foreach(name test_tap_logic test_config_geometry test_cell_checks test_restart_record test_stepped_wall)
     add_executable(${name} tests/cpp/${name}.cpp)
     target_link_libraries(${name} PRIVATE tapcell_core GTest::gtest_main)
     gtest_discover_tests(${name})

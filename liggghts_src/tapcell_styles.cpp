@@ -10,6 +10,7 @@
 #include "check_cell.h"
 #include "compute_configgroups.h"
 #include "fix_tap.h"
+#include "stepwall.h"
 
 namespace tapcell {
 
@@ -67,6 +68,7 @@ void register_tapcell_styles(LAMMPS_NS::LAMMPS *lmp)
   wrap_box_command<1>(commands);
   wrap_box_command<2>(commands);
   commands["check_cell"] = &check_cell_command;
+  commands["stepwall"] = &stepwall_command;
 }
 
 

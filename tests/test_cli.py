@@ -80,13 +80,6 @@ def test_malformed_calibration_data(capsys, tmp_path, content, needle):
     assert code == 2 and needle in err
 
 
-def test_stepwall_refuses_a_wide_middle(capsys, tmp_path):
-    code, _, err = run(capsys, "stepwall", "--length", "0.138", "--height", "0.2", "--dp",
-                       "0.002", "--delta1", "0.3", "--delta2", "0.2", "--out",
-                       str(tmp_path / "w.stl"))
-    assert code == 2 and "delta_mid" in err
-
-
 def write_lattice_dump(path, frames):
     """A LAMMPS dump of triangular lattices in SI units (d_p = 2 mm, W = 1.3 d_p),
     one frame per side pattern; x periodic over 12 d_p."""

@@ -72,8 +72,8 @@ def test_the_pure_deck_runs_from_inputs_and_from_the_root(where, tmp_path):
     assert "fix tap: tap 1 of 1 jammed" in out
 
 
-def test_the_coupled_deck_finds_tapcell_without_activation(tmp_path):
-    # The deck writes its stepped rear wall with `shell tapcell stepwall`.
+def test_the_coupled_deck_runs_without_activation(tmp_path):
+    # The deck writes its stepped rear wall with lmp's own `stepwall`.
     code, out = run(["lmp", "-log", "none", "-in", "inputs/tap_coupled.in", "-var", "ngrains",
                      "276", "-var", "taps", "1", "-var", "out", str(tmp_path / "run")],
                     tmp_path)

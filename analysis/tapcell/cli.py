@@ -30,21 +30,6 @@ def finite_float(text: str) -> float:
     return value
 
 
-def _cmd_stepwall(args) -> dict:
-    from .stepped_wall import (CoupledCell, smallest_angle_degrees,
-                               stepped_wall_triangles, write_ascii_stl)
-    try:
-        cell = CoupledCell(length=args.length, height=args.height, dp=args.dp,
-                           delta_mid=args.delta1, delta_out=args.delta2)
-    except ValueError as err:
-        raise UsageError(str(err)) from None
-    triangles = stepped_wall_triangles(cell)
-    write_ascii_stl(args.out, triangles)
-    return {"file": args.out, "triangles": int(len(triangles)),
-            "smallest_angle_deg": smallest_angle_degrees(triangles),
-            "x_steps": list(cell.x_steps), "w_mid": cell.w_mid, "w_out": cell.w_out}
-
-
 def _cmd_taps(args) -> dict:
     from .taptable import TapTableError, read_tap_table
     from .tapseries import plot_height, summarize_taps
@@ -570,16 +555,6 @@ def _print_plain(result: dict) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tapcell", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("stepwall", help="write the coupled cell's stepped rear wall (STL)")
-    p.add_argument("--length", type=finite_float, required=True, help="cell length L, m")
-    p.add_argument("--height", type=finite_float, required=True, help="cell height H, m")
-    p.add_argument("--dp", type=finite_float, required=True, help="grain diameter, m")
-    p.add_argument("--delta1", type=finite_float, required=True, help="delta of the middle half")
-    p.add_argument("--delta2", type=finite_float, required=True, help="delta of the outer half")
-    p.add_argument("--out", required=True, help="STL file to write")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=_cmd_stepwall)
 
     p = sub.add_parser("cij", help="the pair-count matrix C_ij (SM Sec. III), computed")
     p.add_argument("--json", action="store_true")

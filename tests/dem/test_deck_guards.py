@@ -82,3 +82,18 @@ def test_a_resume_from_another_folders_restart_compares_with_that_folders_cell(l
                               "restart_from": restart})
     assert code == 0, output[-2000:]
     assert (branch / "cell.txt").read_text() == (run / "cell.txt").read_text()
+
+
+def test_a_wall_mesh_that_cannot_be_written_is_an_error_in_the_log(lmp, repo, tmp_path):
+    # lmp's stepwall writes the mesh and reports into the log; a `shell` command's
+    # failure went to the screen only and the run ended later at "Cannot open mesh file".
+    out = tmp_path / "run"
+    (out / "rear_wall.stl").mkdir(parents=True)     # a folder where the file should go
+    code, output = lmp(repo / "inputs" / "tap_coupled.in", {"out": out, "taps": 1,
+                                                            "ngrains": 276})
+    assert code != 0
+    message = f"stepwall: cannot open {out}/rear_wall.stl for writing"
+    assert any(l.startswith("ERROR") and message in l for l in output.splitlines()), \
+        output[-2000:]
+    assert message in (out / "log.liggghts").read_text()
+    assert "Cannot open mesh file" not in output
