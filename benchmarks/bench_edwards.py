@@ -17,11 +17,11 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from tapcell.coupled import COUPLINGS, CoupledEnsemble  # noqa: E402
-from tapcell.edwards import EdwardsEnsemble, fit_compactivity  # noqa: E402
-from tapcell.model import LogWeight  # noqa: E402
-from tapcell.pair_counts import pair_counts  # noqa: E402
-from tapcell.partition import exact_sum, fast_sum  # noqa: E402
+from tapcell.theory.joint_ensemble import COUPLINGS, CoupledEnsemble  # noqa: E402
+from tapcell.theory.edwards import EdwardsEnsemble, fit_compactivity  # noqa: E402
+from tapcell.theory.model import LogWeight  # noqa: E402
+from tapcell.theory.pair_counts import pair_counts  # noqa: E402
+from tapcell.theory.partition import exact_sum, fast_sum  # noqa: E402
 
 
 def timed(fn, repeat):

@@ -8,7 +8,7 @@ Prints numbers, asserts nothing.  The first call compiles (or loads the cache)."
 
 import time
 
-from tapcell.montecarlo import SpinModel
+from tapcell.theory.montecarlo import SpinModel
 
 
 def main():

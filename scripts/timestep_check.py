@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.experiment import measure, tap_series, window_rows
+from tapcell.dem.runfolder import tap_series
+from tapcell.dem.windows import measure, window_rows
 
 GROUPS = "abcde"
 
@@ -39,7 +40,7 @@ def main() -> None:
     rows = window_rows(tap_series(args.run, args.S), args.S, args.window)
     screen = (args.run / "screen.txt").read_text()
     dt = next((w.split()[3] for w in screen.splitlines() if w.startswith("fix tap: dt ")), "?")
-    from tapcell.taptable import read_tap_table
+    from tapcell.dem.taptable import read_tap_table
     table = read_tap_table(args.run / "taps.txt")
     lifted = (table["tap"] >= 1) & (table["tap"] <= args.S)
     lines = [f"Pure delta = 0.3, {args.run}: dt {dt} s, {table['steps'][lifted].mean():.0f} "

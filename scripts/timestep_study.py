@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.experiment import Cell, run_cell, tap_series
-from tapcell.report import table_statistics
-from tapcell.taptable import read_tap_table
+from tapcell.dem.runfolder import table_statistics, tap_series
+from tapcell.dem.runner import Cell, run_cell
+from tapcell.dem.taptable import read_tap_table
 
 GROUPS = "abcde"
 SEEDS = [15485863, 32452843, 49979687, 67867967]   # primes > 10000

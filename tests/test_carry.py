@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tapcell.carry import CarryError, merge_rows, read_rows, write_rows
+from tapcell.dem.runfolder import RunFolderError, merge_rows, read_rows, write_rows
 
 
 def test_rows_file_round_trip(tmp_path):
@@ -26,25 +26,25 @@ def test_frames_win_over_carried_rows_and_fill_the_rest():
 
 def test_a_tap_with_neither_frame_nor_row_is_an_error():
     carried = (np.array([0, 1]), {"cell": np.array([69.0, 69.0])})
-    with pytest.raises(CarryError, match="of 1 taps of 0..3, the first 2"):
+    with pytest.raises(RunFolderError, match="of 1 taps of 0..3, the first 2"):
         merge_rows([3], {"cell": np.array([69.0])}, carried, 3)
-    with pytest.raises(CarryError, match="the first 0"):
+    with pytest.raises(RunFolderError, match="the first 0"):
         merge_rows([1], {"cell": np.array([69.0])}, None, 1)
 
 
 def test_rows_of_another_cell_kind_are_refused():
     carried = (np.array([0]), {"cell": np.array([69.0])})
-    with pytest.raises(CarryError, match="parts"):
+    with pytest.raises(RunFolderError, match="parts"):
         merge_rows([1], {"1": np.array([34.5]), "2": np.array([34.5])}, carried, 1)
 
 
 def test_a_malformed_rows_file_is_named(tmp_path):
     path = tmp_path / "rows.txt"
     path.write_text("tap cell\n0 69.0\n1\n")
-    with pytest.raises(CarryError, match="rows.txt"):
+    with pytest.raises(RunFolderError, match="rows.txt"):
         read_rows(path)
     path.write_text("0 69.0\n")
-    with pytest.raises(CarryError, match="header"):
+    with pytest.raises(RunFolderError, match="header"):
         read_rows(path)
 
 
@@ -55,5 +55,5 @@ def test_tops_missing_from_an_older_carry_are_nan_and_others_are_refused():
     taps, columns = merge_rows([1], frame, older, 1, optional=("top1", "top2"))
     assert list(columns["1"]) == [34.5, 34.9]
     assert np.isnan(columns["top1"][0]) and columns["top2"][1] == 72.3
-    with pytest.raises(CarryError, match="parts"):         # only the tops may be missing
+    with pytest.raises(RunFolderError, match="parts"):         # only the tops may be missing
         merge_rows([1], frame, older, 1, optional=("top1",))

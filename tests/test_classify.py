@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tapcell.classify import CellWalls, classify_state
-from tapcell.configurations import group_multiplicities
+from tapcell.dem.classify import CellWalls, classify_state
+from tapcell.theory.configurations import group_multiplicities
 
 WALLS = CellWalls(yfront=0.0, yrear=1.3)   # delta = 0.3, lengths in d_p (dp = 1)
 

@@ -135,8 +135,8 @@ def test_classify_errors(capsys, tmp_path):
 
 def test_mc_uses_the_per_configuration_areas_by_default(capsys, tmp_path, monkeypatch):
     monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path))
-    from tapcell.minimal_areas import minimal_area_table
-    from tapcell.montecarlo import order_parameter_curve
+    from tapcell.theory.minimal_areas import minimal_area_table
+    from tapcell.theory.montecarlo import order_parameter_curve
     code, text, _ = run(capsys, "mc", "--delta", "0.3", "--dA", "0.75", "--runs", "2",
                         "--size", "24", "--json")
     out = json.loads(text)

@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from tapcell.configurations import (CONFIG_OF_CODE, CONFIGURATIONS, GROUPS, classify_ring,
+from tapcell.theory.configurations import (CONFIG_OF_CODE, CONFIGURATIONS, GROUPS, classify_ring,
                                     group_multiplicities, ring_code)
 
 

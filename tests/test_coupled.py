@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from tapcell.cli import main
-from tapcell.coupled import (COUPLINGS, VISIBLE_SHARE, CoupledEnsemble, composition_step,
+from tapcell.theory.joint_ensemble import (COUPLINGS, VISIBLE_SHARE, CoupledEnsemble, composition_step,
                              constraint_scales, height_loss)
-from tapcell.edwards import EdwardsEnsemble
-from tapcell.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
+from tapcell.theory.edwards import EdwardsEnsemble
+from tapcell.theory.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
                                      fast_joint)
-from tapcell.model import LogWeight
-from tapcell.partition import compositions_of
+from tapcell.theory.model import LogWeight
+from tapcell.theory.partition import compositions_of
 
 HALF_L = 34.5
 

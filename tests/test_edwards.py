@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from tapcell.calibrate import calibrate, convention_for, model_rho_a, read_triples
-from tapcell.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError,
+from tapcell.theory.calibrate import calibrate, convention_for, model_rho_a, read_triples
+from tapcell.theory.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError,
                              fit_compactivity, grand_canonical, rho_a)
-from tapcell.model import (TEXT, LogWeight, area_equilateral, area_isosceles, mean_areas,
+from tapcell.theory.model import (TEXT, LogWeight, area_equilateral, area_isosceles, mean_areas,
                            minimal_areas, paper_convention)
-from tapcell.partition import exact_sum, fast_sum
+from tapcell.theory.partition import exact_sum, fast_sum
 from tapcell.results import NotComputedError
 
 

@@ -1,10 +1,10 @@
-"""Tops of the coupled cell's halves (tapcell.experiment.half_tops) on hand-built columns
+"""Tops of the coupled cell's halves (tapcell.dem.halves.half_tops) on hand-built columns
 with known heights: the paper's equal-height premise is measured with it per tap."""
 
 import numpy as np
 import pytest
 
-from tapcell.experiment import half_tops
+from tapcell.dem.halves import half_tops
 
 DP = 0.002         # m
 L = 20 * DP        # narrow half 5..15 d_p in the middle, wide half the rest, joined across x = 0

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tapcell.minimal_areas import cell_area, edge_lengths, minimal_area, minimal_area_table
-from tapcell.model import area_equilateral, area_isosceles
+from tapcell.theory.minimal_areas import cell_area, edge_lengths, minimal_area, minimal_area_table
+from tapcell.theory.model import area_equilateral, area_isosceles
 
 
 def hexagon(radius=1.0):
@@ -44,7 +44,7 @@ def test_results_do_not_depend_on_the_seed():
 
 def test_tables_are_kept_on_disk_and_a_bad_cache_is_recomputed(tmp_path, monkeypatch):
     import json
-    from tapcell import minimal_areas as ma
+    from tapcell.theory import minimal_areas as ma
     monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path / "cache"))
     calls = []
 
@@ -69,7 +69,7 @@ def test_tables_are_kept_on_disk_and_a_bad_cache_is_recomputed(tmp_path, monkeyp
 
 def test_an_unwritable_cache_is_only_a_warning(tmp_path, monkeypatch):
     import pytest
-    from tapcell import minimal_areas as ma
+    from tapcell.theory import minimal_areas as ma
     blocker = tmp_path / "file"
     blocker.write_text("")
     monkeypatch.setenv("TAPCELL_CACHE", str(blocker / "cache"))   # under a file: fails

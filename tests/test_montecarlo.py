@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tapcell.configurations import CONFIG_OF_CODE, group_multiplicities
-from tapcell.montecarlo import (SpinModel, neighbour_table, order_parameter_curve, relax,
+from tapcell.theory.configurations import CONFIG_OF_CODE, group_multiplicities
+from tapcell.theory.montecarlo import (SpinModel, neighbour_table, order_parameter_curve, relax,
                                 reverse_slot, ring_codes)
 
 
@@ -114,7 +114,7 @@ def test_equal_areas_give_exactly_zero_changes():
 
 
 def test_thresholds_on_the_grid_are_whole_quanta():
-    from tapcell.montecarlo import threshold_units
+    from tapcell.theory.montecarlo import threshold_units
     unit = 0.01
     assert threshold_units(0.3, unit, unit / 10) == 3.0
     assert threshold_units(-1.5, unit, unit / 10) == -15.0
@@ -165,7 +165,7 @@ def test_a_bad_temperature_is_refused(bad):
 
 def test_a_finite_temperature_compactifies_more_than_zero():
     # The paper: the system "compactifies more at finite temperature than at zero".
-    from tapcell.montecarlo import temperature_curve
+    from tapcell.theory.montecarlo import temperature_curve
     curve = temperature_curve(0.3, [0.5, 50.0], runs=2, size=36)
     zero = order_parameter_curve(0.3, [0.0], runs=2, size=36)["rho_a"][0]
     assert curve["rho_a"][0] > zero            # a low T orders more than dA = 0 ...

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from tapcell.configurations import group_multiplicities
-from tapcell.pair_counts import hexagon_sites, pair_counts
+from tapcell.theory.configurations import group_multiplicities
+from tapcell.theory.pair_counts import hexagon_sites, pair_counts
 
 
 def test_hexagon_has_19_sites_centre_first():

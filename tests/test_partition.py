@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tapcell.partition import integer_grid
+from tapcell.theory.partition import integer_grid
 
 
 def test_integer_grid_refuses_a_box_larger_than_its_limit():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tapcell.rows import in_row_spacing, row_grains
+from tapcell.dem.rows import in_row_spacing, row_grains
 
 ROW_HEIGHT = np.sqrt(3.0) / 2.0
 

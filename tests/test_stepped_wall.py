@@ -3,7 +3,7 @@ and, written by the deck, in tests/dem/test_fix_tap.py)."""
 
 import pytest
 
-from tapcell.stepped_wall import CoupledCell
+from tapcell.dem.stepped_wall import CoupledCell
 
 CELL = CoupledCell(length=0.138, height=0.2, dp=0.002, delta_mid=0.2, delta_out=0.3)
 

@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from tapcell.edwards import EdwardsEnsemble
-from tapcell.study import aggregate, bootstrap_means, mean_and_error, predictions
+from tapcell.theory.edwards import EdwardsEnsemble
+from tapcell.pipeline.study import aggregate, predictions
+from tapcell.stats import bootstrap_means, mean_and_error
 
 
 def _pure_run(seed, rho, area=None, height=70.0, status="ok", cell="pure_0.3"):
@@ -75,7 +76,7 @@ def test_a_coupled_cell_without_its_pure_cells_says_so():
 
 
 def test_height_comparison_of_two_experiments():
-    from tapcell.experiment_report import height_comparison
+    from tapcell.pipeline.coupling_report import height_comparison
 
     def experiment(rho_a):
         cell = {"rho": [rho_a, 0.3, 0.2, 0.05, 0.0], "rho_err": [0.003, 0.004, 0.0, 0.01, 0.0]}

@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from tapcell.carry import RESTART_RECORD, CarryError, pack, restart_damage, unpack
+from tapcell.dem.carry import RESTART_RECORD, CarryError, pack, restart_damage, unpack
 
 SUMMARY = "overlap_max.txt"
 

@@ -5,11 +5,11 @@ refuses bad input with a clear message."""
 import numpy as np
 import pytest
 
-from tapcell.classify import CellWalls, classify_state
-from tapcell.configanalysis import ConfigGroupAnalysis
-from tapcell.dump import open_dump
-from tapcell.dump import dump_box_bounds
-from tapcell.taptable import read_tap_table
+from tapcell.dem.classify import CellWalls, classify_state
+from tapcell.dem.configanalysis import ConfigGroupAnalysis
+from tapcell.dem.dump import open_dump
+from tapcell.dem.dump import dump_box_bounds
+from tapcell.dem.taptable import read_tap_table
 
 SMALL, DP = 690, 0.002
 CPP_COLUMNS = ["radius", "c_cg[1]", "c_cg[2]", "c_cg[3]", "c_cg[5]", "c_cg[6]"]

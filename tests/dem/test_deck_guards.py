@@ -4,7 +4,7 @@ must ask for the cell its folder holds."""
 
 import pytest
 
-from tapcell.taptable import read_tap_table
+from tapcell.dem.taptable import read_tap_table
 
 
 @pytest.mark.parametrize("deck, variables, needle", [

@@ -3,7 +3,7 @@ last complete frame, with a warning that says so."""
 
 import pytest
 
-from tapcell.dump import DumpWarning, read_jammed_states
+from tapcell.dem.dump import DumpWarning, read_jammed_states
 
 
 @pytest.mark.parametrize("where", ["ITEM: ATOMS", "ITEM: NUMBER OF ATOMS"])

@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 from tapcell.cli import main
-from tapcell.experiment import (LAYER, CouplingExperiment, coupling_cells, in_triangles,
-                                taps_done, top_height)
-from tapcell.experiment_report import NOTES_HEADING
-from tapcell.taptable import read_tap_table
+from tapcell.dem.halves import LAYER, in_triangles, top_height
+from tapcell.dem.runfolder import taps_done
+from tapcell.dem.runner import coupling_cells
+from tapcell.pipeline.coupling_experiment import CouplingExperiment
+from tapcell.pipeline.coupling_report import NOTES_HEADING
+from tapcell.dem.taptable import read_tap_table
 
 TINY = ["--grains", "276", "--var", "length", "23", "--window", "2",
         "--lmp", os.environ.get("TAPCELL_LMP", "lmp")]
@@ -125,7 +127,7 @@ def test_a_window_analysed_earlier_stays_in_the_json(experiment, tmp_path):
 def test_half_statistics_match_the_per_atom_groups(experiment):
     """The narrow half's rho from the compute's x-range columns (what measure()
     averages) equals the count of the compute's per-atom groups in the dump."""
-    from tapcell.dump import dump_box_bounds, open_dump
+    from tapcell.dem.dump import dump_box_bounds, open_dump
     folder, _ = experiment
     run = folder / "coupled_0.2_0.3"
     exp = CouplingExperiment(folder, taps=[3], grains=276, window=2).run(dem=False)
@@ -153,13 +155,13 @@ def test_half_statistics_match_the_per_atom_groups(experiment):
 def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_path):
     """Pack the three runs (3 taps), unpack them where no dump is, resume them to 5
     taps and analyse taps 4..5: the series keeps the first taps' row counts."""
-    from tapcell.experiment import tap_series
+    from tapcell.dem.runfolder import tap_series
     folder, _ = experiment
     carry, again = tmp_path / "carry", tmp_path / "again"
     assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
     for cell in coupling_cells(0.2, 0.3):
         files = sorted(p.name for p in (carry / cell.name).iterdir())
-        assert files == ["cell.txt", "rows.txt", "tap.restart.xz", "taps.txt"]
+        assert files == ["cell.txt", "rows.txt", "tap.restart.check", "tap.restart.xz", "taps.txt"]
     assert main(["carry", "unpack", "--dir", str(again), "--carry", str(carry)]) == 0
     before = {c.name: tap_series(folder / c.name, 3) for c in coupling_cells(0.2, 0.3)}
     for name, series in before.items():
@@ -254,7 +256,7 @@ def test_the_series_tops_are_what_the_window_averages(experiment):
 def test_a_run_logs_into_its_folder_only(lmp, repo, tmp_path):
     """Runs side by side must not share a log.liggghts in the working directory (the
     repository root): the run's log is in its folder."""
-    from tapcell.experiment import cell_from_name, run_cell
+    from tapcell.dem.runner import cell_from_name, run_cell
 
     def stray():
         path = repo / "log.liggghts"

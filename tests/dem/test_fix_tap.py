@@ -6,9 +6,9 @@ cores; the full-size runs are for the main job and the benchmarks."""
 import numpy as np
 import pytest
 
-from tapcell.dump import read_jammed_states
-from tapcell.stepped_wall import CoupledCell
-from tapcell.taptable import read_tap_table
+from tapcell.dem.dump import read_jammed_states
+from tapcell.dem.stepped_wall import CoupledCell
+from tapcell.dem.taptable import read_tap_table
 
 SMALL = 690          # 10 rows of 69 grains
 THRESHOLD = 1e-5     # the decks' default jam threshold, m g d_p

@@ -103,7 +103,7 @@ def test_timeout_warns_and_goes_on(lmp, tmp_path):
     assert code == 0, output[-2000:]
     assert output.count("WARNING: Fix tap: tap") == 3   # taps 0, 1, 2
     assert "did not jam within max_steps = 7000" in output
-    from tapcell.taptable import read_tap_table
+    from tapcell.dem.taptable import read_tap_table
     table = read_tap_table(tmp_path / "taps.txt")
     assert list(table["tap"]) == [0, 1, 2]
     assert list(table["jammed"]) == [0, 0, 0]
@@ -123,7 +123,7 @@ def test_named_computes_land_in_the_table(lmp, tmp_path):
            "fix t all tap energy 1 taps 2 file taps.txt compute cke compute zs")
     code, output = run_deck(lmp, tmp_path, tap)
     assert code == 0, output[-2000:]
-    from tapcell.taptable import read_tap_table
+    from tapcell.dem.taptable import read_tap_table
     table = read_tap_table(tmp_path / "taps.txt")
     assert {"c_cke", "c_zs[1]", "c_zs[2]"} <= set(table)
     mass = 2500 * 3.141592653589793 / 6 * 0.002**3
@@ -159,7 +159,7 @@ def test_times_and_steps_give_the_same_taps(lmp, tmp_path):
                                 "file taps.txt")
         assert code == 0, output[-2000:]
         assert "for 500 steps (0.003 s), sampled every 10 steps (6e-05 s)" in output
-        from tapcell.taptable import read_tap_table
+        from tapcell.dem.taptable import read_tap_table
         runs[name] = read_tap_table(folder / "taps.txt")
     assert list(runs["steps"]["step"]) == list(runs["times"]["step"])
 

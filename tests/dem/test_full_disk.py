@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from tapcell.taptable import read_tap_table
+from tapcell.dem.taptable import read_tap_table
 
 SMALL = 690
 

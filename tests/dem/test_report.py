@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from tapcell import report as report_module
-from tapcell.report import make_report
-from tapcell.taptable import read_tap_table
+from tapcell.pipeline import run_report as report_module
+from tapcell.pipeline.run_report import make_report
+from tapcell.dem.taptable import read_tap_table
 
 
 def test_report_of_a_pure_and_a_coupled_run(pure_run, coupled_run, tmp_path, monkeypatch):
@@ -29,8 +29,8 @@ def test_report_of_a_pure_and_a_coupled_run(pure_run, coupled_run, tmp_path, mon
     # Made again: every compactivity comes from report/fits.json, none is refitted.
     def refuse(*args, **kwargs):
         raise AssertionError("a cached compactivity was fitted again")
-    import tapcell.edwards
-    monkeypatch.setattr(tapcell.edwards, "fit_compactivity", refuse)
+    import tapcell.theory.edwards
+    monkeypatch.setattr(tapcell.theory.edwards, "fit_compactivity", refuse)
     fits = json.loads((pure_run / "report" / "fits.json").read_text())
     assert len(fits) == 4
     again = report_module.fitted_compactivities(

@@ -8,7 +8,7 @@ import zlib
 
 import pytest
 
-from tapcell.taptable import read_tap_table
+from tapcell.dem.taptable import read_tap_table
 
 SMALL = 276   # 4 rows of 69 grains
 

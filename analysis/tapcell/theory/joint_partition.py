@@ -34,7 +34,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from .model import LogWeight
-from .partition import (EXACT_FALLBACK_M, STEP, WIDTH, _Coordinates, compositions_of,
+from .partition import (EXACT_FALLBACK_M, STEP, WIDTH, CompositionCoordinates, compositions_of,
                         integer_grid, narrow_groups, saddle_point)
 
 BIN_EPSILON = 1e-9       # u exactly on a bin edge (rational c_i) goes to the upper bin
@@ -136,7 +136,7 @@ class _Peak:
 def tilted_peak(weight: LogWeight, kappa: float, tau: float) -> _Peak:
     w = tilted(weight, kappa, tau)
     n, hess5 = saddle_point(w)
-    coords = _Coordinates(w.M, int(np.argmax(n)))
+    coords = CompositionCoordinates(w.M, int(np.argmax(n)))
     A = -(coords.P.T @ hess5 @ coords.P)
     g = kappa * (coords.P.T @ w.c)          # du/dx over the free coordinates
     try:
@@ -173,7 +173,7 @@ def _frame(weight: LogWeight, width: float):
     groups (partition's narrow_groups and integer_grid, with this SIGMA_DISCRETE)."""
     M = weight.M
     n_star, hess5 = saddle_point(weight)
-    coords = _Coordinates(M, int(np.argmax(n_star)))
+    coords = CompositionCoordinates(M, int(np.argmax(n_star)))
     x_star = n_star[coords.free]
     A = -(coords.P.T @ hess5 @ coords.P)
     if not np.all(np.isfinite(A)) or np.linalg.eigvalsh(A).min() <= 0:

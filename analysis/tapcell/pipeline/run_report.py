@@ -18,51 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .configurations import GROUPS
-from .taptable import read_tap_table
-
-HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
-
-
-def read_cell(run: Path) -> dict:
-    """The deck's cell.txt: 'cell pure delta 0.3 dp 0.002 ...' as a dict."""
-    words = (run / "cell.txt").read_text().split()
-    if len(words) % 2 or words[0] != "cell":
-        raise ValueError(f"{run / 'cell.txt'}: expected 'cell KIND key value ...'")
-    cell = {}
-    for key, value in zip(words[::2], words[1::2]):
-        try:
-            cell[key] = float(value)
-        except ValueError:
-            cell[key] = value
-    return cell
+from ..dem.runfolder import read_cell, table_statistics
+from ..dem.taptable import read_tap_table
+from ..theory.configurations import GROUPS
 
 
-def table_statistics(table: dict, stripes: int) -> dict:
-    """rho, <A> per tap, per stripe, and per x-range from the compute's columns."""
-    def col(k):
-        return table[f"c_cg[{k}]"]
-    if "c_cg[1]" not in table:
-        raise ValueError("the per-tap table has no compute configgroups columns (c_cg[k])")
-    n_values = max(int(name[5:-1]) for name in table if name.startswith("c_cg["))
-    ranges = (n_values - HEAD - PER_STRIPE * stripes) // PER_RANGE
-    out = {"tap": table["tap"].astype(int),
-           "rho": np.column_stack([col(k) for k in range(2, 7)]),
-           "area": np.column_stack([col(k) for k in range(7, 12)]),
-           "stripe_rho": np.stack([np.column_stack([col(HEAD + PER_STRIPE * s + k)
-                                                    for k in range(2, 7)])
-                                   for s in range(stripes)], axis=1),
-           "range_rho": [], "range_area": []}
-    for r in range(ranges):
-        base = HEAD + PER_STRIPE * stripes + PER_RANGE * r
-        out["range_rho"].append(np.column_stack([col(base + k) for k in range(2, 7)]))
-        out["range_area"].append(np.column_stack([col(base + k) for k in range(7, 12)]))
-    return out
+
 
 
 def fitted_compactivities(run: Path, delta: float, taps, rho_a, model="paper") -> np.ndarray:
     """X per tap (NaN where the model cannot reach rho_a), cached in report/fits.json."""
-    from .edwards import FitError, fit_compactivity
+    from ..theory.edwards import FitError, fit_compactivity
     cache_path = run / "report" / "fits.json"
     cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
     values = []
@@ -150,7 +116,7 @@ def _plot_stripes(path, stripe_rho, whole, title):
 def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="paper",
                 snapshots: bool = True) -> dict:
     """Writes out/report.md and the PNG figures; returns the summary numbers."""
-    from .edwards import EdwardsEnsemble
+    from ..theory.edwards import EdwardsEnsemble
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# tapcell report", ""]
     summary = {"runs": []}
@@ -185,7 +151,7 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
             X = np.full(len(taps), np.nan)
             X[tapped] = X_taps
             try:
-                from .edwards import fit_compactivity
+                from ..theory.edwards import fit_compactivity
                 X_fit = fit_compactivity(delta, float(rho_mean[0]), model=model)
                 ens = EdwardsEnsemble(delta, model=model).compute(X_fit).results
                 calc_rho, calc_area = ens.rho, ens.mean_areas
@@ -234,8 +200,8 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
     """The last jammed state in two shades and by group.  The groups and sides come
     from the dump's compute columns when it has them (nothing is classified again),
     else from the Python classifier."""
-    from .classify import CellWalls, classify_state
-    from .dump import dump_columns, open_dump, read_jammed_states
+    from ..dem.classify import CellWalls, classify_state
+    from ..dem.dump import dump_columns, open_dump, read_jammed_states
     from .plots import plot_state
     dump = run / "jammed.dump"
     state = read_jammed_states(dump)[-1]

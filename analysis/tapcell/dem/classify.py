@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .configurations import CONFIG_OF_CODE, GROUP_OF_CONFIG
+from ..theory.configurations import CONFIG_OF_CODE, GROUP_OF_CONFIG
 
 
 def in_xrange(x, lo, hi):

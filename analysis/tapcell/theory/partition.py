@@ -81,8 +81,9 @@ def exact_sum(weight: LogWeight) -> SumResult:
     return SumResult(ln_z, share @ np.array([p[1] for p in parts]), count)
 
 
-class _Coordinates:
-    """Free coordinates x (4 groups) with the dependent group = M - sum(x)."""
+class CompositionCoordinates:
+    """A composition n of M grains in 4 free coordinates x, the dependent group being
+    M - sum(x): the variables of the saddle-point sums here and in joint_partition."""
 
     def __init__(self, M: int, dependent: int):
         self.M, self.dependent = M, dependent
@@ -108,7 +109,7 @@ def saddle_point(weight: LogWeight, max_iter: int = 200):
     n = grid[np.argmax(weight(grid))].astype(float)
     n = np.clip(n, 1e-3 * M / 20.0, None)
     n *= M / n.sum()
-    coords = _Coordinates(M, int(np.argmax(n)))
+    coords = CompositionCoordinates(M, int(np.argmax(n)))
     x = n[coords.free]
 
     def evaluate(x):
@@ -173,7 +174,7 @@ def fast_sum(weight: LogWeight, check: bool = False, width: float = WIDTH,
     """Hybrid integer sum and quadrature around the saddle point (module docstring)."""
     M = weight.M
     n_star, hess5 = saddle_point(weight)
-    coords = _Coordinates(M, int(np.argmax(n_star)))
+    coords = CompositionCoordinates(M, int(np.argmax(n_star)))
     x_star = n_star[coords.free]
     A = -(coords.P.T @ hess5 @ coords.P)       # precision matrix of the free groups
     try:

@@ -12,7 +12,7 @@ from .configurations import GROUPS
 from .model import (AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume,
                     mean_areas, minimal_areas)
 from .partition import exact_sum, fast_sum
-from .results import HasResults, Results
+from ..results import HasResults, Results
 
 #: The paper fits X "by interval halving ... until precision +-0.005 is reached on
 #: the order parameter" (paper, "Calculations according to the canonical ensemble").

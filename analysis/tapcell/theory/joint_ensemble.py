@@ -29,7 +29,8 @@ from .model import (AREA_COEFFICIENTS, LogWeight, area_equilateral, area_isoscel
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
 from .partition import exact_sum, fast_sum
-from .results import HasResults, Results
+from ..results import HasResults, Results
+from .edwards import FitError, fit_compactivity
 
 COUPLINGS = ("independent", "equal-height", "equal-c")
 
@@ -146,3 +147,47 @@ def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
     return Results(alone=alone, coupled=coupled, narrow=narrow,
                    shows_effect=bool(coupled[narrow] > alone[narrow]
                                      and coupled[wide] < alone[wide]))
+
+
+def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
+                     M: int = 6000, L: float = 69, model: str = "paper",
+                     couplings=None) -> Results:
+    """The paper's prediction for the coupled cell from its two pure cells: X fitted to
+    each pure cell's rho_a, their mean X, and the joint ensemble at X per coupling.
+
+    Parameters
+    ----------
+    delta1, delta2 : float
+        Widths of the halves (narrow middle, wide outer), 0 < delta < 0.45.
+    rho_a1, rho_a2 : float
+        Measured rho_a of the pure cells of these widths.
+    M, L : int, float
+        Grains and cell length (d_p) of the coupled cell; each half has M/2 and L/2.
+    model : str
+        Model conventions ("paper": calibrated preset; "text": literal).
+    couplings : sequence of str, optional
+        Couplings to evaluate (default: all of COUPLINGS).
+
+    Returns
+    -------
+    Results
+        ``X1``, ``X2`` (the pure fits), ``X`` (their mean) and ``couplings``: per
+        coupling the CoupledEnsemble results at X (``halves["1"|"2"].rho``, ``.area``).
+
+    Raises
+    ------
+    FitError
+        When a pure rho_a is out of the model's reach; the message names the width.
+    """
+    X = {}
+    for key, delta, rho_a in (("1", delta1, rho_a1), ("2", delta2, rho_a2)):
+        try:
+            X[key] = fit_compactivity(delta, float(rho_a), M=M, L=L, model=model)
+        except FitError as err:
+            raise FitError(f"pure delta = {delta}: {err}") from None
+    X_mean = 0.5 * (X["1"] + X["2"])
+    out = Results(X1=X["1"], X2=X["2"], X=X_mean, couplings={})
+    for coupling in couplings or COUPLINGS:
+        out.couplings[coupling] = CoupledEnsemble(delta1, delta2, M=M, L=L, model=model,
+                                                  coupling=coupling).compute(X_mean).results
+    return out

@@ -1,15 +1,15 @@
-"""Carry DEM runs from one machine to the next when the work tree does not survive.
+"""Carry DEM runs from one machine to another: the run folders stay behind, a carry
+folder small enough to commit travels.
 
-A full-size coupling experiment to S = 300 needs more than one sitting of two cores, and a
-run folder (out/, about 0.76 MB of dump per jammed state of 6003 grains) is not kept
-between sittings.  A carry folder holds, per run, what resuming it and analysing it later
-need, small enough to commit:
+A run folder holds about 0.76 MB of dump per jammed state of 6003 grains.  A carry holds,
+per run, what resuming it and analysing it later need:
 
-- ``tap.restart.xz``: the restart file (LIGGGHTS reads it uncompressed: unpack restores it);
+- ``tap.restart.xz``: the restart file (LIGGGHTS reads it uncompressed: unpack restores
+  it), with fix tap's record of it (``tap.restart.check``) when there is one;
 - ``taps.txt`` and ``cell.txt``: the per-tap table (rho_i of every tap) and the cell;
 - ``rows.txt``: grains per lattice row of every tap whose jammed state is in the run's dump
   (or came with an earlier carry), and for the coupled cell the top of each half, so that
-  the per-tap series survives without the dump.
+  the per-tap series survives without the dump (tapcell.dem.runfolder).
 
 The dump stays behind: a window analysed after unpacking must lie after the carry point.
 """
@@ -21,10 +21,8 @@ import shutil
 import zlib
 from pathlib import Path
 
-import numpy as np
+from .runfolder import ROWS, TOPS, tap_series, taps_done, write_rows
 
-ROWS = "rows.txt"
-TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
 # fix tap's record of the restart file (size, CRC-32, tap), and small summaries that a
@@ -37,59 +35,6 @@ class CarryError(RuntimeError):
     """A run cannot be packed or unpacked as asked."""
 
 
-def write_rows(path: Path, taps, columns: dict) -> None:
-    """rows.txt: one line per tap, its grains per row for each part ('cell', or the
-    coupled cell's halves '1' and '2') and any further per-tap column (the halves'
-    tops 'top1', 'top2', d_p)."""
-    names = list(columns)
-    lines = ["# per jammed state: grains per lattice row (tapcell.rows) per part of the cell"
-             " and, for a coupled cell, the top of each half (d_p)",
-             "tap " + " ".join(names)]
-    for k, tap in enumerate(taps):
-        lines.append(f"{int(tap)} " + " ".join(f"{columns[p][k]:.6f}" for p in names))
-    Path(path).write_text("\n".join(lines) + "\n")
-
-
-def read_rows(path: Path) -> tuple[np.ndarray, dict]:
-    """(taps, {column: value per tap}) from rows.txt."""
-    path = Path(path)
-    lines = [l for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
-    if not lines or lines[0].split()[0] != "tap":
-        raise CarryError(f"{path}: expected a header line 'tap PART ...'")
-    parts = lines[0].split()[1:]
-    try:
-        values = np.array([[float(w) for w in l.split()] for l in lines[1:]]).reshape(
-            -1, len(parts) + 1)
-    except ValueError:
-        raise CarryError(f"{path}: every line needs a tap and {len(parts)} numbers") from None
-    return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
-
-
-def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=()):
-    """Per-tap columns of taps 0..end: from the dump's frames where there is one (a
-    resumed run's own state), else from a carried rows.txt; raises if a tap has neither.
-    A column named in optional may be missing from rows.txt (a carry written before it
-    was kept): NaN for the carried taps."""
-    by_tap = {}
-    if carried is not None:
-        taps, columns = carried
-        required = set(frame_columns) - set(optional)
-        if not required <= set(columns) <= set(frame_columns):
-            raise CarryError(f"rows.txt has parts {sorted(columns)}, the cell "
-                             f"{sorted(frame_columns)}")
-        for k, tap in enumerate(taps):
-            by_tap[int(tap)] = {p: columns[p][k] if p in columns else np.nan
-                                for p in frame_columns}
-    for k, tap in enumerate(frame_taps):
-        by_tap[int(tap)] = {p: frame_columns[p][k] for p in frame_columns}
-    missing = [t for t in range(end + 1) if t not in by_tap]
-    if missing:
-        raise CarryError(f"no jammed state (dump frame or rows.txt) of {len(missing)} taps "
-                         f"of 0..{end}, the first {missing[0]}")
-    taps = np.arange(end + 1)
-    return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_columns}
-
-
 def _runs(folder: Path) -> list[Path]:
     runs = sorted(p for p in Path(folder).iterdir() if (p / "taps.txt").exists())
     if not runs:
@@ -97,7 +42,7 @@ def _runs(folder: Path) -> list[Path]:
     return runs
 
 
-def _check_replaceable(run: Path, target: Path, taps_done) -> None:
+def _check_replaceable(run: Path, target: Path) -> None:
     """A carry of a run may be replaced by a later state of the same run only: not by
     fewer taps (a forgotten resume, a stale run folder) nor by another run."""
     if not (target / "taps.txt").exists():
@@ -130,7 +75,6 @@ def restart_damage(run: Path) -> str:
 def pack(folder: Path, carry: Path, echo=print) -> dict:
     """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
     done per run.  Stop the runs first: a run still going writes on."""
-    from .experiment import tap_series, taps_done
     carry = Path(carry)
     done = {}
     runs = _runs(folder)
@@ -141,7 +85,7 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         if damage:
             raise CarryError(f"{damage}: not packed (resume the run from its "
                              f"{RESTART}.previous first)")
-        _check_replaceable(run, carry / run.name, taps_done)
+        _check_replaceable(run, carry / run.name)
     for run in runs:
         taps = taps_done(run)
         series = tap_series(run, taps)
@@ -161,7 +105,6 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
 def unpack(carry: Path, folder: Path, echo=print) -> dict:
     """Every run of carry into folder/<run>, ready to resume; refuses to touch a run
     folder that already has a table (it may hold more than the carry)."""
-    from .experiment import taps_done
     folder = Path(folder)
     done = {}
     runs = _runs(carry)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .configurations import GROUPS
+from ..theory.configurations import GROUPS
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
 COUPLING_STYLE = {"independent": ("^", "#7f7f7f"), "equal-height": ("s", "#d62728"),

@@ -31,8 +31,9 @@ def finite_float(text: str) -> float:
 
 
 def _cmd_taps(args) -> dict:
-    from .taptable import TapTableError, read_tap_table
-    from .tapseries import plot_height, summarize_taps
+    from ..dem.taptable import TapTableError, read_tap_table
+    from ..dem.taptable import summarize_taps
+    from ..pipeline.plots import plot_height
     try:
         table = read_tap_table(args.table)
     except (OSError, TapTableError) as err:
@@ -45,7 +46,7 @@ def _cmd_taps(args) -> dict:
 
 
 def _check_delta(delta, name="delta"):
-    from .model import DELTA_MAX
+    from ..theory.model import DELTA_MAX
     if not (0.0 < delta < DELTA_MAX):
         raise UsageError(f"--{name} must satisfy 0 < {name} < {DELTA_MAX}, got {delta}")
 
@@ -58,15 +59,15 @@ def _check_model_args(args):
 
 
 def _cmd_cij(args) -> dict:
-    from .configurations import GROUPS
-    from .pair_counts import pair_counts
+    from ..theory.configurations import GROUPS
+    from ..theory.pair_counts import pair_counts
     C = pair_counts()
     return {"groups": list(GROUPS), "C": C.tolist(), "sum": int(C.sum()),
             "row_sums": C.sum(axis=1).tolist()}
 
 
 def _ensemble_result(ens) -> dict:
-    from .edwards import rho_dict
+    from ..theory.edwards import rho_dict
     r = ens.results
     return {"delta": r.delta, "X": r.X, "M": r.M, "L": r.L, "model": r.model,
             "rho": rho_dict(r.rho), "A": rho_dict(r.mean_areas),
@@ -75,7 +76,7 @@ def _ensemble_result(ens) -> dict:
 
 
 def _cmd_edwards(args) -> dict:
-    from .edwards import EdwardsEnsemble, grand_canonical
+    from ..theory.edwards import EdwardsEnsemble, grand_canonical
     _check_delta(args.delta)
     _check_model_args(args)
     if not args.X > 0:
@@ -91,7 +92,7 @@ def _cmd_edwards(args) -> dict:
 
 
 def _coupled_result(res) -> dict:
-    from .edwards import rho_dict
+    from ..theory.edwards import rho_dict
     halves = res.halves
     out = {"delta1": res.deltas[0], "delta2": res.deltas[1], "X": res.X,
            "coupling": res.coupling, "M": res.M, "L": res.L, "model": res.model,
@@ -105,7 +106,7 @@ def _coupled_result(res) -> dict:
 
 
 def _cmd_coupled(args) -> dict:
-    from .coupled import COUPLINGS, CoupledEnsemble, mean_compactivity
+    from ..theory.joint_ensemble import COUPLINGS, CoupledEnsemble, mean_compactivity
     for name in ("delta1", "delta2"):
         _check_delta(getattr(args, name), name)
     if args.M < 2:
@@ -133,7 +134,7 @@ def _cmd_coupled(args) -> dict:
         results[coupling] = _coupled_result(ens.results)
         ensembles[coupling] = ens.results
     if args.X1 is not None:
-        from .coupled import paper_effect
+        from ..theory.joint_ensemble import paper_effect
         for coupling, r in results.items():
             r["X1"], r["X2"] = args.X1, args.X2
             # rho_a of each half alone (at its own X) and coupled: does the narrow half
@@ -159,7 +160,7 @@ def _print_coupled(result: dict) -> None:
 
 
 def _fit_one(delta, rho_a, args) -> dict:
-    from .edwards import PAPER_FIT_TOLERANCE, FitError, fit_compactivity
+    from ..theory.edwards import PAPER_FIT_TOLERANCE, FitError, fit_compactivity
     kwargs = {"M": args.M, "L": args.L, "model": args.model, "areas": args.areas}
     try:
         X = fit_compactivity(delta, rho_a, **kwargs)
@@ -186,7 +187,7 @@ def _cmd_fit(args) -> dict:
 
 def _fit_table(args) -> dict:
     """X per window of taps from the rho_a column of a per-tap table."""
-    from .taptable import TapTableError, read_tap_table
+    from ..dem.taptable import TapTableError, read_tap_table
     try:
         table = read_tap_table(args.table)
     except (OSError, TapTableError) as err:
@@ -215,7 +216,7 @@ def _fit_table(args) -> dict:
 
 
 def _cmd_calibrate(args) -> dict:
-    from .calibrate import DataFileError, calibrate, read_triples, write_preset
+    from ..theory.calibrate import DataFileError, calibrate, read_triples, write_preset
     try:
         triples = read_triples(args.data)
     except (OSError, DataFileError) as err:
@@ -241,10 +242,10 @@ def _format(value) -> str:
 
 
 def _cmd_classify(args) -> dict:
-    from .classify import CellWalls
-    from .configanalysis import ConfigGroupAnalysis
-    from .configurations import GROUPS
-    from .dump import dump_box_bounds
+    from ..dem.classify import CellWalls
+    from ..dem.configanalysis import ConfigGroupAnalysis
+    from ..theory.configurations import GROUPS
+    from ..dem.dump import dump_box_bounds
     try:
         bounds = dump_box_bounds(args.dump)
     except OSError as err:
@@ -274,9 +275,9 @@ def _cmd_classify(args) -> dict:
                     for rr in r.range_rho[k]]}
         for k in taps]}
     if args.plot_state or args.plot_rho:
-        from .plots import plot_fractions, plot_state
-        from .classify import classify_state
-        from .dump import read_jammed_states
+        from ..pipeline.plots import plot_fractions, plot_state
+        from ..dem.classify import classify_state
+        from ..dem.dump import read_jammed_states
         if args.plot_state:
             states = read_jammed_states(args.dump)
             frame = args.frame if args.frame >= 0 else len(states) + args.frame
@@ -308,8 +309,8 @@ def _print_classify(result: dict) -> None:
 
 
 def _cmd_report(args) -> dict:
-    from .report import make_report
-    from .taptable import TapTableError
+    from ..pipeline.run_report import make_report
+    from ..dem.taptable import TapTableError
     for run in args.runs:
         for name in ("cell.txt", "taps.txt"):
             if not (Path(run) / name).exists():
@@ -327,9 +328,9 @@ def _cmd_report(args) -> dict:
 
 
 def _cmd_areas(args) -> dict:
-    from .configurations import CONFIGURATIONS, GROUPS
-    from .minimal_areas import group_area_coefficients, minimal_area_table
-    from .model import minimal_areas
+    from ..theory.configurations import CONFIGURATIONS, GROUPS
+    from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
+    from ..theory.model import minimal_areas
     _check_delta(args.delta)
     if args.starts < 1:
         raise UsageError(f"--starts must be >= 1, got {args.starts}")
@@ -359,7 +360,7 @@ def _print_areas(result: dict) -> None:
 
 
 def _cmd_mc(args) -> dict:
-    from .montecarlo import flip_statistics, order_parameter_curve, plot_curves
+    from ..theory.montecarlo import flip_statistics, order_parameter_curve, plot_curves
     for delta in args.delta:
         _check_delta(delta)
     if args.size < 3:
@@ -376,10 +377,10 @@ def _cmd_mc(args) -> dict:
     def per_configuration(delta):
         if args.areas == "paper":
             return None
-        from .minimal_areas import minimal_area_table
+        from ..theory.minimal_areas import minimal_area_table
         return minimal_area_table(delta)
     if args.temperature:
-        from .montecarlo import temperature_curve
+        from ..theory.montecarlo import temperature_curve
         for t in args.temperature:
             if not (t > 0 and np.isfinite(t)):
                 raise UsageError(f"--temperature must be finite numbers > 0, got {t}")
@@ -424,8 +425,10 @@ def _print_mc(result: dict) -> None:
 def _cmd_experiment(args) -> dict:
     import shlex
     import subprocess
-    from .experiment import REPO, CouplingExperiment, ExperimentError
-    from .experiment_report import write_outputs
+    from ..dem.runfolder import RunFolderError
+    from ..dem.runner import REPO, RunError
+    from ..pipeline.coupling_experiment import CouplingExperiment
+    from ..pipeline.coupling_report import write_outputs
     protocol = _deck_variables(args.var, ("taps", "out", "resume", "delta", "delta1",
                                           "delta2", "ngrains"))
     try:
@@ -441,7 +444,7 @@ def _cmd_experiment(args) -> dict:
     try:
         exp.run(dem=not args.analyse_only, analyse=not (args.dem_only or args.cell),
                 only=args.cell)
-    except (ExperimentError, OSError, ValueError) as err:
+    except (RunError, RunFolderError, OSError, ValueError) as err:
         raise UsageError(str(err)) from None
     if not exp.results.windows:
         return {"dem": exp.results.actions, "dem_seconds": exp.results.dem_seconds}
@@ -450,7 +453,7 @@ def _cmd_experiment(args) -> dict:
     files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
                           commit, prefix=args.prefix)
     if args.compare_with:
-        from .experiment_report import height_comparison
+        from ..pipeline.coupling_report import height_comparison
         try:
             other = json.loads(Path(args.compare_with).read_text())
         except (OSError, ValueError) as err:
@@ -468,8 +471,8 @@ def _cmd_experiment(args) -> dict:
 
 def _cmd_carry(args) -> dict:
     """Pack stopped runs into a carry folder, or unpack one to resume (tapcell.carry)."""
-    from .carry import CarryError, pack, unpack
-    from .experiment import ExperimentError
+    from ..dem.carry import CarryError, pack, unpack
+    from ..dem.runfolder import RunFolderError
     source, target = ((args.dir, args.carry) if args.action == "pack"
                       else (args.carry, args.dir))
     if not Path(source).is_dir():
@@ -478,7 +481,7 @@ def _cmd_carry(args) -> dict:
     echo = lambda m: print(m, flush=True)
     try:
         done = (pack if args.action == "pack" else unpack)(source, target, echo=echo)
-    except (CarryError, ExperimentError, OSError, ValueError) as err:
+    except (CarryError, RunFolderError, OSError, ValueError) as err:
         raise UsageError(str(err)) from None
     return {"action": args.action, "taps": done}
 
@@ -505,7 +508,8 @@ def _deck_variables(pairs, reserved) -> dict:
 def _cmd_dem(args) -> dict:
     """One DEM run, started, resumed or skipped (the workflow's rule dem)."""
     import time
-    from .experiment import ExperimentError, cell_from_name, run_cell, taps_done
+    from ..dem.runfolder import taps_done
+    from ..dem.runner import RunError, cell_from_name, run_cell
     try:
         cell = cell_from_name(args.cell)
     except ValueError as err:
@@ -531,7 +535,7 @@ def _cmd_dem(args) -> dict:
                                     echo=lambda m: print(f"dem: {m}", flush=True),
                                     decks=args.decks)
         status["status"] = "ok"
-    except (ExperimentError, OSError) as err:
+    except (RunError, OSError) as err:
         status["status"] = "failed"
         status["error"] = str(err)
         screen = folder / "screen.txt"

@@ -2,7 +2,7 @@
 statistics, their aggregation over realisations with standard errors, the compactivity
 fits and the coupled predictions with bootstrap errors over realisations.
 
-Pure functions of plain data (dicts and lists, as stored in the workflow's JSON
+Plain functions of plain data (dicts and lists, as stored in the workflow's JSON
 files), so that they can be tested on synthetic realisations.
 """
 
@@ -13,13 +13,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .configurations import GROUPS
+from ..dem.windows import measure
+from ..stats import bootstrap_means, mean_and_error, spread, summary
+from ..theory.configurations import GROUPS
+from ..theory.edwards import fit_compactivity
+from ..theory.joint_ensemble import COUPLINGS, joint_prediction
+
+__all__ = ["run_statistics", "aggregate", "predictions", "report_lines", "plot_study",
+           "mean_and_error", "bootstrap_means"]
 
 
 def run_statistics(folder: Path, windows, window: int) -> dict:
     """One run's per-window means: rho, A (d_p^2, NaN where a group is absent) and the
     height; the coupled cell per half.  windows: the taps S that end a window."""
-    from .experiment import measure
     out = {}
     for S in windows:
         m = measure(Path(folder), int(S), int(window))
@@ -31,26 +37,6 @@ def run_statistics(folder: Path, windows, window: int) -> dict:
                                for k, h in m.halves.items()}
         out[str(S)] = entry
     return out
-
-
-def mean_and_error(values) -> tuple[np.ndarray, np.ndarray]:
-    """Mean over axis 0 (realisations, or the taps of a window) and its standard error
-    std/sqrt(R), NaNs left out (a group absent in a tap has no area); the error is NaN
-    with fewer than two values."""
-    values = np.asarray(values, dtype=float)
-    count = np.isfinite(values).sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.nansum(values, axis=0) / count
-        dev = np.where(np.isfinite(values), values - mean, 0.0)
-        err = np.sqrt((dev**2).sum(axis=0) / (count - 1) / count)
-    return (np.where(count > 0, mean, np.nan), np.where(count > 1, err, np.nan))
-
-
-def _summary(values) -> dict:
-    mean, err = mean_and_error(values)
-    return {"mean": np.atleast_1d(mean).tolist() if np.ndim(mean) else float(mean),
-            "stderr": np.atleast_1d(err).tolist() if np.ndim(err) else float(err),
-            "realisations": int(np.asarray(values).shape[0])}
 
 
 def aggregate(runs: list[dict]) -> dict:
@@ -71,43 +57,24 @@ def aggregate(runs: list[dict]) -> dict:
         if cell["runs"]:
             for S in cell["runs"][0]["stats"]:
                 stats = [r["stats"][S] for r in cell["runs"]]
-                w = {"height": _summary([s["height"] for s in stats])}
+                w = {"height": summary([s["height"] for s in stats])}
                 if "halves" in stats[0]:
-                    w["halves"] = {k: {"rho": _summary([s["halves"][k]["rho"] for s in stats]),
-                                       "area": _summary([s["halves"][k]["area"] for s in stats])}
+                    w["halves"] = {k: {"rho": summary([s["halves"][k]["rho"] for s in stats]),
+                                       "area": summary([s["halves"][k]["area"] for s in stats])}
                                    for k in stats[0]["halves"]}
                 else:
-                    w["rho"] = _summary([s["rho"] for s in stats])
-                    w["area"] = _summary([s["area"] for s in stats])
+                    w["rho"] = summary([s["rho"] for s in stats])
+                    w["area"] = summary([s["area"] for s in stats])
                 entry["windows"][S] = w
         out[name] = entry
     return out
 
 
-def bootstrap_means(values, resamples: int, rng) -> np.ndarray:
-    """Means over realisations (axis 0) of `resamples` resamplings with replacement."""
-    values = np.asarray(values, dtype=float)
-    picks = rng.integers(0, len(values), size=(resamples, len(values)))
-    return np.nanmean(values[picks], axis=1)
-
-
-def _spread(samples) -> dict:
-    samples = np.asarray(samples, dtype=float)
-    ok = samples[np.all(np.isfinite(samples.reshape(len(samples), -1)), axis=1)] \
-        if samples.ndim > 1 else samples[np.isfinite(samples)]
-    if len(ok) < 2:
-        return {"stderr": float("nan"), "p16": float("nan"), "p84": float("nan"),
-                "resamples": int(len(ok))}
-    return {"stderr": np.std(ok, axis=0, ddof=1).tolist(),
-            "p16": np.percentile(ok, 16, axis=0).tolist(),
-            "p84": np.percentile(ok, 84, axis=0).tolist(), "resamples": int(len(ok))}
-
-
 def fit_or_nan(delta: float, rho_a: float, **model) -> float:
-    from .edwards import FitError, fit_compactivity
+    """fit_compactivity, NaN where rho_a is out of the model's reach."""
     try:
         return fit_compactivity(delta, float(rho_a), **model)
-    except (FitError, ValueError):
+    except ValueError:        # FitError is one
         return float("nan")
 
 
@@ -115,9 +82,8 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
                 seed: int = 15485863, M: int = 6000, L: float = 69, model: str = "paper",
                 couplings=None) -> dict:
     """Per window: X of each pure cell fitted to the realisation mean of rho_a, with a
-    bootstrap over realisations; for each coupled cell the joint ensemble at the mean
-    of its halves' X, with the bootstrap of those fits carried through."""
-    from .coupled import COUPLINGS, CoupledEnsemble
+    bootstrap over realisations; for each coupled cell joint_prediction from the mean
+    rho_a of its pure cells, with the same bootstrap resamples carried through."""
     couplings = list(couplings or COUPLINGS)
     rng = np.random.default_rng(seed)
     ok = [r for r in runs if r.get("status") == "ok"]
@@ -129,42 +95,46 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
             continue
         rho_a[delta] = {S: np.array([s[S]["rho"][0] for s in per_run]) for S in per_run[0]}
     out = {"pure": {}, "coupled": {}}
-    fits = {}            # delta -> window -> (X, bootstrap X)
+    samples = {}         # delta -> window -> (mean rho_a, bootstrap means of rho_a)
     for delta, per_window in rho_a.items():
         entry = {}
         for S, values in per_window.items():
-            X = fit_or_nan(delta, np.nanmean(values), M=M, L=L, model=model)
-            boot = np.array([fit_or_nan(delta, v, M=M, L=L, model=model)
-                             for v in bootstrap_means(values, resamples, rng)])
-            fits.setdefault(delta, {})[S] = (X, boot)
-            entry[S] = {"X": X, **_spread(boot)}
+            mean, boot = np.nanmean(values), bootstrap_means(values, resamples, rng)
+            samples.setdefault(delta, {})[S] = (mean, boot)
+            X_boot = np.array([fit_or_nan(delta, v, M=M, L=L, model=model) for v in boot])
+            entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
         out["pure"][f"pure_{delta:g}"] = entry
+
+    def predicted(d1, rho1, d2, rho2):
+        """Mean X and rho_i per coupling and half (NaN where a fit fails)."""
+        try:
+            res = joint_prediction(d1, rho1, d2, rho2, M=M, L=L, model=model,
+                                   couplings=couplings)
+        except ValueError:          # FitError is one
+            return math.nan, {c: np.full((2, 5), np.nan) for c in couplings}
+        return res.X, {c: np.array([r.halves["1"].rho, r.halves["2"].rho])
+                       for c, r in res.couplings.items()}
+
     for d1, d2 in coupled:
         name = f"coupled_{d1:g}_{d2:g}"
-        if d1 not in fits or d2 not in fits:
+        if d1 not in samples or d2 not in samples:
             out["coupled"][name] = {"error": f"needs the pure cells {d1:g} and {d2:g}"}
             continue
         entry = {}
-        for S in fits[d1]:
-            if S not in fits[d2]:
+        for S in samples[d1]:
+            if S not in samples[d2]:
                 continue
-            X = 0.5 * (fits[d1][S][0] + fits[d2][S][0])
-            X_boot = 0.5 * (fits[d1][S][1] + fits[d2][S][1])
-            w = {"X": X, "X_spread": _spread(X_boot), "couplings": {}}
+            (mean1, boot1), (mean2, boot2) = samples[d1][S], samples[d2][S]
+            X, central = predicted(d1, mean1, d2, mean2)
+            resampled = [predicted(d1, r1, d2, r2) for r1, r2 in zip(boot1, boot2)]
+            w = {"X": X, "X_spread": spread([x for x, _ in resampled]), "couplings": {}}
             for coupling in couplings:
-                def rho_pair(x):
-                    if not (np.isfinite(x) and x > 0):
-                        return np.full((2, 5), np.nan)
-                    res = CoupledEnsemble(d1, d2, M=M, L=L, model=model,
-                                          coupling=coupling).compute(x).results
-                    return np.array([res.halves["1"].rho, res.halves["2"].rho])
-                central = rho_pair(X)
-                boot = np.array([rho_pair(x) for x in X_boot])
-                spread = _spread(boot)
+                spread_rho = spread(np.array([rho[coupling] for _, rho in resampled]))
                 w["couplings"][coupling] = {
-                    "rho": {"1": central[0].tolist(), "2": central[1].tolist()},
-                    "stderr": ({"1": spread["stderr"][0], "2": spread["stderr"][1]}
-                               if isinstance(spread["stderr"], list) else None)}
+                    "rho": {"1": central[coupling][0].tolist(),
+                            "2": central[coupling][1].tolist()},
+                    "stderr": ({"1": spread_rho["stderr"][0], "2": spread_rho["stderr"][1]}
+                               if isinstance(spread_rho["stderr"], list) else None)}
             entry[S] = w
         out["coupled"][name] = entry
     return out

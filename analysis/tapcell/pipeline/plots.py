@@ -1,11 +1,12 @@
 """Figures: a jammed state in two shades (the paper's snapshots, SM Fig. S2) and
-coloured by configuration group, and the group fractions against tap number."""
+coloured by configuration group, the group fractions and the packing height against
+tap number."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .configurations import GROUPS
+from ..theory.configurations import GROUPS
 
 GROUP_COLOURS = ["#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd"]
 
@@ -61,6 +62,22 @@ def plot_fractions(taps, rho, path, title="configuration groups"):
     ax.set_ylabel("fraction")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.22))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_height(table: dict[str, np.ndarray], path) -> None:
+    """Packing height against tap number, as PNG."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
+    ax.plot(table["tap"], table["height"], "o-", ms=3)
+    ax.set_xlabel("tap")
+    ax.set_ylabel(r"height $2\langle z\rangle$ / $d_p$")
+    ax.set_title("compaction by tapping")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
