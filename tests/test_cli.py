@@ -184,9 +184,10 @@ def test_bad_numbers_are_one_line_errors(capsys, argv, needle):
 def test_a_value_the_library_refuses_is_a_usage_error(capsys, monkeypatch):
     # Any ValueError from below the CLI is one line and exit code 2, not a traceback.
     import tapcell.cli as cli
+    from tapcell.cli import theory_commands
 
     def refuse(args):
         raise ValueError("X must be > 0, got inf")
-    monkeypatch.setattr(cli, "_cmd_cij", refuse)      # the parser binds it when built
+    monkeypatch.setattr(theory_commands, "cmd_cij", refuse)   # bound when the parser is built
     assert cli.main(["cij"]) == 2
     assert capsys.readouterr().err.strip() == "tapcell cij: error: X must be > 0, got inf"

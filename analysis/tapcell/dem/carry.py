@@ -21,6 +21,7 @@ import shutil
 import zlib
 from pathlib import Path
 
+from ..errors import TapcellError
 from .runfolder import ROWS, TOPS, tap_series, taps_done, write_rows
 
 RESTART = "tap.restart"
@@ -31,7 +32,7 @@ RESTART_RECORD = RESTART + ".check"
 OPTIONAL = (RESTART_RECORD, "overlap_max.txt")
 
 
-class CarryError(RuntimeError):
+class CarryError(TapcellError):
     """A run cannot be packed or unpacked as asked."""
 
 

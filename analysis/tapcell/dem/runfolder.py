@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import TapcellError
 from ..results import Results
 from .dump import dump_box_bounds, open_dump
 from .halves import half_tops
@@ -19,7 +20,7 @@ TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halve
 HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
 
 
-class RunFolderError(RuntimeError):
+class RunFolderError(TapcellError):
     """A run folder's files do not hold what is asked of them."""
 
 

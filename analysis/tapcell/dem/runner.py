@@ -10,6 +10,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import TapcellError
 from ..theory.model import check_delta
 from .runfolder import taps_done
 
@@ -19,7 +20,7 @@ REPO = Path(__file__).resolve().parents[3]
 DECKS = REPO / "inputs"
 
 
-class RunError(RuntimeError):
+class RunError(TapcellError):
     """A DEM run cannot be started or ended before its taps were done."""
 
 

@@ -1,0 +1,105 @@
+"""What the CLI's commands share: the one-line usage error, number types, parent
+parsers of the options several commands take, and the plain printer."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..theory.model import check_delta
+
+
+class UsageError(Exception):
+    """Bad input that the user can fix: printed as one line, exit code 2."""
+
+
+def finite_float(text: str) -> float:
+    """argparse type of every real-valued option: nan and inf are refused."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
+def delta_option(value: float, option: str = "--delta") -> float:
+    """A width from the command line (model.check_delta), its option named."""
+    try:
+        return check_delta(value)
+    except ValueError as err:
+        raise UsageError(f"{option}: {err}") from None
+
+
+def require(ok: bool, message: str) -> None:
+    if not ok:
+        raise UsageError(message)
+
+
+def json_parent() -> argparse.ArgumentParser:
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--json", action="store_true", help="print the result as JSON")
+    return parent
+
+
+def model_parent(M_help: str = "number of grains (6000)") -> argparse.ArgumentParser:
+    """--model, --M, --L of the Edwards model."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--model", default="paper", choices=["paper", "text"],
+                        help="model conventions (default: paper, calibrated; text: literal)")
+    parent.add_argument("--M", type=int, default=6000, help=M_help)
+    parent.add_argument("--L", type=finite_float, default=69.0, help="cell length in d_p (69)")
+    return parent
+
+
+def areas_parent() -> argparse.ArgumentParser:
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--areas", choices=["paper", "computed"], default="paper",
+                        help="group areas: the paper's approximations or computed minima")
+    return parent
+
+
+def check_model_args(args, M_min: int = 1) -> None:
+    require(args.M >= M_min, f"--M must be an integer >= {M_min}, got {args.M}"
+            if M_min > 1 else f"--M must be a positive integer, got {args.M}")
+    require(args.L > 0, f"--L must be > 0, got {args.L}")
+
+
+def dem_parent() -> argparse.ArgumentParser:
+    """How a DEM run is started: lmp, its decks, mpirun or srun."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--lmp", default="lmp", help="the lmp to run (default: lmp on PATH)")
+    parent.add_argument("--decks", default=None,
+                        help="folder of tap_pure.in and tap_coupled.in (default: inputs/ of "
+                             "the checkout tapcell is installed from)")
+    parent.add_argument("--mpirun", default="mpirun", help="mpirun, or srun on Slurm")
+    return parent
+
+
+def deck_variables(pairs, reserved) -> dict:
+    """--var NAME VALUE pairs as deck variables; the reserved ones the command sets."""
+    out = {}
+    for name, value in pairs or []:
+        if name in reserved:
+            raise UsageError(f"--var {name}: set by the command itself")
+        out[name] = value
+    return out
+
+
+def format_value(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, dict):
+        return "  ".join(f"{k}={format_value(v)}" for k, v in value.items())
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        return "\n  " + "\n  ".join(format_value(v) for v in value)
+    if isinstance(value, list):
+        return "[" + ", ".join(format_value(v) for v in value) + "]"
+    return str(value)
+
+
+def print_plain(result: dict) -> None:
+    for key, value in result.items():
+        print(f"{key}: {format_value(value)}")

@@ -1,0 +1,268 @@
+"""The commands of DEM runs and their analysis: dem, experiment, carry, classify, taps,
+report."""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..dem.carry import pack, unpack
+from ..dem.classify import CellWalls, classify_state
+from ..dem.configanalysis import ConfigGroupAnalysis
+from ..dem.dump import dump_box_bounds, read_jammed_states
+from ..dem.runfolder import taps_done
+from ..dem.runner import REPO, RunError, cell_from_name, run_cell
+from ..dem.taptable import read_tap_table, summarize_taps
+from ..pipeline.coupling_experiment import CouplingExperiment
+from ..pipeline.coupling_report import height_comparison, write_outputs
+from ..pipeline.plots import plot_fractions, plot_height, plot_state
+from ..pipeline.run_report import make_report
+from ..theory.configurations import GROUPS
+from .common import (UsageError, deck_variables, dem_parent, finite_float, json_parent,
+                     require)
+
+# Deck variables the commands set themselves.
+CELL_VARIABLES = ("taps", "out", "resume", "delta", "delta1", "delta2")
+
+
+def cmd_dem(args) -> dict:
+    """One DEM run, started, resumed or skipped (the workflow's rule dem)."""
+    try:
+        cell = cell_from_name(args.cell)
+    except ValueError as err:
+        raise UsageError(f"--cell: {err}") from None
+    require(args.taps >= 1, f"--taps must be >= 1, got {args.taps}")
+    require(args.ranks >= 1, f"--ranks must be >= 1, got {args.ranks}")
+    protocol = {"ngrains": args.grains, "restart_every": 1}
+    if args.seed is not None:
+        protocol["seed"] = args.seed
+    protocol.update(deck_variables(args.var, CELL_VARIABLES))
+    folder = Path(args.dir)
+    start = time.time()
+    status = {"cell": args.cell, "dir": str(folder), "taps": args.taps,
+              "seed": args.seed, "ranks": args.ranks}
+    if "SLURM_JOB_ID" in os.environ:     # the scheduler's record of this run
+        status["slurm_job"] = int(os.environ["SLURM_JOB_ID"])
+    try:
+        status["action"] = run_cell(cell, folder, args.taps, protocol, args.ranks,
+                                    args.lmp, args.mpirun,
+                                    echo=lambda m: print(f"dem: {m}", flush=True),
+                                    decks=args.decks)
+        status["status"] = "ok"
+    except (RunError, OSError) as err:
+        status["status"] = "failed"
+        status["error"] = str(err)
+        screen = folder / "screen.txt"
+        status["log"] = str(screen)
+        status["log_tail"] = (screen.read_text(errors="replace").splitlines()[-20:]
+                              if screen.exists() else [])
+    status["taps_done"] = taps_done(folder)
+    status["seconds"] = time.time() - start
+    if args.status:
+        Path(args.status).write_text(json.dumps(status, indent=1))
+    elif status["status"] != "ok":
+        raise UsageError(status["error"])
+    return status
+
+
+def cmd_experiment(args) -> dict:
+    protocol = deck_variables(args.var, CELL_VARIABLES + ("ngrains",))
+    exp = CouplingExperiment(args.dir, taps=args.taps, grains=args.grains,
+                             delta1=args.delta1, delta2=args.delta2, window=args.window,
+                             ranks=args.ranks, protocol=protocol, model=args.model,
+                             lmp=args.lmp, mpirun=args.mpirun, decks=args.decks,
+                             echo=lambda m: print(f"experiment: {m}", flush=True))
+    require(not (args.analyse_only and (args.dem_only or args.cell)),
+            "--analyse-only excludes --dem-only and --cell")
+    exp.run(dem=not args.analyse_only, analyse=not (args.dem_only or args.cell),
+            only=args.cell)
+    if not exp.results.windows:
+        return {"dem": exp.results.actions, "dem_seconds": exp.results.dem_seconds}
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip() or "unknown"
+    files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
+                          commit, prefix=args.prefix)
+    if args.compare_with:
+        try:
+            other = json.loads(Path(args.compare_with).read_text())
+        except (OSError, ValueError) as err:
+            raise UsageError(f"--compare-with: {err}") from None
+        this = json.loads((Path(args.out) / f"{args.prefix}.json").read_text())
+        for S, names in files.items():
+            lines = height_comparison(this, other, S, f"`{args.compare_with}` "
+                                      f"({other.get('grains')} grains)")
+            with open(names["table"], "a") as table:
+                table.write("\n".join(["", *lines]))
+    return {"files": {str(k): v for k, v in files.items()},
+            "best": {str(S): w.best for S, w in exp.results.windows.items()},
+            "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
+
+
+def cmd_carry(args) -> dict:
+    """Pack stopped runs into a carry folder, or unpack one to resume (tapcell.dem.carry)."""
+    source, target = ((args.dir, args.carry) if args.action == "pack"
+                      else (args.carry, args.dir))
+    require(Path(source).is_dir(),
+            f"{'--dir' if args.action == 'pack' else '--carry'}: no folder {source}")
+    done = (pack if args.action == "pack" else unpack)(source, target,
+                                                       echo=lambda m: print(m, flush=True))
+    return {"action": args.action, "taps": done}
+
+
+def cmd_classify(args) -> dict:
+    bounds = dump_box_bounds(args.dump)
+    require(bool(bounds), f"{args.dump} has no dump frames")
+    require(args.dp > 0, f"--dp must be > 0, got {args.dp}")
+    yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
+    require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
+    walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
+    ana = ConfigGroupAnalysis(args.dump, walls, args.dp, stripes=args.stripes,
+                              xranges=[tuple(r) for r in args.xrange or []]).run()
+    r = ana.results
+    taps = list(range(len(r.step)))
+    result = {"dump": args.dump, "frames": len(taps), "taps": [
+        {"frame": k, "step": int(r.step[k]), "classified": int(r.classified[k]),
+         "rho": {g: float(v) for g, v in zip(GROUPS, r.rho[k])},
+         "A": {g: float(v) for g, v in zip(GROUPS, r.area[k])},
+         "rear_fraction": float(r.rear_fraction[k]),
+         "stripes": [{g: float(v) for g, v in zip(GROUPS, s)} for s in r.stripe_rho[k]],
+         "ranges": [{"rho": {g: float(v) for g, v in zip(GROUPS, rr)}}
+                    for rr in r.range_rho[k]]}
+        for k in taps]}
+    if args.plot_state:
+        states = read_jammed_states(args.dump)
+        frame = args.frame if args.frame >= 0 else len(states) + args.frame
+        require(0 <= frame < len(states), f"--frame {args.frame} is not in 0..{len(states) - 1}")
+        s = states[frame]
+        c = classify_state(s.positions, walls, s.box_hi[0] - s.box_lo[0], args.dp,
+                           xlo=s.box_lo[0])
+        plot_state(s.positions, s.radii, c.side, c.group, args.plot_state, dp=args.dp,
+                   title=f"{Path(args.dump).name}: frame {frame} (step {s.step})")
+        result["plot_state"] = args.plot_state
+    if args.plot_rho:
+        plot_fractions(np.arange(len(taps)), r.rho, args.plot_rho,
+                       title=f"{Path(args.dump).name}: group fractions per jammed state")
+        result["plot_rho"] = args.plot_rho
+    return result
+
+
+def print_classify(result: dict) -> None:
+    print(f"{result['dump']}: {result['frames']} jammed states")
+    print(f"{'frame':>5} {'step':>9} {'classified':>10} " +
+          " ".join(f"{'rho_' + g:>7}" for g in "abcde") + f" {'rear':>6}")
+    for t in result["taps"]:
+        print(f"{t['frame']:>5} {t['step']:>9} {t['classified']:>10} " +
+              " ".join(f"{t['rho'][g]:>7.4f}" for g in "abcde") + f" {t['rear_fraction']:>6.3f}")
+    for key in ("plot_state", "plot_rho"):
+        if key in result:
+            print(f"{key}: {result[key]}")
+
+
+def cmd_taps(args) -> dict:
+    table = read_tap_table(args.table)
+    result = summarize_taps(table)
+    if args.plot:
+        plot_height(table, args.plot)
+        result["plot"] = args.plot
+    return result
+
+
+def cmd_report(args) -> dict:
+    for run in args.runs:
+        for name in ("cell.txt", "taps.txt"):
+            require((Path(run) / name).exists(), f"{run}: no {name} (a run folder of "
+                                                 "tap_pure.in or tap_coupled.in is needed)")
+    require(args.window >= 1, f"--window must be >= 1, got {args.window}")
+    summary = make_report(args.runs, Path(args.out), window=args.window,
+                          snapshots=not args.no_snapshots)
+    summary["report"] = str(Path(args.out) / "report.md")
+    return summary
+
+
+def add_parsers(sub) -> None:
+    json_, dem = json_parent(), dem_parent()
+
+    p = sub.add_parser("dem", parents=[dem, json_],
+                       help="one DEM run of a cell: started, resumed or skipped")
+    p.add_argument("--cell", required=True, help="pure_DELTA or coupled_DELTA1_DELTA2")
+    p.add_argument("--dir", required=True, help="the run's folder")
+    p.add_argument("--taps", type=int, required=True, help="taps S")
+    p.add_argument("--grains", type=int, default=6000)
+    p.add_argument("--seed", type=int, help="prime > 10000 (the realisation)")
+    p.add_argument("--ranks", type=int, default=1)
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
+    p.add_argument("--status", help="write the outcome here as JSON and exit 0 even when "
+                                    "the run failed (a failed run does not stop a workflow)")
+    p.set_defaults(func=cmd_dem)
+
+    p = sub.add_parser("experiment", parents=[dem, json_],
+                       help="the coupling experiment: DEM runs (resumable), fits, "
+                            "joint-ensemble predictions, table and figure")
+    p.add_argument("--dir", required=True, help="folder of the DEM runs (one per cell)")
+    p.add_argument("--taps", type=int, nargs="+", default=[100],
+                   help="windows end at these S; the runs go to the largest (100)")
+    p.add_argument("--grains", type=int, default=6000, help="grains per cell (6000)")
+    p.add_argument("--delta1", type=finite_float, default=0.2, help="narrow half (0.2)")
+    p.add_argument("--delta2", type=finite_float, default=0.3, help="wide half (0.3)")
+    p.add_argument("--window", type=int, default=10, help="taps averaged per window (10)")
+    p.add_argument("--ranks", type=int, default=1, help="MPI ranks per DEM run (1)")
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="a further deck variable, e.g. --var energy 3 (repeat)")
+    p.add_argument("--model", default="paper", choices=["paper", "text"])
+    p.add_argument("--out", default="docs/results", help="folder for tables and figures")
+    p.add_argument("--prefix", default="coupling", help="file name prefix (coupling)")
+    p.add_argument("--analyse-only", action="store_true", help="no DEM: analyse the runs there")
+    p.add_argument("--compare-with", metavar="JSON",
+                   help="another experiment's coupling.json (e.g. the full cell, to show that "
+                        "a shorter cell's statistics do not depend on height)")
+    p.add_argument("--dem-only", action="store_true", help="the DEM runs, no analysis")
+    p.add_argument("--cell", action="append",
+                   help="run only this cell (pure_D, coupled_D1_D2; repeat), no analysis: "
+                        "to spread the cells over cores or machines")
+    p.set_defaults(func=cmd_experiment)
+
+    p = sub.add_parser("carry", parents=[json_],
+                       help="pack stopped DEM runs into a folder small enough to commit "
+                            "(restart, table, row counts), or unpack one to resume")
+    p.add_argument("action", choices=["pack", "unpack"])
+    p.add_argument("--dir", required=True, help="the folder of the runs (one per cell)")
+    p.add_argument("--carry", required=True, help="the carry folder")
+    p.set_defaults(func=cmd_carry)
+
+    p = sub.add_parser("report", parents=[json_],
+                       help="figures and a Markdown summary of DEM runs")
+    p.add_argument("runs", nargs="+", help="run folders (the decks' out folders)")
+    p.add_argument("--out", default="report", help="folder for report.md and the PNGs")
+    p.add_argument("--window", type=int, default=10, help="average over the last taps (10)")
+    p.add_argument("--no-snapshots", action="store_true", help="skip the state pictures")
+    p.set_defaults(func=cmd_report,
+                   printer=lambda r: print(f"report: {r['report']} ({len(r['runs'])} runs)"))
+
+    p = sub.add_parser("classify", parents=[json_],
+                       help="configurations of every jammed state of a dump")
+    p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")
+    p.add_argument("--dp", type=finite_float, default=0.002, help="grain diameter, m (0.002)")
+    p.add_argument("--walls", type=finite_float, nargs=2, metavar=("YFRONT", "YREAR"),
+                   help="wall positions, m (default: the dump's y bounds)")
+    p.add_argument("--rear", type=finite_float, nargs=3, action="append",
+                   metavar=("XLO", "XHI", "YREAR"), help="rear wall in an x-range (repeat)")
+    p.add_argument("--xrange", type=finite_float, nargs=2, action="append",
+                   metavar=("XLO", "XHI"),
+                   help="measure this x-range on its own (repeat; XLO > XHI wraps)")
+    p.add_argument("--stripes", type=int, default=9)
+    p.add_argument("--plot-state", help="PNG of a jammed state (see --frame)")
+    p.add_argument("--frame", type=int, default=-1, help="frame for --plot-state (-1: last)")
+    p.add_argument("--plot-rho", help="PNG of rho_i against tap")
+    p.set_defaults(func=cmd_classify, printer=print_classify)
+
+    p = sub.add_parser("taps", parents=[json_],
+                       help="summarise a per-tap table written by fix tap")
+    p.add_argument("table", help="the table file (fix tap ... file PATH)")
+    p.add_argument("--plot", help="write height against tap number to this PNG")
+    p.set_defaults(func=cmd_taps)
