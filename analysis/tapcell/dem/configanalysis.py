@@ -17,9 +17,38 @@ from .dump import dump_box_bounds, open_dump
 
 class ConfigGroupAnalysis(AnalysisBase):
     """Group fractions, per-group mean Voronoi areas, per-stripe fractions and the
-    front/rear balance of every jammed state in a per-tap dump.
+    front/rear balance of every jammed state in a per-tap dump: the Python twin of
+    compute configgroups, in the shape of MDAnalysis's AnalysisBase.
 
-    xranges: list of (xlo, xhi) in m (xlo > xhi wraps), each measured on its own."""
+    Parameters
+    ----------
+    dump : path
+        A LAMMPS dump with one frame per jammed state (the decks' jammed.dump).
+    walls : CellWalls
+        Front and rear wall positions (m), and stepped rear walls per x-range.
+    dp : float
+        Grain diameter, m.
+    stripes : int
+        Horizontal stripes for the per-stripe fractions (9).
+    xranges : sequence of (xlo, xhi)
+        x-ranges in m (xlo > xhi wraps), each measured on its own.
+    reach : float
+        Voronoi neighbours are looked for within reach * dp.
+
+    Results (after ``run()``), one row per frame
+    --------------------------------------------
+    step, classified : ndarray of int
+    rho, area : ndarray (frames, 5)
+        Group fractions and mean Voronoi areas (d_p^2).
+    rear_fraction : ndarray
+    stripe_rho, range_rho : per stripe and per x-range fractions
+
+    Examples
+    --------
+    >>> ana = ConfigGroupAnalysis("out/pure/jammed.dump", CellWalls(0, 0.0026), 0.002).run()
+    ... # doctest: +SKIP
+    >>> ana.results.rho[-1]    # doctest: +SKIP
+    """
 
     def __init__(self, dump, walls: CellWalls, dp: float, stripes: int = 9, xranges=(),
                  reach: float = 2.5, min_edge: float = 1e-6, **kwargs):

@@ -103,8 +103,8 @@ def read_rows(path: Path) -> tuple[np.ndarray, dict]:
 def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=()):
     """Per-tap columns of taps 0..end: from the dump's frames where there is one (a
     resumed run's own state), else from a carried rows.txt; raises if a tap has neither.
-    A column named in optional may be missing from rows.txt (a carry written before it
-    was kept): NaN for the carried taps."""
+    A column named in optional may be missing from rows.txt (a carry made without it):
+    NaN for the carried taps."""
     by_tap = {}
     if carried is not None:
         taps, columns = carried
@@ -185,7 +185,7 @@ def tap_series(folder: Path, end: int) -> Results:
     whether a window sits on a plateau and in which row state; for the coupled cell
     also the top of each half per tap (d_p; None for a pure cell), the paper's
     equal-height premise.  Taps without a dump frame take these from the run's carried
-    rows.txt (tapcell.carry); tops missing there (an older carry) are NaN."""
+    rows.txt (tapcell.dem.carry); tops missing there (a carry without them) are NaN."""
     folder = Path(folder)
     stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
     rows = stats["tap"] <= end

@@ -40,10 +40,44 @@ def score(prediction, measured_halves) -> float:
 
 @dataclass
 class CouplingExperiment(HasResults):
-    """Configure, run() the DEM (or pick up finished runs), and analyse each window.
+    """The coupling experiment: configure, run() the DEM (or pick up finished runs),
+    and analyse each window.
 
-    exp = CouplingExperiment("out/coupling", taps=[100], grains=6000).run()
-    exp.results.windows[100].couplings["equal-c"]
+    Parameters
+    ----------
+    folder : path
+        Folder of the three runs (pure_delta1, pure_delta2, coupled_delta1_delta2).
+    taps : list of int
+        Window ends S; the runs go to the largest.
+    grains : int
+        Grains per cell (6000).
+    delta1, delta2 : float
+        The narrow and the wide half (0.2, 0.3).
+    window : int
+        Taps averaged per window (10).
+    ranks : int
+        MPI ranks per DEM run.
+    protocol : dict
+        Further deck variables (energy, dt, ...: SI units, as the decks).
+    model : str
+        Edwards model conventions ("paper").
+    lmp, mpirun, decks
+        How the runs are started (tapcell.dem.runner.run_cell).
+
+    Results (after ``run()``)
+    -------------------------
+    windows : dict
+        Per S: ``pure`` and ``coupled`` measurements (rho_i, <A_i> in d_p^2, height
+        in d_p), ``prediction`` (joint_prediction: X1, X2, X and rho_i per coupling),
+        ``scores`` (rms per coupling), ``best``, ``rows``, ``triangle``.
+    series : dict
+        Per cell the per-tap series (tapcell.dem.runfolder.tap_series).
+
+    Examples
+    --------
+    >>> exp = CouplingExperiment("out/coupling", taps=[100], grains=6000).run()
+    ... # doctest: +SKIP
+    >>> exp.results.windows[100].prediction.couplings["equal-c"]   # doctest: +SKIP
     """
 
     folder: Path

@@ -238,8 +238,8 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
 
 def earlier_windows(path: Path, identity: dict, analysed) -> dict:
     """The windows of an earlier JSON at path that this invocation did not analyse, if it
-    is of the same runs (folder, grains, widths, window length): a window analysed in an
-    earlier sitting, whose dump frames did not come along with the carried runs, stays."""
+    is of the same runs (folder, grains, widths, window length): a window analysed on
+    another machine, whose dump frames did not travel with the carried runs, stays."""
     try:
         old = json.loads(Path(path).read_text())
     except (OSError, ValueError):

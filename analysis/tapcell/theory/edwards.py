@@ -23,10 +23,41 @@ X_INFINITE = 1.0e9
 
 
 class EdwardsEnsemble(HasResults):
-    """Canonical Edwards ensemble of one pure cell.
+    """Canonical Edwards volume ensemble of one pure cell (paper, "Edwards volume
+    ensemble"): M grains in rows of L, each in one of the five groups a..e, weighted by
+    their multiplicities and exp(-lambda V_f / X).
 
-    ens = EdwardsEnsemble(delta=0.3).compute(X=0.2)
-    ens.results.rho      # <rho_a..rho_e>
+    Parameters
+    ----------
+    delta : float
+        Cell width W = (1 + delta) d_p, 0 < delta < 0.45.
+    M : int
+        Number of grains (6000).
+    L : float
+        Cell length in d_p (69); the model has N = L grains per row.
+    model : str
+        "paper" (the calibrated preset) or "text" (the paper's text taken literally).
+    method : str
+        "fast" (saddle point and quadrature) or "exact" (the full sum, small M).
+    areas : str
+        "paper" (the paper's group areas) or "computed" (minimal areas per
+        configuration, tapcell.theory.minimal_areas).
+
+    Results (after ``compute(X)``)
+    ------------------------------
+    rho : ndarray (5,)
+        <rho_a..rho_e>.
+    mean_areas, minimal_areas : ndarray (5,)
+        <A_i> and the minimal area of each group, d_p^2.
+    free_volume, free_volume_per_grain : float
+        <V_f> (d_p^2) of the cell and per grain.
+    ln_z : float
+        ln Z of the sum.
+
+    Examples
+    --------
+    >>> ens = EdwardsEnsemble(delta=0.3).compute(X=0.2)
+    >>> ens.results.rho      # doctest: +SKIP
     """
 
     def __init__(self, delta: float, M: int = 6000, L: float = 69, model="paper",
@@ -100,9 +131,30 @@ def _bracket(delta, target, kwargs):
 
 def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None = None,
                      **kwargs) -> float:
-    """X with <rho_a>(X) = target.  tolerance=None solves to full precision (brentq);
-    a number halves the interval in log X until |rho_a - target| <= tolerance, as the
-    paper does (PAPER_FIT_TOLERANCE)."""
+    """The compactivity X at which the pure cell's <rho_a>(X) is the measured value.
+
+    Parameters
+    ----------
+    delta : float
+        Cell width (1 + delta) d_p.
+    target_rho_a : float
+        Measured rho_a, in (0, 1).
+    tolerance : float, optional
+        None solves to full precision (brentq); a number halves the interval in log X
+        until |rho_a - target| <= tolerance, as the paper does (PAPER_FIT_TOLERANCE).
+    **kwargs
+        M, L, model, areas of EdwardsEnsemble.
+
+    Returns
+    -------
+    float
+        X, in the model's units of volume (d_p^2 with lambda of the preset).
+
+    Raises
+    ------
+    FitError
+        When no X > 0 reaches target_rho_a (a ValueError).
+    """
     check_delta(delta)
     if not (0.0 < target_rho_a < 1.0):
         raise FitError(f"rho_a must be in (0, 1), got {target_rho_a}")

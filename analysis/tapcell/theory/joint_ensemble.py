@@ -77,10 +77,36 @@ def mean_compactivity(X=None, X1=None, X2=None) -> float:
 
 
 class CoupledEnsemble(HasResults):
-    """Joint Edwards ensemble of the coupled cell.
+    """Joint Edwards ensemble of the coupled cell: two halves of widths 1 + delta1 and
+    1 + delta2, M/2 grains and length L/2 each, one compactivity, with the halves'
+    compositions tied by a coupling (module docstring).
 
-    ens = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(X=0.3)
-    ens.results.halves["1"].rho     # <rho_a..rho_e> of the delta1 half
+    Parameters
+    ----------
+    delta1, delta2 : float
+        Widths of the halves (0 < delta < 0.45).
+    M : int
+        Grains of the whole cell (>= 2).
+    L : float
+        Length of the whole cell, d_p.
+    model : str
+        "paper" or "text" conventions (as EdwardsEnsemble).
+    coupling : str
+        "independent", "equal-height" or "equal-c".
+    method : str
+        "fast" or "exact".
+
+    Results (after ``compute(X)``, or ``compute(X1=, X2=)`` for their mean)
+    --------------------------------------------------------------------
+    halves : dict
+        "1" and "2": ``rho`` (<rho_a..rho_e>), ``mean_areas`` (d_p^2), ``height_loss``
+        (d_p), ``free_volume`` (d_p^2).
+    X, coupling, deltas, ln_z
+
+    Examples
+    --------
+    >>> ens = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(X=0.3)
+    >>> ens.results.halves["1"].rho     # doctest: +SKIP
     """
 
     def __init__(self, delta1: float, delta2: float, M: int = 6000, L: float = 69,

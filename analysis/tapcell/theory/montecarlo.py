@@ -157,11 +157,31 @@ def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, beta, att
 
 
 class SpinModel:
-    """One lattice of spins with its energy bookkeeping.
+    """The paper's Monte Carlo spin model: a triangular lattice of size x size grains,
+    each on the front or the rear wall, flipped one at a time under an energy control
+    (a flip is accepted when it changes the area by less than dA) or, with a
+    temperature, by Metropolis.
 
-    model = SpinModel(size=120, delta=0.3, seed=15485863)
-    model.run(dA=0.5, sweeps=50)     # attempts = sweeps * size^2
-    model.order_parameter()          # rho_a
+    Parameters
+    ----------
+    size : int
+        Lattice of size x size grains (periodic).
+    delta : float
+        Cell width (1 + delta) d_p, for the configuration areas.
+    seed : int
+        Random seed (the initial sides and the flips).
+    sides : array of int, optional
+        Initial side (0 front, 1 rear) per grain; random by default.
+    per_configuration : array (13,), optional
+        Minimal area of each configuration (d_p^2); None: the paper's group areas.
+    rule_at_zero : str
+        At dA = 0, is an exactly zero area change accepted? "strict" (no) or "inclusive".
+
+    Examples
+    --------
+    >>> model = SpinModel(size=120, delta=0.3, seed=15485863)
+    >>> model.run(dA=0.5, sweeps=50)     # doctest: +SKIP
+    >>> model.order_parameter()          # rho_a   # doctest: +SKIP
     """
 
     def __init__(self, size: int = 120, delta: float = 0.3, seed: int = 15485863,
