@@ -151,60 +151,26 @@ void ComputeConfigGroups::compute_peratom()
                      (yrear - x[i][1] - radius[i] <= touch);
   }
 
-  // Bins in the x-z plane over local and ghost grains.
-  const double reach = settings_.reach * dp_;
-  double xmin = 1e300, xmax = -1e300, zmin = 1e300, zmax = -1e300;
+  // Candidates among local and ghost grains of the group, in the x-z plane.
+  std::vector<tapcell::Point2> positions;
+  std::vector<int> tags, atoms, index_of(nall, -1);
   for (int i = 0; i < nall; ++i) {
     if (!(mask[i] & groupbit)) continue;
-    xmin = std::min(xmin, x[i][0]);
-    xmax = std::max(xmax, x[i][0]);
-    zmin = std::min(zmin, x[i][2]);
-    zmax = std::max(zmax, x[i][2]);
+    index_of[i] = static_cast<int>(atoms.size());
+    atoms.push_back(i);
+    positions.push_back({x[i][0], x[i][2]});
+    tags.push_back(tag[i]);
   }
-  const int nbx = std::max(1, static_cast<int>((xmax - xmin) / reach) + 1);
-  const int nbz = std::max(1, static_cast<int>((zmax - zmin) / reach) + 1);
-  std::vector<int> head(static_cast<size_t>(nbx) * nbz, -1), next(nall, -1);
-  std::vector<int> bin_of(nall, -1);
-  for (int i = 0; i < nall; ++i) {
-    if (!(mask[i] & groupbit)) continue;
-    const int bx = std::min(nbx - 1, static_cast<int>((x[i][0] - xmin) / reach));
-    const int bz = std::min(nbz - 1, static_cast<int>((x[i][2] - zmin) / reach));
-    bin_of[i] = bx * nbz + bz;
-    next[i] = head[bin_of[i]];
-    head[bin_of[i]] = i;
-  }
+  const tapcell::CandidateFinder finder(positions, tags, settings_.reach * dp_);
 
-  struct Candidate {
-    int tag;
-    double dx, dz;
-    int index;
-    bool operator<(const Candidate &o) const
-    {
-      if (tag != o.tag) return tag < o.tag;
-      if (dx != o.dx) return dx < o.dx;
-      return dz < o.dz;
-    }
-  };
-  std::vector<Candidate> candidates;
+  std::vector<tapcell::Candidate> candidates;
   std::vector<tapcell::Point2> points;
   std::vector<int> sides;
-  const double reach2 = reach * reach;
   for (int i = 0; i < nlocal; ++i) {
     for (int c = 0; c < NCOLUMNS; ++c) result_[i][c] = 0.0;
     if (!(mask[i] & groupbit)) continue;
     result_[i][SIDE] = side_[i];
-    candidates.clear();
-    const int bx = bin_of[i] / nbz, bz = bin_of[i] % nbz;
-    for (int ix = std::max(0, bx - 1); ix <= std::min(nbx - 1, bx + 1); ++ix)
-      for (int iz = std::max(0, bz - 1); iz <= std::min(nbz - 1, bz + 1); ++iz)
-        for (int j = head[ix * nbz + iz]; j >= 0; j = next[j]) {
-          if (j == i) continue;
-          const double dx = x[j][0] - x[i][0], dz = x[j][2] - x[i][2];
-          if (dx * dx + dz * dz < reach2) candidates.push_back({tag[j], dx, dz, j});
-        }
-    // A fixed order makes the arithmetic, and so the result, the same on any
-    // number of ranks.
-    std::sort(candidates.begin(), candidates.end());
+    finder.find(index_of[i], candidates);
     points.resize(candidates.size());
     for (size_t k = 0; k < candidates.size(); ++k)
       points[k] = {candidates[k].dx / dp_, candidates[k].dz / dp_};
@@ -216,7 +182,7 @@ void ComputeConfigGroups::compute_peratom()
     result_[i][NEIGHBOURS] = static_cast<double>(cell.neighbours.size());
     sides.clear();
     for (size_t k = 0; k < cell.neighbours.size(); ++k)
-      sides.push_back(side_[candidates[cell.neighbours[k]].index]);
+      sides.push_back(side_[atoms[candidates[cell.neighbours[k]].index]]);
     const int configuration = tapcell::classify(side_[i], sides);
     result_[i][CONFIG] = configuration;
     result_[i][GROUP] = tapcell::group_of_configuration(configuration);
@@ -247,50 +213,52 @@ void ComputeConfigGroups::compute_vector()
   // Local sums in the vector's own layout (counts and area sums), reduced once.
   const int nstripes = settings_.stripes, nranges = static_cast<int>(settings_.xranges.size());
   std::vector<double> sums(size_vector, 0.0), total(size_vector, 0.0);
+  typedef tapcell::VectorLayout V;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
-    sums[13] += 1.0;                              // grains
-    sums[11] += result_[i][SIDE];                 // on the rear wall
-    sums[12] += touching_[i] ? 0.0 : 1.0;         // touching neither wall
+    sums[V::kGrains] += 1.0;
+    sums[V::kRearFraction] += result_[i][SIDE];                   // counted, then divided
+    sums[V::kTouchingNeither] += touching_[i] ? 0.0 : 1.0;
     const int g = static_cast<int>(result_[i][GROUP]);
     if (g == 0) continue;
     const double area = result_[i][AREA_DP2];
-    sums[0] += 1.0;
-    sums[g] += 1.0;
-    sums[5 + g] += area;
+    sums[V::kClassified] += 1.0;
+    sums[V::kRho + g] += 1.0;
+    sums[V::kArea + g] += area;
     int s = zhi > zlo ? static_cast<int>(nstripes * (x[i][2] - zlo) / (zhi - zlo)) : 0;
     s = std::min(nstripes - 1, std::max(0, s));
-    const int so = tapcell::VectorLayout::stripe(s);
-    sums[so] += 1.0;
-    sums[so + g] += 1.0;
+    const int so = V::stripe(s);
+    sums[so + V::kClassified] += 1.0;
+    sums[so + V::kRho + g] += 1.0;
     const double xw = wrapped_x(x[i][0]);
     for (int r = 0; r < nranges; ++r) {
       if (!settings_.xranges[r].contains(xw)) continue;
-      const int ro = tapcell::VectorLayout::range(nstripes, r);
-      sums[ro] += 1.0;
-      sums[ro + g] += 1.0;
-      sums[ro + 5 + g] += area;
+      const int ro = V::range(nstripes, r);
+      sums[ro + V::kClassified] += 1.0;
+      sums[ro + V::kRho + g] += 1.0;
+      sums[ro + V::kArea + g] += area;
     }
   }
   MPI_Allreduce(&sums[0], &total[0], size_vector, MPI_DOUBLE, MPI_SUM, world);
 
   // Counts -> fractions, area sums -> means.
   auto finish = [&](int offset, bool with_areas) {
-    const double n = total[offset];
-    vector[offset] = n;
+    const double n = total[offset + V::kClassified];
+    vector[offset + V::kClassified] = n;
     for (int g = 1; g <= 5; ++g) {
-      const double count = total[offset + g];
-      vector[offset + g] = n > 0 ? count / n : 0.0;
-      if (with_areas) vector[offset + 5 + g] = count > 0 ? total[offset + 5 + g] / count : 0.0;
+      const double count = total[offset + V::kRho + g];
+      vector[offset + V::kRho + g] = n > 0 ? count / n : 0.0;
+      if (with_areas)
+        vector[offset + V::kArea + g] = count > 0 ? total[offset + V::kArea + g] / count : 0.0;
     }
   };
   finish(0, true);
-  const double grains = total[13];
-  vector[11] = grains > 0 ? total[11] / grains : 0.0;
-  vector[12] = grains > 0 ? total[12] / grains : 0.0;
-  vector[13] = grains;
-  for (int s = 0; s < nstripes; ++s) finish(tapcell::VectorLayout::stripe(s), false);
-  for (int r = 0; r < nranges; ++r) finish(tapcell::VectorLayout::range(nstripes, r), true);
+  const double grains = total[V::kGrains];
+  vector[V::kRearFraction] = grains > 0 ? total[V::kRearFraction] / grains : 0.0;
+  vector[V::kTouchingNeither] = grains > 0 ? total[V::kTouchingNeither] / grains : 0.0;
+  vector[V::kGrains] = grains;
+  for (int s = 0; s < nstripes; ++s) finish(V::stripe(s), false);
+  for (int r = 0; r < nranges; ++r) finish(V::range(nstripes, r), true);
 }
 
 double ComputeConfigGroups::memory_usage()

@@ -2,6 +2,8 @@
 
 #include "config_geometry.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 namespace tapcell {
@@ -150,6 +152,53 @@ int classify(int side, const std::vector<int> &sides)
   for (int k = 0; k < 6; ++k)
     if (sides[k] == side) code |= 1 << k;
   return configuration_of_ring(code);
+}
+
+CandidateFinder::CandidateFinder(const std::vector<Point2> &positions,
+                                 const std::vector<int> &tags, double reach)
+    : positions_(positions), tags_(tags), reach_(reach), xmin_(0.0), zmin_(0.0), nbx_(1),
+      nbz_(1)
+{
+  const int n = static_cast<int>(positions.size());
+  double xmax = 0.0, zmax = 0.0;
+  for (int i = 0; i < n; ++i) {
+    if (i == 0 || positions[i].x < xmin_) xmin_ = positions[i].x;
+    if (i == 0 || positions[i].z < zmin_) zmin_ = positions[i].z;
+    if (i == 0 || positions[i].x > xmax) xmax = positions[i].x;
+    if (i == 0 || positions[i].z > zmax) zmax = positions[i].z;
+  }
+  nbx_ = std::max(1, static_cast<int>((xmax - xmin_) / reach) + 1);
+  nbz_ = std::max(1, static_cast<int>((zmax - zmin_) / reach) + 1);
+  head_.assign(static_cast<size_t>(nbx_) * nbz_, -1);
+  next_.assign(n, -1);
+  bin_of_.assign(n, 0);
+  for (int i = 0; i < n; ++i) {
+    const int bx = std::min(nbx_ - 1, static_cast<int>((positions[i].x - xmin_) / reach));
+    const int bz = std::min(nbz_ - 1, static_cast<int>((positions[i].z - zmin_) / reach));
+    bin_of_[i] = bx * nbz_ + bz;
+    next_[i] = head_[bin_of_[i]];
+    head_[bin_of_[i]] = i;
+  }
+}
+
+void CandidateFinder::find(int centre, std::vector<Candidate> &out) const
+{
+  out.clear();
+  const Point2 &c = positions_[centre];
+  const double reach2 = reach_ * reach_;
+  const int bx = bin_of_[centre] / nbz_, bz = bin_of_[centre] % nbz_;
+  for (int ix = std::max(0, bx - 1); ix <= std::min(nbx_ - 1, bx + 1); ++ix)
+    for (int iz = std::max(0, bz - 1); iz <= std::min(nbz_ - 1, bz + 1); ++iz)
+      for (int j = head_[ix * nbz_ + iz]; j >= 0; j = next_[j]) {
+        if (j == centre) continue;
+        const double dx = positions_[j].x - c.x, dz = positions_[j].z - c.z;
+        if (dx * dx + dz * dz < reach2) out.push_back({tags_[j], dx, dz, j});
+      }
+  std::sort(out.begin(), out.end(), [](const Candidate &a, const Candidate &b) {
+    if (a.tag != b.tag) return a.tag < b.tag;
+    if (a.dx != b.dx) return a.dx < b.dx;
+    return a.dz < b.dz;
+  });
 }
 
 }  // namespace tapcell

@@ -55,6 +55,34 @@ struct VoronoiCell {
 VoronoiCell voronoi_cell(const std::vector<Point2> &candidates, double reach,
                          double min_edge);
 
+// A neighbour candidate of a centre: a grain within reach in the x-z plane, with its
+// atom ID, its offset from the centre and its index in the grains given.
+struct Candidate {
+  int tag;
+  double dx, dz;
+  int index;
+};
+
+// The candidates of any centre among a set of grains (x-z positions and atom IDs),
+// found through square bins of side `reach`.  They come sorted by atom ID (then dx,
+// dz), so that the Voronoi arithmetic on them, and so the result, is the same
+// whatever the order of the grains: on any number of ranks, where a grain may be a
+// local or a ghost atom.
+class CandidateFinder {
+ public:
+  CandidateFinder(const std::vector<Point2> &positions, const std::vector<int> &tags,
+                  double reach);
+  // Every grain j != centre with |r_j - r_centre| < reach.
+  void find(int centre, std::vector<Candidate> &out) const;
+
+ private:
+  const std::vector<Point2> &positions_;
+  const std::vector<int> &tags_;
+  double reach_, xmin_, zmin_;
+  int nbx_, nbz_;
+  std::vector<int> head_, next_, bin_of_;
+};
+
 // The configuration (1..13) of a centre on wall `side` whose neighbours, in angular
 // order, are on the walls `sides`; 0 unless there are exactly 6.
 int classify(int side, const std::vector<int> &sides);

@@ -47,7 +47,12 @@ void check_against_box(const ConfigSettings &settings, double xlo, double xhi, d
 
 // Length of the global vector and where its parts start (0-based).
 struct VectorLayout {
-  static const int kHead = 14;   // classified, rho a..e, A a..e, rear, neither, grains
+  // The head, 0-based: classified grains, rho a..e at kRho + g (g = 1..5), mean areas
+  // at kArea + g, the rear and the touching-neither fractions, all grains.  A stripe
+  // block is its classified count and rho a..e; a range block as the head's first 11.
+  static const int kClassified = 0, kRho = 0, kArea = 5, kRearFraction = 11,
+                   kTouchingNeither = 12, kGrains = 13;
+  static const int kHead = 14;
   static const int kPerStripe = 6;
   static const int kPerRange = 11;
   static int size(int stripes, int ranges) { return kHead + kPerStripe * stripes + kPerRange * ranges; }

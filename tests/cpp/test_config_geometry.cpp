@@ -1,7 +1,9 @@
 // Unit tests of compute configgroups' geometry: bracelets, groups, the 2-D Voronoi
-// cell, periodic images.
+// cell, periodic images, the neighbour candidates and their order.
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -164,6 +166,83 @@ std::string settings_error(const std::vector<std::string> &args)
 }
 
 }  // namespace
+
+namespace {
+
+// A jittered triangular lattice of grains with shuffled atom IDs.
+void jittered_lattice(std::vector<Point2> &positions, std::vector<int> &tags, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.05, 0.05);
+  for (int row = 0; row < 12; ++row)
+    for (int col = 0; col < 15; ++col)
+      positions.push_back({col + 0.5 * (row % 2) + jitter(rng), 0.87 * row + jitter(rng)});
+  for (size_t k = 0; k < positions.size(); ++k) tags.push_back(1000 + 7 * static_cast<int>(k));
+  std::shuffle(tags.begin(), tags.end(), rng);
+}
+
+}  // namespace
+
+TEST(Candidates, ExactlyTheGrainsWithinReach)
+{
+  std::vector<Point2> positions;
+  std::vector<int> tags;
+  jittered_lattice(positions, tags, 10007);
+  const double reach = 2.5;
+  const CandidateFinder finder(positions, tags, reach);
+  std::vector<Candidate> found;
+  for (int c = 0; c < static_cast<int>(positions.size()); ++c) {
+    finder.find(c, found);
+    std::set<int> brute, binned;
+    for (int j = 0; j < static_cast<int>(positions.size()); ++j) {
+      const double dx = positions[j].x - positions[c].x, dz = positions[j].z - positions[c].z;
+      if (j != c && dx * dx + dz * dz < reach * reach) brute.insert(j);
+    }
+    for (const Candidate &k : found) {
+      binned.insert(k.index);
+      EXPECT_EQ(k.tag, tags[k.index]);
+      EXPECT_EQ(k.dx, positions[k.index].x - positions[c].x);
+    }
+    EXPECT_EQ(binned, brute) << "centre " << c;
+  }
+}
+
+TEST(Candidates, SortedByAtomIdWhateverTheOrderOfTheGrains)
+{
+  std::vector<Point2> positions;
+  std::vector<int> tags;
+  jittered_lattice(positions, tags, 10009);
+  // The same grains in another order (as another rank would hold them, ghosts mixed in).
+  std::vector<int> order(positions.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+  std::shuffle(order.begin(), order.end(), std::mt19937(10037));
+  std::vector<Point2> positions2;
+  std::vector<int> tags2;
+  for (int k : order) {
+    positions2.push_back(positions[k]);
+    tags2.push_back(tags[k]);
+  }
+  const CandidateFinder first(positions, tags, 2.5), second(positions2, tags2, 2.5);
+  std::vector<Candidate> a, b;
+  for (size_t k = 0; k < order.size(); ++k) {
+    first.find(order[k], a);
+    second.find(static_cast<int>(k), b);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t m = 0; m < a.size(); ++m) {
+      EXPECT_EQ(a[m].tag, b[m].tag);
+      EXPECT_EQ(a[m].dx, b[m].dx);
+      EXPECT_EQ(a[m].dz, b[m].dz);
+      if (m > 0) EXPECT_LT(a[m - 1].tag, a[m].tag);
+    }
+    // and so the Voronoi cell is the same to the last bit
+    std::vector<Point2> pa, pb;
+    for (size_t m = 0; m < a.size(); ++m) {
+      pa.push_back({a[m].dx, a[m].dz});
+      pb.push_back({b[m].dx, b[m].dz});
+    }
+    EXPECT_EQ(voronoi_cell(pa, 2.5, 1e-6).area, voronoi_cell(pb, 2.5, 1e-6).area);
+  }
+}
 
 TEST(ConfigSettings, KeywordsAndDefaults)
 {
