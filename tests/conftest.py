@@ -10,11 +10,28 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 
 
+NO_LMP = "no `lmp` on PATH (run scripts/setup.sh) and TAPCELL_LMP not set"
+# Tests that run lmp: marked `dem`, so that `pytest -m "not dem"` runs the rest alone.
+DEM_PATHS = ("dem", "workflow", "test_install.py")
+
+
 def _lmp_executable() -> str:
     exe = os.environ.get("TAPCELL_LMP") or shutil.which("lmp")
     if not exe:
-        pytest.fail("no `lmp` on PATH (run scripts/setup.sh) and TAPCELL_LMP not set")
+        pytest.fail(NO_LMP)
     return exe
+
+
+def pytest_collection_modifyitems(config, items):
+    have_lmp = bool(os.environ.get("TAPCELL_LMP") or shutil.which("lmp"))
+    # scripts/test.sh (CI) has just built lmp: a missing one there is a failure.
+    required = os.environ.get("TAPCELL_REQUIRE_LMP") == "1"
+    for item in items:
+        part = Path(str(item.fspath)).relative_to(REPO / "tests").parts[0]
+        if part in DEM_PATHS or "lmp" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.dem)
+            if not have_lmp and not required:
+                item.add_marker(pytest.mark.skip(reason=NO_LMP))
 
 
 def mpi_env() -> dict:
