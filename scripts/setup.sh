@@ -3,7 +3,7 @@
 # (installed to /usr/local/bin), and the Python package with its test tools in a
 # virtual environment of Debian's own python3 (.venv/ in the checkout; Debian's Python
 # is externally managed, PEP 668), with `tapcell` and `snakemake` launchers beside
-# `lmp`, so that the decks' `shell tapcell ...` and the README's commands need no
+# `lmp`, so that the README's commands need no
 # activation step.  Safe to run again: it skips what is already there.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

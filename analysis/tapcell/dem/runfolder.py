@@ -77,7 +77,7 @@ def write_rows(path: Path, taps, columns: dict) -> None:
     coupled cell's halves '1' and '2') and any further per-tap column (the halves'
     tops 'top1', 'top2', d_p)."""
     names = list(columns)
-    lines = ["# per jammed state: grains per lattice row (tapcell.rows) per part of the cell"
+    lines = ["# per jammed state: grains per lattice row (tapcell.dem.rows) per part of the cell"
              " and, for a coupled cell, the top of each half (d_p)",
              "tap " + " ".join(names)]
     for k, tap in enumerate(taps):
