@@ -121,6 +121,16 @@ def test_thresholds_on_the_grid_are_whole_quanta():
     assert threshold_units(0.25, unit, unit / 10) == 2.5
 
 
+def test_the_kernels_integer_limit_is_the_rule():
+    from tapcell.theory.montecarlo import acceptance_limit
+    for threshold in (-15.0, -2.5, 0.0, 2.5, 3.0, 134.0):
+        for inclusive in (False, True):
+            limit = acceptance_limit(threshold, inclusive)
+            for change in range(-200, 200):
+                rule = change < threshold or (inclusive and change == threshold)
+                assert (change <= limit) == rule, (threshold, inclusive, change)
+
+
 def test_metropolis_samples_the_boltzmann_distribution_of_a_tiny_lattice():
     """3 x 3 sites: all 512 states enumerated.  Each flip's exact change is the
     difference of the enumerated areas, so exp(-A/T) satisfies detailed balance for

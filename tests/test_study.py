@@ -87,3 +87,22 @@ def test_height_comparison_of_two_experiments():
     assert "+0.0500 (+11.8)" in lines[4]
     assert lines[-2].endswith("11.8.")
     assert "no window" in height_comparison(experiment(0.4), experiment(0.4), 300, "x")[0]
+
+
+def test_runs_ending_at_different_taps_are_averaged_per_window():
+    # Two realisations to S = 600, one to S = 100 only (a study of several run groups).
+    long = [_pure_run(11, [0.5, 0.2, 0.2, 0.1, 0.0]), _pure_run(13, [0.7, 0.1, 0.1, 0.1, 0.0])]
+    for run, rho_600 in zip(long, ([0.6, 0.2, 0.1, 0.1, 0.0], [0.8, 0.1, 0.05, 0.05, 0.0])):
+        run["stats"] = {"100": run["stats"]["10"], "600": {**run["stats"]["10"],
+                                                          "rho": rho_600}}
+    short = _pure_run(17, [0.3, 0.3, 0.2, 0.2, 0.0])
+    short["stats"] = {"100": short["stats"]["10"]}
+    agg = aggregate(long + [short])["pure_0.3"]
+    assert list(agg["windows"]) == ["100", "600"]
+    assert agg["windows"]["100"]["seeds"] == [11, 13, 17]
+    assert agg["windows"]["100"]["rho"]["mean"][0] == pytest.approx(0.5)
+    assert agg["windows"]["600"]["seeds"] == [11, 13]
+    assert agg["windows"]["600"]["rho"]["mean"][0] == pytest.approx(0.7)
+    assert agg["windows"]["600"]["rho"]["realisations"] == 2
+    pred = predictions(long + [short], [0.3], [], resamples=5)
+    assert set(pred["pure"]["pure_0.3"]) == {"100", "600"}

@@ -36,6 +36,18 @@ def test_dry_run_of_the_coupling_study():
     assert any(line.split()[:2] == ["dem", "30"] for line in out.splitlines()), out[-3000:]
 
 
+def test_dry_run_of_the_paper_study_in_run_groups():
+    # Five widths x 4 seeds to S = 100, pure 0.2, 0.3 and the coupled cell x 3 seeds to 600
+    # (their first three S = 100 runs are the same runs), the experimental cell
+    # 0.25 | 0.35 x 3 seeds to 100: 20 + 3 + 3 distinct DEM runs.
+    code, out = snakemake("-n", "-p", "--configfile", "workflow/config/paper_study.yaml")
+    assert code == 0, out[-3000:]
+    assert any(line.split()[:2] == ["dem", "26"] for line in out.splitlines()), out[-3000:]
+    # a long run goes to 600 taps, a width run to 100
+    assert "--cell pure_0.2 --seed 15485863 --dir" in out and "--taps 600" in out
+    assert "--cell pure_0.15 --seed 15485863" in out
+
+
 def test_a_bad_config_is_refused():
     code, out = snakemake("-n", "--config", "coupled=[[0.2,0.25]]")
     assert code != 0 and "needs pure cell 0.25" in out

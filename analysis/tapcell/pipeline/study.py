@@ -39,6 +39,11 @@ def run_statistics(folder: Path, windows, window: int) -> dict:
     return out
 
 
+def _windows_of(runs) -> list[str]:
+    """Every window S of the runs' statistics, in the order of S."""
+    return sorted({S for r in runs for S in r["stats"]}, key=int)
+
+
 def aggregate(runs: list[dict]) -> dict:
     """runs: [{"cell", "seed", "status", "stats": run_statistics(...)}, ...].
     Per cell and window: mean and standard error of rho_i, <A_i> and the height over
@@ -55,9 +60,12 @@ def aggregate(runs: list[dict]) -> dict:
         entry = {"seeds": [r["seed"] for r in cell["runs"]], "failed": cell["failed"],
                  "windows": {}}
         if cell["runs"]:
-            for S in cell["runs"][0]["stats"]:
-                stats = [r["stats"][S] for r in cell["runs"]]
-                w = {"height": summary([s["height"] for s in stats])}
+            # Runs of one cell may end at different S (a study of several run groups):
+            # each window averages the realisations that reached it.
+            for S in _windows_of(cell["runs"]):
+                stats = [r["stats"][S] for r in cell["runs"] if S in r["stats"]]
+                w = {"height": summary([s["height"] for s in stats]),
+                     "seeds": [r["seed"] for r in cell["runs"] if S in r["stats"]]}
                 if "halves" in stats[0]:
                     w["halves"] = {k: {"rho": summary([s["halves"][k]["rho"] for s in stats]),
                                        "area": summary([s["halves"][k]["area"] for s in stats])}
@@ -93,7 +101,8 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
         per_run = [r["stats"] for r in ok if r["cell"] == name]
         if not per_run:
             continue
-        rho_a[delta] = {S: np.array([s[S]["rho"][0] for s in per_run]) for S in per_run[0]}
+        rho_a[delta] = {S: np.array([s[S]["rho"][0] for s in per_run if S in s])
+                        for S in _windows_of([{"stats": s} for s in per_run])}
     out = {"pure": {}, "coupled": {}}
     samples = {}         # delta -> window -> (mean rho_a, bootstrap means of rho_a)
     for delta, per_window in rho_a.items():

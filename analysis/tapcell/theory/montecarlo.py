@@ -21,6 +21,8 @@ own wall), so a flip changes 7 codes and the area change is 7 table look-ups.
 
 from __future__ import annotations
 
+import math
+
 
 import numpy as np
 
@@ -106,50 +108,85 @@ def accepts_ties(dA: float, rule_at_zero: str = "strict") -> bool:
     return dA > 0 or (dA == 0 and rule_at_zero == "inclusive")
 
 
-@njit(cache=True)
-def _accepts(change, threshold, inclusive):
-    return change < threshold or (inclusive and change == threshold)
+def acceptance_limit(threshold: float, inclusive: bool) -> int:
+    """The largest integer area change (quanta) that the energy control accepts: a
+    change below the threshold, or equal to it when inclusive.  One integer comparison
+    per flip in the kernel, exact for any threshold."""
+    limit = math.floor(threshold)
+    if limit == threshold and not inclusive:
+        limit -= 1
+    return int(limit)
 
 
 @njit(cache=True)
-def _sweep(sides, codes, table, slot, area_code, threshold, inclusive, beta, attempts,
-           seed_state):
-    """`attempts` flip attempts; returns the accepted count and the area change (in the
-    integer quanta of area_code).  beta = 0: the energy control (threshold, inclusive);
-    beta > 0: Metropolis, a flip accepted with probability min(1, exp(-beta change)).
-    seed_state is a one-element uint64 array (xorshift64*), updated in place."""
+def _next(state):
+    """xorshift64* step: the new state and a 64-bit output."""
+    state ^= state >> np.uint64(12)
+    state ^= state << np.uint64(25)
+    state ^= state >> np.uint64(27)
+    return state, state * np.uint64(2685821657736338717)
+
+
+@njit(cache=True)
+def _flip_change(i, codes, table, slot, area_code):
+    """Area change (quanta) of flipping grain i: its own ring and its 6 neighbours'."""
+    code_i = codes[i]
+    change = area_code[code_i ^ 63] - area_code[code_i]
+    for k in range(6):
+        j = table[i, k]
+        change += area_code[codes[j] ^ (1 << slot[i, k])] - area_code[codes[j]]
+    return change
+
+
+@njit(cache=True)
+def _flip(i, sides, codes, table, slot):
+    sides[i] = 1 - sides[i]
+    codes[i] ^= 63
+    for k in range(6):
+        codes[table[i, k]] ^= 1 << slot[i, k]
+
+
+@njit(cache=True)
+def _sweep_energy(sides, codes, table, slot, area_code, limit, attempts, seed_state):
+    """`attempts` flip attempts under the energy control: a flip is accepted when its
+    area change (integer quanta of area_code) is at most limit (acceptance_limit).
+    Returns the accepted count and their total change; seed_state is a one-element
+    uint64 array (xorshift64*), updated in place."""
     n = sides.shape[0]
     state = seed_state[0]
     accepted = 0
     total_change = 0
     for _ in range(attempts):
-        state ^= state >> np.uint64(12)
-        state ^= state << np.uint64(25)
-        state ^= state >> np.uint64(27)
-        i = int((state * np.uint64(2685821657736338717)) >> np.uint64(33)) % n
-        code_i = codes[i]
-        change = area_code[code_i ^ 63] - area_code[code_i]
-        for k in range(6):
-            j = table[i, k]
-            bit = 1 << slot[i, k]
-            change += area_code[codes[j] ^ bit] - area_code[codes[j]]
-        if beta > 0.0:
-            ok = change <= 0
-            if not ok:
-                state ^= state >> np.uint64(12)
-                state ^= state << np.uint64(25)
-                state ^= state >> np.uint64(27)
-                uniform = float((state * np.uint64(2685821657736338717)) >> np.uint64(11)) \
-                    * (1.0 / 9007199254740992.0)
-                ok = uniform < np.exp(-beta * change)
-        else:
-            ok = _accepts(change, threshold, inclusive)
+        state, out = _next(state)
+        i = int(out >> np.uint64(33)) % n
+        change = _flip_change(i, codes, table, slot, area_code)
+        if change <= limit:
+            _flip(i, sides, codes, table, slot)
+            accepted += 1
+            total_change += change
+    seed_state[0] = state
+    return accepted, total_change
+
+
+@njit(cache=True)
+def _sweep_metropolis(sides, codes, table, slot, area_code, beta, attempts, seed_state):
+    """`attempts` Metropolis flip attempts: accepted with probability
+    min(1, exp(-beta change)), beta in inverse quanta.  Returns as _sweep_energy."""
+    n = sides.shape[0]
+    state = seed_state[0]
+    accepted = 0
+    total_change = 0
+    for _ in range(attempts):
+        state, out = _next(state)
+        i = int(out >> np.uint64(33)) % n
+        change = _flip_change(i, codes, table, slot, area_code)
+        ok = change <= 0
+        if not ok:
+            state, out = _next(state)
+            uniform = float(out >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+            ok = uniform < np.exp(-beta * change)
         if ok:
-            sides[i] = 1 - sides[i]
-            codes[i] = code_i ^ 63
-            for k in range(6):
-                j = table[i, k]
-                codes[j] ^= 1 << slot[i, k]
+            _flip(i, sides, codes, table, slot)
             accepted += 1
             total_change += change
     seed_state[0] = state
@@ -217,11 +254,14 @@ class SpinModel:
         attempts = int(round(sweeps * len(self.sides)))
         if temperature is not None and not (temperature > 0 and np.isfinite(temperature)):
             raise ValueError(f"temperature must be a finite number > 0, got {temperature}")
-        beta = 0.0 if temperature is None else self.quantum / (self.unit * temperature)
-        accepted, change = _sweep(self.sides, self.codes, self.table, self.slot, self.units,
-                                  threshold_units(dA, self.unit, self.quantum),
-                                  accepts_ties(dA, self.rule_at_zero), beta, attempts,
-                                  self.seed_state)
+        lattice = (self.sides, self.codes, self.table, self.slot, self.units)
+        if temperature is None:
+            limit = acceptance_limit(threshold_units(dA, self.unit, self.quantum),
+                                     accepts_ties(dA, self.rule_at_zero))
+            accepted, change = _sweep_energy(*lattice, limit, attempts, self.seed_state)
+        else:
+            beta = self.quantum / (self.unit * temperature)
+            accepted, change = _sweep_metropolis(*lattice, beta, attempts, self.seed_state)
         self.area_quanta += int(change)
         self.area = len(self.sides) * 6 * area_equilateral() + self.area_quanta * self.quantum
         self.attempts += attempts
@@ -251,7 +291,7 @@ class SpinModel:
         """Which grains' flips the rule accepts now at dA (the kernel's own test)."""
         threshold = threshold_units(dA, self.unit, self.quantum)
         inclusive = accepts_ties(dA, self.rule_at_zero)
-        return np.array([_accepts(c, threshold, inclusive) for c in self.flip_quanta()])
+        return self.flip_quanta() <= acceptance_limit(threshold, inclusive)
 
 
 def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2e-3,

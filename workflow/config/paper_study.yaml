@@ -1,0 +1,40 @@
+# The paper's DEM study with real statistics (issue: five widths, several realisations,
+# S up to 600), in three run groups of 6000 grains with the decks' defaults:
+#   1. pure cells delta = 0.15 .. 0.35 to S = 100, 4 realisations;
+#   2. pure 0.2, pure 0.3 and the coupled cell 0.2 | 0.3 to S = 600, 3 realisations,
+#      windows at 100, 300, 600 (their S = 100 runs are the first three of group 1);
+#   3. the paper's experimental cell 0.25 | 0.35 with its pure cells to S = 100,
+#      3 realisations (the pure runs are those of group 1).
+# 26 DEM runs: 5 000 pure taps and 2 100 coupled taps.  Cost at the decks' dt = 2e-5 s
+# (docs/benchmarks/bench_tap_measured_dt.txt: 1.44 core-s per tap per 1000 grains on 1
+# rank, 8.6 s per tap of 6003 grains; the coupled cell 1.28 times that): 5 000 x 8.6 s +
+# 2 100 x 11.1 s = 66 000 core-s, about 18 core-hours, 9 h on 2 cores.
+#   snakemake --cores 2 --configfile workflow/config/paper_study.yaml
+study: paper_study
+out: out/paper_study
+grains: 6000
+window: 10
+groups:
+  - pure: [0.15, 0.2, 0.25, 0.3, 0.35]
+    taps: 100
+    windows: [100]
+    seeds: [15485863, 32452843, 49979687, 86028121]
+  - pure: [0.2, 0.3]
+    coupled: [[0.2, 0.3]]
+    taps: 600
+    windows: [100, 300, 600]
+    seeds: [15485863, 32452843, 49979687]
+  - pure: [0.25, 0.35]
+    coupled: [[0.25, 0.35]]
+    taps: 100
+    windows: [100]
+    seeds: [15485863, 32452843, 49979687]
+ranks: 1
+mpi: mpirun
+deck:
+  length: 69
+  energy: 3
+  gravity: 9.81
+bootstrap: 200
+model: paper
+runtime_minutes: 180
