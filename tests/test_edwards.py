@@ -137,3 +137,17 @@ def test_row_length_L_is_the_canonical_weight():
     b = LogWeight(0.3, 0.2)(n)
     np.testing.assert_allclose(a, b)
     assert convention_for(0.5, 2.0).gs_exponent == "M"
+
+
+def test_grains_per_row_enter_as_in_the_grand_canonical_sum():
+    from tapcell.theory.edwards import grand_canonical
+    default = EdwardsEnsemble(0.2).compute(0.1).results
+    at_L = EdwardsEnsemble(0.2, row_length=69).compute(0.1).results
+    assert at_L.ln_z == default.ln_z and list(at_L.rho) == list(default.rho)
+    # 70 grains per row in 69 d_p: less free volume, more order at the same X, and
+    # the same Z(N) as the grand-canonical sum's term N = 70.
+    at_70 = EdwardsEnsemble(0.2, row_length=70).compute(0.1).results
+    assert at_70.rho[0] > default.rho[0] and at_70.row_length == 70
+    grand = grand_canonical(0.2, 0.1, rows=[69, 70])
+    assert grand.ln_z[1] == pytest.approx(at_70.ln_z, rel=1e-12)
+    assert grand.ln_z[0] == pytest.approx(default.ln_z, rel=1e-12)

@@ -74,6 +74,33 @@ def test_the_small_study_runs_end_to_end(straight):
     assert (straight / "report" / "rho_area.png").stat().st_size > 10000
 
 
+def test_the_paper_study_page_from_a_study(straight, tmp_path):
+    import yaml
+    from tapcell.pipeline.paper_study import analyse, write_outputs
+    from tapcell.pipeline.study import study_runs
+    config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
+              "out": str(straight)}
+    result = analyse(straight, config, study_runs(config)[1], resamples=5)
+    agg = json.loads((straight / "aggregate.json").read_text())
+    # The shape, with the workflow's means, and more keys.
+    pure = result["pure"]["0.3"]["4"]
+    assert pure["rho"]["a"] == agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0]
+    assert pure["realisations"] == 2 and pure["grains_per_row"] > 20
+    assert pure["X"] > 0 and "X_err" in pure and "X_at_N" in pure
+    coupled = result["coupled"]["0.2|0.3"]["4"]
+    assert set(coupled["measured"]) == {"1", "2"} and "a" in coupled["measured"]["1"]
+    assert set(coupled["predicted"]) == {"independent", "equal-height", "equal-c"}
+    assert coupled["measured"]["1"]["a"] == \
+        agg["coupled_0.2_0.3"]["windows"]["4"]["halves"]["1"]["rho"]["mean"][0]
+    assert set(coupled["agree"]) == set(coupled["predicted"])
+    files = write_outputs(result, tmp_path, "test", "abc")
+    page = (tmp_path / "paper_study.md").read_text()
+    assert "| 0.3 | 4 | 2 |" in page and "equal-c" in page
+    back = json.loads((tmp_path / "paper_study.json").read_text())
+    assert back["pure"]["0.2"]["4"]["realisations"] == 2
+    assert {"fig4", "series", "stripes", "fig6 0.2|0.3"} <= set(files)
+
+
 def test_stopped_after_the_first_run_and_resumed_gives_the_same_result(straight, tmp_path):
     out = tmp_path / "study_resumed"
     first = f"{out}/runs/pure_0.2/seed15485863/status.json"

@@ -23,6 +23,37 @@ __all__ = ["run_statistics", "aggregate", "predictions", "report_lines", "plot_s
            "mean_and_error", "bootstrap_means"]
 
 
+def run_groups(config: dict) -> list[dict]:
+    """The study's run groups: `groups` (each with its pure and coupled cells, taps,
+    windows and seeds), or the top-level pure/coupled/taps/windows/seeds as one."""
+    keys = ("pure", "coupled", "taps", "windows", "seeds")
+    groups = config.get("groups") or [{k: config[k] for k in keys if k in config}]
+    for k, group in enumerate(groups):
+        for key in ("taps", "windows", "seeds"):
+            if key not in group:
+                raise ValueError(f"config: group {k + 1}: '{key}' is missing")
+    return groups
+
+
+def cell_names(group: dict) -> list[str]:
+    return ([f"pure_{float(d):g}" for d in group.get("pure", [])]
+            + [f"coupled_{float(a):g}_{float(b):g}" for a, b in group.get("coupled", [])])
+
+
+def study_runs(config: dict) -> tuple[dict, dict]:
+    """Every DEM run (cell, seed) of a study with the taps it goes to and its windows:
+    a run in several groups goes to the largest S of them and is analysed at all their
+    windows."""
+    taps, windows = {}, {}
+    for group in run_groups(config):
+        for cell in cell_names(group):
+            for seed in map(int, group["seeds"]):
+                taps[cell, seed] = max(taps.get((cell, seed), 0), int(group["taps"]))
+                windows[cell, seed] = sorted(set(windows.get((cell, seed), []))
+                                             | {int(S) for S in group["windows"]})
+    return taps, windows
+
+
 def run_statistics(folder: Path, windows, window: int) -> dict:
     """One run's per-window means: rho, A (d_p^2, NaN where a group is absent) and the
     height; the coupled cell per half.  windows: the taps S that end a window."""

@@ -42,6 +42,9 @@ class EdwardsEnsemble(HasResults):
     areas : str
         "paper" (the paper's group areas) or "computed" (minimal areas per
         configuration, tapcell.theory.minimal_areas).
+    row_length : float, optional
+        Grains per row N (default N = L); a packing with more grains per row than L
+        has the extra free volume (sqrt3/2)(1 + delta) M (L/N - 1) (model.LogWeight).
 
     Results (after ``compute(X)``)
     ------------------------------
@@ -61,7 +64,7 @@ class EdwardsEnsemble(HasResults):
     """
 
     def __init__(self, delta: float, M: int = 6000, L: float = 69, model="paper",
-                 method: str = "fast", areas: str = "paper"):
+                 method: str = "fast", areas: str = "paper", row_length: float | None = None):
         self.delta = check_delta(delta)
         if method not in ("fast", "exact"):
             raise ValueError(f"method must be fast or exact, got '{method}'")
@@ -73,12 +76,13 @@ class EdwardsEnsemble(HasResults):
         else:
             raise ValueError(f"areas must be paper or computed, got '{areas}'")
         self.M, self.L, self.method = int(M), float(L), method
+        self.row_length = None if row_length is None else float(row_length)
         self.convention = convention(model)
         self._results = None
 
     def weight(self, X: float) -> LogWeight:
         return LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention,
-                         coefficients=self.coefficients)
+                         coefficients=self.coefficients, row_length=self.row_length)
 
     def compute(self, X: float, check: bool = False) -> "EdwardsEnsemble":
         weight = self.weight(X)
@@ -87,6 +91,7 @@ class EdwardsEnsemble(HasResults):
         vf = float(free_volume(summed.mean_n, self.delta, self.coefficients))
         self._results = Results(
             X=float(X), delta=self.delta, M=self.M, L=self.L, model=self.convention.name,
+            row_length=self.L if self.row_length is None else self.row_length,
             method=self.method, rho=rho,
             mean_areas=mean_areas(rho, self.delta, self.coefficients),
             minimal_areas=minimal_areas(self.delta, self.coefficients), free_volume=vf,

@@ -1,0 +1,393 @@
+"""The paper's DEM study with real statistics (workflow/config/paper_study.yaml): the
+workflow's aggregate and predictions over realisations, with what they leave out taken
+from the run folders: grains per lattice row, X fitted at the measured grains per row as
+well as at N = L, the narrow half's 30-degree triangles, the stripes, the per-tap
+rho_a over realisations, and which couplings agree with the coupled cells within error.
+
+Plain functions of the workflow's output folder; `write_outputs` makes
+docs/results/paper_study.md, .json and the figures (Fig. 4, Fig. 6, rho_a(S), SM S3).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..dem.runfolder import RunFolderError, table_statistics, tap_series, taps_done
+from ..dem.taptable import read_tap_table
+from ..dem.windows import triangle_statistics, window_rows
+from ..stats import bootstrap_means, mean_and_error, spread
+from ..theory.configurations import GROUPS
+from ..theory.edwards import EdwardsEnsemble, fit_compactivity
+from .plots import GROUP_COLOURS
+
+AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
+
+
+def _groups(values) -> dict:
+    return {g: float(v) for g, v in zip(GROUPS, values)}
+
+
+def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:
+    """What the workflow's run statistics leave out, per window S the run reached:
+    grains per lattice row (per part), the stripes' rho_i (pure cells) or the
+    triangles' rho_i and the halves' tops (coupled cells)."""
+    folder = Path(folder)
+    done = taps_done(folder)
+    reached = [int(S) for S in windows if int(S) <= done]
+    out = {}
+    if not reached:
+        return out
+    series = tap_series(folder, max(reached))
+    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=stripes)
+    for S in reached:
+        rows = window_rows(series, S, window)
+        entry = {"grains_per_row": rows.grains}
+        in_window = (stats["tap"] > S - window) & (stats["tap"] <= S)
+        if "cell" in rows.grains:
+            entry["stripes"] = np.nanmean(stats["stripe_rho"][in_window], axis=0).tolist()
+        else:
+            try:
+                tri = triangle_statistics(folder, S, window)
+                entry["triangle_rho"] = tri.rho.tolist()
+                entry["top"] = tri.top
+            except RunFolderError:     # a carried run's window without its dump
+                pass
+        out[str(S)] = entry
+    return out
+
+
+def rho_a_series(folder: Path) -> dict:
+    """Per tap, rho_a of the pure cell ('cell') or of each half ('1', '2')."""
+    series = tap_series(Path(folder), taps_done(Path(folder)))
+    return {"tap": series.tap.tolist(), **{k: v.tolist() for k, v in series.rho_a.items()}}
+
+
+def _fit(delta, rho_a, **model):
+    try:
+        return fit_compactivity(delta, float(rho_a), **model)
+    except ValueError:           # FitError is one
+        return math.nan
+
+
+def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
+               model: str = "paper", M: int = 6000, L: float = 69) -> dict:
+    """One pure cell at one window: the realisation means (aggregate) with their errors
+    and spread, grains per row, X at N = L and at the measured N with bootstrap errors
+    over realisations, and the model's rho_i and <A_i> at both."""
+    per_run_rho_a = np.array([e["rho_a"] for e in extras])
+    grains = np.array([e["grains_per_row"]["cell"] for e in extras])
+    mean_grains, err_grains = mean_and_error(grains)
+    boot = bootstrap_means(per_run_rho_a, resamples, rng)
+    entry = {"rho": _groups(window["rho"]["mean"]), "rho_err": _groups(window["rho"]["stderr"]),
+             "rho_sd": _groups(np.std(np.array([e["rho"] for e in extras]), axis=0, ddof=1)
+                               if len(extras) > 1 else [math.nan] * 5),
+             "area": _groups(window["area"]["mean"]),
+             "area_err": _groups(window["area"]["stderr"]),
+             "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
+             "grains_per_row": float(mean_grains),
+             "grains_per_row_err": float(err_grains), "realisations": len(extras),
+             "seeds": window.get("seeds")}
+    rho_a = float(window["rho"]["mean"][0])
+    for key, N in (("", None), ("_at_N", float(mean_grains))):
+        kwargs = {"M": M, "L": L, "model": model, "row_length": N}
+        X = _fit(delta, rho_a, **kwargs)
+        entry["X" + key] = X
+        entry["X" + key + "_err"] = spread([_fit(delta, v, **kwargs) for v in boot])["stderr"]
+        if math.isfinite(X):
+            res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
+            entry["model_rho" + key] = _groups(res.rho)
+            entry["model_area" + key] = _groups(res.mean_areas)
+    if "stripes" in extras[0]:
+        entry["stripes"] = np.nanmean([e["stripes"] for e in extras], axis=0).tolist()
+    return entry
+
+
+def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
+    """One coupled cell at one window: measured per half (realisation means, errors),
+    predicted per coupling at the mean X with bootstrap errors, and which couplings
+    agree within AGREE_SIGMAS combined errors in every rho_i of both halves."""
+    measured = {k: _groups(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
+    measured_err = {k: _groups(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
+    predicted, predicted_err, agree, rms = {}, {}, {}, {}
+    for coupling, c in prediction["couplings"].items():
+        predicted[coupling] = {k: _groups(c["rho"][k]) for k in ("1", "2")}
+        errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
+        predicted_err[coupling] = {k: _groups(errors[k]) for k in ("1", "2")}
+        diffs, ok = [], True
+        for k in ("1", "2"):
+            for i, g in enumerate(GROUPS):
+                d = c["rho"][k][i] - measured[k][g]
+                sigma = math.hypot(np.nan_to_num(errors[k][i]), np.nan_to_num(measured_err[k][g]))
+                diffs.append(d)
+                ok = ok and abs(d) <= AGREE_SIGMAS * sigma
+        agree[coupling] = bool(ok)
+        rms[coupling] = float(np.sqrt(np.mean(np.square(diffs))))
+    entry = {"measured": measured, "measured_err": measured_err, "predicted": predicted,
+             "predicted_err": predicted_err, "X": prediction["X"],
+             "X_err": prediction["X_spread"]["stderr"], "agree": agree, "rms": rms,
+             "realisations": len(extras), "seeds": window.get("seeds"),
+             "height": window["height"]["mean"], "height_err": window["height"]["stderr"]}
+    halves = [e["grains_per_row"] for e in extras]
+    entry["grains_per_row"] = {k: float(np.mean([h[k] for h in halves])) for k in ("1", "2")}
+    triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
+    if triangles:
+        mean, err = mean_and_error(triangles)
+        entry["triangle_rho"], entry["triangle_rho_err"] = _groups(mean), _groups(err)
+        tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
+        entry["wide_minus_narrow_top"] = float(np.mean(tops))
+    return entry
+
+
+def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
+            seed: int = 15485863, model: str = "paper") -> dict:
+    """The study's result from the workflow's folder `out` (aggregate.json,
+    predictions.json, runs/CELL/seedP/): runs maps (cell, seed) to its windows."""
+    out = Path(out)
+    agg = json.loads((out / "aggregate.json").read_text())
+    pred = json.loads((out / "predictions.json").read_text())
+    rng = np.random.default_rng(seed)
+    # The model's cell: the grains and the length of the DEM's.
+    M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
+    extras, series = {}, {}
+    for (cell, seed_), windows in sorted(runs.items()):
+        folder = out / "runs" / cell / f"seed{seed_}"
+        if not (folder / "taps.txt").exists():
+            continue
+        stats_file = folder / "stats.json"
+        record = json.loads(stats_file.read_text()) if stats_file.exists() else {}
+        if record.get("status") != "ok":
+            continue
+        more = run_extras(folder, windows, config["window"])
+        for S, entry in more.items():
+            if S in record["stats"]:
+                st = record["stats"][S]
+                entry["rho"] = st.get("rho")
+                entry["rho_a"] = st["rho"][0] if "rho" in st else None
+        extras.setdefault(cell, {})[seed_] = more
+        series.setdefault(cell, {})[seed_] = rho_a_series(folder)
+    result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
+              "grains": config["grains"], "model": model}
+    for cell, entry in agg.items():
+        kind, *deltas = cell.split("_")
+        for S, window in entry["windows"].items():
+            runs_here = [e[S] for e in extras.get(cell, {}).values() if S in e]
+            if not runs_here:
+                continue
+            if kind == "pure":
+                key = f"{float(deltas[0]):g}"
+                runs_here = [e for e in runs_here if e.get("rho_a") is not None]
+                result["pure"].setdefault(key, {})[S] = pure_entry(
+                    float(deltas[0]), window, runs_here, resamples, rng, model=model, M=M, L=L)
+            else:
+                key = f"{float(deltas[0]):g}|{float(deltas[1]):g}"
+                p = pred["coupled"].get(cell, {}).get(S)
+                if p:
+                    result["coupled"].setdefault(key, {})[S] = coupled_entry(window, p, runs_here)
+    return result
+
+
+# ---- the page -------------------------------------------------------------------
+
+def _pm(m, e, digits=3):
+    return f"{m:.{digits}f} ± {e:.{digits}f}" if np.isfinite(e) else f"{m:.{digits}f}"
+
+
+def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[str]:
+    lines = ["# The paper's study with our DEM: five widths, realisations, S up to 600", "",
+             f"Command: `{command}`  ", f"Commit: `{commit}`  ",
+             f"{result['grains']} grains per cell, windows of the last {result['window']} taps "
+             "before S; ± is the standard error over realisations (X: bootstrap over "
+             f"realisations); a coupling *agrees* when every `rho_i` of both halves lies "
+             f"within {AGREE_SIGMAS:g} combined errors of the measurement.", "",
+             "## Pure cells", "",
+             "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
+             "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
+    for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            rho = " | ".join(_pm(e["rho"][g], e["rho_err"][g]) for g in GROUPS)
+            lines.append(f"| {delta} | {S} | {e['realisations']} | {rho} | "
+                         f"{_pm(e['height'], e['height_err'], 2)} | "
+                         f"{_pm(e['grains_per_row'], e['grains_per_row_err'], 2)} | "
+                         f"{_pm(e['X'], e['X_err'], 4)} | {_pm(e['X_at_N'], e['X_at_N_err'], 4)} |")
+    for key in ("fig4", "series", "stripes"):
+        if key in figures:
+            lines += ["", f"![{key}]({figures[key]})"]
+    lines += ["", "## Coupled cells", ""]
+    for pair, per_S in sorted(result["coupled"].items()):
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            lines += [f"### {pair}, S = {S} ({e['realisations']} realisations, mean X = "
+                      f"{_pm(e['X'], e['X_err'], 4)})", "",
+                      "| half | source | " + " | ".join(f"rho_{g}" for g in GROUPS) +
+                      " | rms | agrees |", "|---|---|" + "---|" * 7]
+            for k in ("1", "2"):
+                lines.append(f"| {k} | DEM | " + " | ".join(
+                    _pm(e["measured"][k][g], e["measured_err"][k][g]) for g in GROUPS) + " | | |")
+                for c in e["predicted"]:
+                    lines.append(f"| {k} | {c} | " + " | ".join(
+                        _pm(e["predicted"][c][k][g], e["predicted_err"][c][k][g])
+                        for g in GROUPS) + f" | {e['rms'][c]:.3f} | "
+                        f"{'yes' if e['agree'][c] else 'no'} |")
+            if "triangle_rho" in e:
+                lines.append("")
+                lines.append(f"Narrow half in its 30-degree triangles: rho_a = "
+                             f"{_pm(e['triangle_rho']['a'], e['triangle_rho_err']['a'])}; "
+                             f"grains per half row {e['grains_per_row']['1']:.2f} (narrow), "
+                             f"{e['grains_per_row']['2']:.2f} (wide); wide minus narrow top "
+                             f"{e['wide_minus_narrow_top']:+.2f} d_p.")
+            lines.append("")
+        if f"fig6 {pair}" in figures:
+            lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
+    return lines
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _first_window(result: dict) -> str | None:
+    windows = {S for e in result["pure"].values() for S in e}
+    return min(windows, key=int) if windows else None
+
+
+def plot_fig4(path, result: dict, S: str | None = None) -> bool:
+    """rho_i against <A_i> of the pure cells at S (default: the first window): DEM with
+    error bars, the model at the fitted X (x: N = L; +: the measured N)."""
+    S = S or _first_window(result)
+    cells = [(d, e[S]) for d, e in sorted(result["pure"].items(), key=lambda kv: float(kv[0]))
+             if S in e]
+    if not cells:
+        return False
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
+    for k, g in enumerate(GROUPS):
+        area = [e["area"][g] for _, e in cells]
+        ax.errorbar(area, [e["rho"][g] for _, e in cells],
+                    xerr=[e["area_err"][g] for _, e in cells],
+                    yerr=[e["rho_err"][g] for _, e in cells], fmt="o", ms=4,
+                    color=GROUP_COLOURS[k], label=f"{g} (DEM)")
+        for key, marker in (("", "x"), ("_at_N", "+")):
+            model = [(e["model_area" + key][g], e["model_rho" + key][g]) for _, e in cells
+                     if "model_rho" + key in e]
+            if model:
+                ax.plot(*zip(*model), marker, color=GROUP_COLOURS[k], ms=6)
+    ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
+    ax.set_ylabel(r"$\rho_i$")
+    ax.set_title(f"pure cells at S = {S}: DEM (dots) and the model at the fitted X "
+                 "(x: N = L, +: the measured N)", fontsize=8)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
+
+
+def plot_fig6(path, entries: dict) -> None:
+    """Coupled cell, per half and S: measured rho_i and every coupling's prediction."""
+    plt = _pyplot()
+    S_list = sorted(entries, key=int)
+    fig, axes = plt.subplots(len(S_list), 2, figsize=(8, 2.6 * len(S_list)), dpi=110,
+                             squeeze=False)
+    x = np.arange(5)
+    for row, S in enumerate(S_list):
+        e = entries[S]
+        for col, k in enumerate(("1", "2")):
+            ax = axes[row][col]
+            ax.errorbar(x, [e["measured"][k][g] for g in GROUPS],
+                        yerr=[e["measured_err"][k][g] for g in GROUPS], fmt="ko", ms=4,
+                        label="DEM")
+            for n, c in enumerate(e["predicted"]):
+                ax.errorbar(x + 0.12 * (n + 1), [e["predicted"][c][k][g] for g in GROUPS],
+                            yerr=[e["predicted_err"][c][k][g] for g in GROUPS], fmt="s",
+                            mfc="none", ms=4, label=c)
+            ax.set_xticks(x, [rf"$\rho_{g}$" for g in GROUPS])
+            ax.set_title(f"S = {S}, half {k} ({'narrow' if k == '1' else 'wide'})", fontsize=8)
+            ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_series(path, series: dict) -> None:
+    """rho_a per tap: mean over realisations with a band of one standard deviation."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    for cell, per_seed in sorted(series.items()):
+        parts = [p for p in next(iter(per_seed.values())) if p != "tap"]
+        for part in parts:
+            end = min(len(s["tap"]) for s in per_seed.values())
+            values = np.array([s[part][:end] for s in per_seed.values()])
+            taps = np.array(next(iter(per_seed.values()))["tap"][:end])
+            mean = values.mean(axis=0)
+            label = cell if part == "cell" else f"{cell} half {part}"
+            line, = ax.plot(taps, mean, lw=1, label=f"{label} ({len(values)})")
+            if len(values) > 1:
+                sd = values.std(axis=0, ddof=1)
+                ax.fill_between(taps, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
+    ax.set_xlabel("tap S")
+    ax.set_ylabel(r"$\rho_a$")
+    ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_stripes(path, result: dict, S: str | None = None) -> bool:
+    """SM Fig. S3 per width at S (default: the first window): the stripes' rho_i
+    relative to the whole cell."""
+    S = S or _first_window(result)
+    cells = [(d, e[S]) for d, e in sorted(result["pure"].items(), key=lambda kv: float(kv[0]))
+             if S in e and "stripes" in e[S]]
+    if not cells:
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(cells), figsize=(2.6 * len(cells), 3), dpi=110,
+                             squeeze=False, sharey=True)
+    for ax, (delta, e) in zip(axes[0], cells):
+        stripes = np.array(e["stripes"])
+        whole = np.array([e["rho"][g] for g in GROUPS])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = (stripes - whole) / whole
+        for k, g in enumerate(GROUPS[:3]):
+            ax.plot(np.arange(1, len(stripes) + 1), rel[:, k], "o-", ms=3,
+                    color=GROUP_COLOURS[k], label=g)
+        ax.axhline(0, color="#999999", lw=0.8)
+        ax.set_title(f"delta = {delta}", fontsize=8)
+        ax.set_xlabel("stripe (bottom to top)")
+    axes[0][0].set_ylabel("relative difference to the cell")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
+
+
+def write_outputs(result: dict, out: Path, command: str, commit: str,
+                  prefix: str = "paper_study") -> dict:
+    """prefix.md, prefix.json and the figures in out; returns the files."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = {}
+    if plot_fig4(out / f"{prefix}_fig4.png", result):
+        figures["fig4"] = f"{prefix}_fig4.png"
+    if result["series"]:
+        plot_series(out / f"{prefix}_series.png", result["series"])
+        figures["series"] = f"{prefix}_series.png"
+    if plot_stripes(out / f"{prefix}_stripes.png", result):
+        figures["stripes"] = f"{prefix}_stripes.png"
+    for pair, entries in result["coupled"].items():
+        name = f"{prefix}_fig6_{pair.replace('|', '_')}.png"
+        plot_fig6(out / name, entries)
+        figures[f"fig6 {pair}"] = name
+    (out / f"{prefix}.md").write_text("\n".join(page_lines(result, command, commit, figures))
+                                      + "\n")
+    saved = {**result, "command": command, "commit": commit}
+    (out / f"{prefix}.json").write_text(json.dumps(saved, indent=1, default=float))
+    return {"page": str(out / f"{prefix}.md"), "json": str(out / f"{prefix}.json"),
+            **{k: str(out / v) for k, v in figures.items()}}
