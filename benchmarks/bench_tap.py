@@ -117,6 +117,8 @@ def main():
                         help="give fix tap the script loop's jam test (hold 1, every 500)")
     parser.add_argument("--no-coupled", dest="coupled", action="store_false",
                         help="skip the coupled-against-pure cost per step")
+    parser.add_argument("--dt", type=float, default=2e-5,
+                        help="timestep (s) of the fix tap and loop comparison (the decks' 2e-5)")
     parser.add_argument("--dts", type=float, nargs="+", default=[],
                         help="timesteps (s) to compare in core-seconds per tap")
     parser.add_argument("--cutoffs", type=float, nargs="+", default=[],
@@ -150,9 +152,9 @@ def main():
         out_tap, wall_tap = lmp(pure, {"ngrains": args.grains, "taps": 1 + args.taps,
                                        "resume": 1, "restart_from": restart,
                                        "out": work / f"tap{ranks}", "restart_every": 0,
-                                       **same}, ranks, work)
-        out_loop, wall_loop = lmp(loop, {"restart_from": restart, "taps": args.taps},
-                                  ranks, work)
+                                       "dt": args.dt, **same}, ranks, work)
+        out_loop, wall_loop = lmp(loop, {"restart_from": restart, "taps": args.taps,
+                                         "dt": args.dt}, ranks, work)
         t_tap, _ = loop_time(out_tap)   # its step count is run's upper bound
         n_tap = last_step(out_tap) - start_step
         t_loop, n_loop = loop_time(out_loop)
@@ -165,7 +167,7 @@ def main():
         print(f"# {ranks} rank(s) done", flush=True)
 
     print(f"\nfix tap benchmark: pure cell, {args.grains} grains, {args.taps} taps, "
-          f"3 m g d_p lifts, dt 6e-6 s; host {os.uname().nodename}, {os.cpu_count()} cores"
+          f"3 m g d_p lifts, dt {args.dt:g} s; host {os.uname().nodename}, {os.cpu_count()} cores"
           + ("; fix tap with the loop's jam test" if args.same_test else ""))
     print(f"{'ranks':>5} | {'steps/s':>8} {'us/step':>8} {'share':>6} {'s/tap':>6} "
           f"{'steps/tap':>9} {'taps/min':>8} | {'steps/s':>8} {'s/tap':>6} {'steps/tap':>9} "
