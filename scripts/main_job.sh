@@ -10,6 +10,12 @@ source "$here/scripts/env.sh"
 out=${OUT:-$here/out/main}
 taps=${TAPS:-10}
 ranks=${RANKS:-2}
+# A run already there (an earlier main job) is kept: moved aside, never overwritten.
+if [ -e "$out/taps.txt" ]; then
+  kept="$out.$(date +%Y%m%d-%H%M%S)"
+  mv "$out" "$kept"
+  echo "main job: the earlier run in $out is kept as $kept"
+fi
 mkdir -p "$out"
 echo "main job: coupled cell, 6000 grains, $taps taps on $ranks ranks -> $out"
 start=$(date +%s)

@@ -4,7 +4,8 @@
 coupling experiment's pure delta = 0.3 cells (dt = 6e-6 s, docs/results/coupling*.json).
 
     python3 scripts/timestep_fullsize.py RUN... [--S 100] [--window 10] \\
-        [--reference docs/results/coupling.json docs/results/coupling_R2.json]
+        [--reference docs/results/coupling.json docs/results/coupling_R2.json] \\
+        [--series docs/timestep/fullsize_series.txt]
 
 Prints a Markdown table: rho_a (mean ± standard error over the window's taps), the
 height, grains per lattice row over the window, and the first tap whose rows held more
@@ -35,6 +36,22 @@ def run_dt(folder: Path) -> float:
     raise SystemExit(f"{folder}/screen.txt: no 'fix tap: dt' line")
 
 
+def write_series(path: Path, runs, end: int) -> None:
+    """Per tap 0..end: rho_a and grains per row of each run (a table that travels
+    without the runs' dumps)."""
+    columns, names = [], []
+    for folder in runs:
+        series = tap_series(folder, end)
+        label = f"dt{run_dt(folder):g}_seed{int(read_cell(folder)['seed'])}"
+        columns += [series.rho_a["cell"], series.row_grains["cell"]]
+        names += [f"rho_a[{label}]", f"rows[{label}]"]
+    lines = ["# Per tap: rho_a and grains per lattice row (tapcell.dem.runfolder.tap_series)",
+             "# of the runs " + " ".join(map(str, runs)),
+             "tap " + " ".join(names)]
+    lines += [f"{t} " + " ".join(f"{c[t]:.6f}" for c in columns) for t in range(end + 1)]
+    path.write_text("\n".join(lines) + "\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path, nargs="+")
@@ -43,7 +60,11 @@ def main() -> None:
     parser.add_argument("--reference", type=Path, nargs="*",
                         default=[Path("docs/results/coupling.json"),
                                  Path("docs/results/coupling_R2.json")])
+    parser.add_argument("--series", type=Path,
+                        help="also write every run's rho_a and grains per row per tap here")
     args = parser.parse_args()
+    if args.series:
+        write_series(args.series, args.runs, args.S)
     rows = []      # (name, dt, seed, rho_a, err, height, grains, first tap over 69.25)
     for folder in args.runs:
         m = measure(folder, args.S, args.window)

@@ -1,7 +1,7 @@
 # The coupling experiment (tapcell experiment) as a study with error bars:
 # pure 0.2 and 0.3 and the coupled cell, 6000 grains, 300 taps, windows at 100 and 300.
 #   snakemake --cores 2 --configfile workflow/config/coupling.yaml
-# 10 realisations: 30 runs of 300 taps at 30 s (coupled 38 s): about 80 core-hours (docs/benchmarks/README.md, "Cost of a study").
+# 10 realisations: 30 runs of 300 taps at 8.7 s (coupled 11.1 s) per tap at dt = 2e-5 s: about 24 core-hours (docs/benchmarks/README.md, "Cost of a study").
 study: coupling
 out: out/study_coupling
 pure: [0.2, 0.3]

@@ -1,5 +1,5 @@
 # The paper's full DEM study: 50 realisations, 600 taps, 5 widths and the coupled cell.
-# About 1600 core-hours (docs/benchmarks/README.md, "Cost of a study"); meant for a cluster:
+# About 450 core-hours at dt = 2e-5 s (docs/benchmarks/README.md, "Cost of a study"); meant for a cluster:
 #   snakemake --profile workflow/profiles/slurm --configfile workflow/config/paper.yaml
 study: paper
 out: out/study_paper
