@@ -91,9 +91,10 @@ def test_restart_in_the_middle_gives_a_continuous_table(lmp, repo, tmp_path):
     check_ok(*lmp(deck, dict(base, taps=4)))
     first = read_tap_table(tmp_path / "taps.txt")
     assert list(first["tap"]) == [0, 1, 2, 3, 4]
-    # each restart is written beside and renamed into place: no partial file remains
+    # each restart is written beside and renamed into place: no partial file remains;
+    # each has its record, and numbered restarts keep no extra previous copy
     assert sorted(p.name for p in tmp_path.glob("tap.*restart*")) == [
-        "tap.2.restart", "tap.4.restart"]
+        "tap.2.restart", "tap.2.restart.check", "tap.4.restart", "tap.4.restart.check"]
     # As if the run had died after tap 4 with its last restart file at tap 2.
     code, output = lmp(deck, dict(base, taps=5, resume=1,
                                   restart_from=tmp_path / "tap.2.restart"))
