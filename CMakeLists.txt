@@ -35,6 +35,7 @@ add_executable(lmp
   liggghts_src/private_access.cpp
   liggghts_src/check_cell.cpp
   liggghts_src/stepwall.cpp
+  liggghts_src/rank_zero_error.cpp
   fix_tap/fix_tap.cpp
   compute_config/compute_configgroups.cpp)
 target_include_directories(lmp PRIVATE liggghts_src ${LIGGGHTS_INCLUDE_DIR})

@@ -3,7 +3,6 @@
 #include "check_cell.h"
 
 #include <errno.h>
-#include <mpi.h>
 #include <sys/stat.h>
 
 #include <fstream>
@@ -16,6 +15,7 @@
 #include "comm.h"
 #include "error.h"
 #include "lammps.h"
+#include "rank_zero_error.h"
 
 namespace tapcell {
 
@@ -99,11 +99,7 @@ void check_cell_command(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg)
   } catch (const ArgumentError &e) {
     problem = std::string("check_cell: ") + e.what();
   }
-  int length = static_cast<int>(problem.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, lmp->world);
-  problem.resize(length);
-  if (length > 0) MPI_Bcast(&problem[0], length, MPI_CHAR, 0, lmp->world);
-  if (!problem.empty()) lmp->error->all(FLERR, problem.c_str());
+  end_on_rank_zero_problem(lmp, problem);
 }
 
 }  // namespace tapcell

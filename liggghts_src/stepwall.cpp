@@ -2,7 +2,6 @@
 
 #include "stepwall.h"
 
-#include <mpi.h>
 #include <stdio.h>
 
 #include <map>
@@ -11,6 +10,7 @@
 #include "comm.h"
 #include "error.h"
 #include "lammps.h"
+#include "rank_zero_error.h"
 #include "stepped_wall.h"
 
 namespace tapcell {
@@ -71,11 +71,7 @@ void stepwall_command(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg)
   } catch (const ArgumentError &e) {
     problem = std::string("Illegal stepwall command: ") + e.what();
   }
-  int length = static_cast<int>(problem.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, lmp->world);
-  problem.resize(length);
-  if (length > 0) MPI_Bcast(&problem[0], length, MPI_CHAR, 0, lmp->world);
-  if (!problem.empty()) lmp->error->all(FLERR, ("stepwall: " + problem).c_str());
+  end_on_rank_zero_problem(lmp, problem.empty() ? problem : "stepwall: " + problem);
 }
 
 }  // namespace tapcell
