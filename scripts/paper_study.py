@@ -6,8 +6,9 @@
     python3 scripts/paper_study.py [--config workflow/config/paper_study.yaml] \\
         [--out docs/results] [--bootstrap 200]
 
-Runs that have not reached a window are left out of it (the page says how many
-realisations each number has), so the page can be made while the study goes on.
+Only finished runs (those with the workflow's stats.json) count, each at the windows it
+reached; the page says how many realisations each number has, so it can be made while
+the study goes on.
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ def main() -> None:
     args = parser.parse_args()
     config = yaml.safe_load(args.config.read_text())
     study_dir = args.study_dir or Path(config["out"])
-    if not (study_dir / "aggregate.json").exists():
-        sys.exit(f"{study_dir}: no aggregate.json; run the workflow first")
+    if not (study_dir / "runs").is_dir():
+        sys.exit(f"{study_dir}: no runs/; run the workflow first")
     _, windows = study_runs(config)
     result = analyse(study_dir, config, windows,
                      resamples=args.bootstrap or config.get("bootstrap", 200),

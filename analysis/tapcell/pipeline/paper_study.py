@@ -23,6 +23,7 @@ from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, fit_compactivity
 from .plots import GROUP_COLOURS
+from .study import aggregate, predictions
 
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
@@ -144,14 +145,23 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
 
 def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
             seed: int = 15485863, model: str = "paper") -> dict:
-    """The study's result from the workflow's folder `out` (aggregate.json,
-    predictions.json, runs/CELL/seedP/): runs maps (cell, seed) to its windows."""
+    """The study's result from the workflow's folder `out` (runs/CELL/seedP/ with the
+    workflow's stats.json of every finished run): runs maps (cell, seed) to its
+    windows.  The aggregate and the predictions are made here from the runs that have
+    finished (tapcell.pipeline.study), so the page can be made while a study goes on."""
     out = Path(out)
-    agg = json.loads((out / "aggregate.json").read_text())
-    pred = json.loads((out / "predictions.json").read_text())
-    rng = np.random.default_rng(seed)
     # The model's cell: the grains and the length of the DEM's.
     M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
+    records = [json.loads(p.read_text()) for p in
+               (out / "runs" / cell / f"seed{s}" / "stats.json" for cell, s in sorted(runs))
+               if p.exists()]
+    agg = aggregate(records)
+    pure = sorted({float(c.split("_")[1]) for c, _ in runs if c.startswith("pure_")})
+    coupled = sorted({tuple(map(float, c.split("_")[1:])) for c, _ in runs
+                      if c.startswith("coupled_")})
+    pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
+                       model=model)
+    rng = np.random.default_rng(seed)
     extras, series = {}, {}
     for (cell, seed_), windows in sorted(runs.items()):
         folder = out / "runs" / cell / f"seed{seed_}"
