@@ -180,7 +180,8 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
         extras.setdefault(cell, {})[seed_] = more
         series.setdefault(cell, {})[seed_] = rho_a_series(folder)
     result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
-              "grains": config["grains"], "model": model}
+              "grains": config["grains"], "model": model, "runs_planned": len(runs),
+              "runs_finished": sum(r.get("status") == "ok" for r in records)}
     for cell, entry in agg.items():
         kind, *deltas = cell.split("_")
         for S, window in entry["windows"].items():
@@ -213,6 +214,9 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              "before S; ± is the standard error over realisations (X: bootstrap over "
              f"realisations); a coupling *agrees* when every `rho_i` of both halves lies "
              f"within {AGREE_SIGMAS:g} combined errors of the measurement.", "",
+             f"Runs finished: {result.get('runs_finished', '?')} of the study's "
+             f"{result.get('runs_planned', '?')}; a window counts the realisations that "
+             "reached it (column R).", "",
              "## Pure cells", "",
              "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
