@@ -21,15 +21,11 @@ from ..dem.taptable import read_tap_table
 from ..dem.windows import triangle_statistics, window_rows
 from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.configurations import GROUPS
-from ..theory.edwards import EdwardsEnsemble, fit_compactivity
+from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .plots import GROUP_COLOURS
-from .study import aggregate, predictions
+from .study import aggregate, fit_or_nan, predictions
 
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
-
-
-def _groups(values) -> dict:
-    return {g: float(v) for g, v in zip(GROUPS, values)}
 
 
 def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:
@@ -67,13 +63,6 @@ def rho_a_series(folder: Path) -> dict:
     return {"tap": series.tap.tolist(), **{k: v.tolist() for k, v in series.rho_a.items()}}
 
 
-def _fit(delta, rho_a, **model):
-    try:
-        return fit_compactivity(delta, float(rho_a), **model)
-    except ValueError:           # FitError is one
-        return math.nan
-
-
 def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
                model: str = "paper", M: int = 6000, L: float = 69) -> dict:
     """One pure cell at one window: the realisation means (aggregate) with their errors
@@ -83,11 +72,11 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
     grains = np.array([e["grains_per_row"]["cell"] for e in extras])
     mean_grains, err_grains = mean_and_error(grains)
     boot = bootstrap_means(per_run_rho_a, resamples, rng)
-    entry = {"rho": _groups(window["rho"]["mean"]), "rho_err": _groups(window["rho"]["stderr"]),
-             "rho_sd": _groups(np.std(np.array([e["rho"] for e in extras]), axis=0, ddof=1)
+    entry = {"rho": rho_dict(window["rho"]["mean"]), "rho_err": rho_dict(window["rho"]["stderr"]),
+             "rho_sd": rho_dict(np.std(np.array([e["rho"] for e in extras]), axis=0, ddof=1)
                                if len(extras) > 1 else [math.nan] * 5),
-             "area": _groups(window["area"]["mean"]),
-             "area_err": _groups(window["area"]["stderr"]),
+             "area": rho_dict(window["area"]["mean"]),
+             "area_err": rho_dict(window["area"]["stderr"]),
              "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
              "grains_per_row": float(mean_grains),
              "grains_per_row_err": float(err_grains), "realisations": len(extras),
@@ -95,13 +84,13 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
     rho_a = float(window["rho"]["mean"][0])
     for key, N in (("", None), ("_at_N", float(mean_grains))):
         kwargs = {"M": M, "L": L, "model": model, "row_length": N}
-        X = _fit(delta, rho_a, **kwargs)
+        X = fit_or_nan(delta, rho_a, **kwargs)
         entry["X" + key] = X
-        entry["X" + key + "_err"] = spread([_fit(delta, v, **kwargs) for v in boot])["stderr"]
+        entry["X" + key + "_err"] = spread([fit_or_nan(delta, v, **kwargs) for v in boot])["stderr"]
         if math.isfinite(X):
             res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
-            entry["model_rho" + key] = _groups(res.rho)
-            entry["model_area" + key] = _groups(res.mean_areas)
+            entry["model_rho" + key] = rho_dict(res.rho)
+            entry["model_area" + key] = rho_dict(res.mean_areas)
     if "stripes" in extras[0]:
         entry["stripes"] = np.nanmean([e["stripes"] for e in extras], axis=0).tolist()
     return entry
@@ -111,13 +100,13 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     """One coupled cell at one window: measured per half (realisation means, errors),
     predicted per coupling at the mean X with bootstrap errors, and which couplings
     agree within AGREE_SIGMAS combined errors in every rho_i of both halves."""
-    measured = {k: _groups(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
-    measured_err = {k: _groups(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
+    measured = {k: rho_dict(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
+    measured_err = {k: rho_dict(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
     predicted, predicted_err, agree, rms = {}, {}, {}, {}
     for coupling, c in prediction["couplings"].items():
-        predicted[coupling] = {k: _groups(c["rho"][k]) for k in ("1", "2")}
+        predicted[coupling] = {k: rho_dict(c["rho"][k]) for k in ("1", "2")}
         errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
-        predicted_err[coupling] = {k: _groups(errors[k]) for k in ("1", "2")}
+        predicted_err[coupling] = {k: rho_dict(errors[k]) for k in ("1", "2")}
         diffs, ok = [], True
         for k in ("1", "2"):
             for i, g in enumerate(GROUPS):
@@ -137,7 +126,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
     if triangles:
         mean, err = mean_and_error(triangles)
-        entry["triangle_rho"], entry["triangle_rho_err"] = _groups(mean), _groups(err)
+        entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
         tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
         entry["wide_minus_narrow_top"] = float(np.mean(tops))
     return entry
