@@ -3,12 +3,13 @@
 .json and figures): run the workflow first, then
 
     snakemake --cores 2 --configfile workflow/config/paper_study.yaml
-    python3 scripts/paper_study.py [--config workflow/config/paper_study.yaml] \\
+    .venv/bin/python scripts/paper_study.py [--config workflow/config/paper_study.yaml] \\
         [--out docs/results] [--bootstrap 200]
 
-Only finished runs (those with the workflow's stats.json) count, each at the windows it
-reached; the page says how many realisations each number has, so it can be made while
-the study goes on.
+(.venv/bin/python: the project's environment, scripts/setup.sh.)  Every run counts at
+the windows it has reached, a run not finished (carried, or under way) too; the page
+says how many realisations each number has and which runs have not finished, so it can
+be made while the study goes on.
 """
 
 from __future__ import annotations
@@ -21,10 +22,27 @@ from pathlib import Path
 
 import yaml
 
-from tapcell.pipeline.paper_study import analyse, write_outputs
+from tapcell.pipeline.paper_study import analyse, summary_lines, write_outputs
 from tapcell.pipeline.study import study_runs
 
 REPO = Path(__file__).resolve().parents[1]
+# README's summary table sits between these two lines; the script rewrites it.
+README_BLOCK = ("<!-- paper_study summary: scripts/paper_study.py writes this table -->",
+                "<!-- end of paper_study summary -->")
+
+
+def update_readme(readme: Path, result: dict) -> None:
+    """Replace the table between README_BLOCK's markers with summary_lines(result)."""
+    text = readme.read_text()
+    start, end = (text.find(m) for m in README_BLOCK)
+    if start < 0 or end < start:
+        sys.exit(f"{readme}: no paper_study summary block ({README_BLOCK[0]} ... "
+                 f"{README_BLOCK[1]}); use --no-readme")
+    block = "\n".join([README_BLOCK[0], *summary_lines(result), ""])
+    new = text[:start] + block + text[end:]
+    partial = readme.with_name(readme.name + ".partial")
+    partial.write_text(new)
+    partial.replace(readme)
 
 
 def main() -> None:
@@ -36,6 +54,9 @@ def main() -> None:
                         help="resamples over realisations (default: the config's)")
     parser.add_argument("--study-dir", type=Path, help="the workflow's out folder "
                         "(default: the config's out)")
+    parser.add_argument("--no-readme", action="store_true",
+                        help="leave README.md's summary table alone (it is rewritten only "
+                        "for --out docs/results)")
     args = parser.parse_args()
     config = yaml.safe_load(args.config.read_text())
     study_dir = args.study_dir or Path(config["out"])
@@ -47,8 +68,14 @@ def main() -> None:
                      model=config.get("model", "paper"))
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
-    files = write_outputs(result, args.out, "python3 scripts/paper_study.py " +
+    python = (".venv/bin/python" if Path(sys.prefix).resolve() == (REPO / ".venv").resolve()
+              else "python3")
+    files = write_outputs(result, args.out, f"{python} scripts/paper_study.py " +
                           shlex.join(sys.argv[1:]), commit, prefix=args.prefix)
+    # README links to docs/results: its table follows only that page.
+    if not args.no_readme and args.out.resolve() == (REPO / "docs/results").resolve():
+        update_readme(REPO / "README.md", result)
+        files["readme"] = str(REPO / "README.md")
     for name, path in files.items():
         print(f"{name}: {path}")
 

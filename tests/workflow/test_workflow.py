@@ -101,6 +101,49 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     assert {"fig4", "series", "stripes", "fig6 0.2|0.3"} <= set(files)
 
 
+def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp_path):
+    """A carried or running run has no stats.json: its statistics are made from its
+    folder at the windows it has reached (the same numbers the workflow made), and the
+    page says it has not finished."""
+    import yaml
+    from tapcell.pipeline.paper_study import analyse, page_lines, run_record
+    from tapcell.pipeline.study import study_runs
+    study = tmp_path / "study"
+    shutil.copytree(straight / "runs", study / "runs")
+    going = study / "runs" / "pure_0.3" / "seed15485867"
+    (going / "stats.json").unlink()
+    (going / "status.json").unlink()
+    config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
+              "out": str(study)}
+    # The pure cells only: the coupled cell's joint prediction costs a minute.
+    runs = {run: w for run, w in study_runs(config)[1].items() if run[0].startswith("pure_")}
+    runs["pure_0.3", 15485867] = [4, 8]      # as if it were going on to S = 8
+    result = analyse(study, config, runs, resamples=5)
+    agg = json.loads((straight / "aggregate.json").read_text())
+    pure = result["pure"]["0.3"]
+    assert set(pure) == {"4"} and pure["4"]["realisations"] == 2
+    assert pure["4"]["rho"]["a"] == pytest.approx(
+        agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0], abs=1e-12)
+    assert result["runs_finished"] == 3 and result["runs_planned"] == 4
+    assert result["runs_in_progress"] == {"pure_0.3/seed15485867": 4}
+    page = "\n".join(page_lines(result, "test", "abc", {}))
+    assert "pure_0.3/seed15485867 (4 taps)" in page
+    # Finished but its statistics not made yet (the workflow's status only): finished.
+    (going / "status.json").write_text(json.dumps({"status": "ok", "taps_done": 4}))
+    window = config["window"]
+    record = run_record(going, "pure_0.3", 15485867, [4], window)
+    assert record["status"] == "ok" and not record["in_progress"]
+    assert record["stats"]["4"]["rho"] == pytest.approx(
+        json.loads((straight / "runs/pure_0.3/seed15485867/stats.json").read_text())
+        ["stats"]["4"]["rho"], abs=1e-12)
+    # A failed run is not averaged, whatever taps it left; one short of its first
+    # window is not a record.
+    (going / "status.json").write_text(json.dumps({"status": "failed", "error": "killed"}))
+    assert run_record(going, "pure_0.3", 15485867, [4], window)["status"] == "failed"
+    (going / "status.json").unlink()
+    assert run_record(going, "pure_0.3", 15485867, [8], window) is None
+
+
 def test_stopped_after_the_first_run_and_resumed_gives_the_same_result(straight, tmp_path):
     out = tmp_path / "study_resumed"
     first = f"{out}/runs/pure_0.2/seed15485863/status.json"

@@ -23,9 +23,36 @@ from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .plots import GROUP_COLOURS
-from .study import aggregate, fit_or_nan, predictions
+from .study import aggregate, fit_or_nan, predictions, run_statistics
 
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
+
+
+def run_record(folder: Path, cell: str, seed: int, windows, window: int) -> dict | None:
+    """One run's record as the workflow's run_statistics rule writes it (stats.json),
+    made here from the run folder where the rule has not run (a carried run, or one
+    under way).  A run short of its last window counts at the windows it has reached,
+    marked "in_progress"; a window's taps do not change once written.  None for a run
+    that has not reached a window."""
+    folder = Path(folder)
+    if (folder / "stats.json").exists():
+        return {"cell": cell, "seed": seed, **json.loads((folder / "stats.json").read_text())}
+    record = {"cell": cell, "seed": seed, "status": "ok"}
+    if (folder / "status.json").exists():
+        record.update(json.loads((folder / "status.json").read_text()))
+        if record.get("status") != "ok":
+            return record
+    done = taps_done(folder)
+    reached = [S for S in windows if int(S) <= done]
+    if not reached:
+        return None
+    record["taps_done"] = done
+    record["in_progress"] = done < max(int(S) for S in windows)
+    try:
+        record["stats"] = run_statistics(folder, reached, window)
+    except (RunFolderError, OSError, ValueError) as err:
+        record.update(status="failed", error=f"statistics: {err}")
+    return record
 
 
 def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:
@@ -134,16 +161,21 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
 
 def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
             seed: int = 15485863, model: str = "paper") -> dict:
-    """The study's result from the workflow's folder `out` (runs/CELL/seedP/ with the
-    workflow's stats.json of every finished run): runs maps (cell, seed) to its
-    windows.  The aggregate and the predictions are made here from the runs that have
-    finished (tapcell.pipeline.study), so the page can be made while a study goes on."""
+    """The study's result from the workflow's folder `out` (runs/CELL/seedP/): runs maps
+    (cell, seed) to its windows.  Every run counts at the windows it has reached
+    (run_record: the workflow's stats.json, or statistics made from the folder of a run
+    not finished), so the page can be made while a study goes on; the aggregate and the
+    predictions are tapcell.pipeline.study's."""
     out = Path(out)
     # The model's cell: the grains and the length of the DEM's.
     M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
-    records = [json.loads(p.read_text()) for p in
-               (out / "runs" / cell / f"seed{s}" / "stats.json" for cell, s in sorted(runs))
-               if p.exists()]
+    by_run = {}
+    for (cell, seed_), windows in sorted(runs.items()):
+        record = run_record(out / "runs" / cell / f"seed{seed_}", cell, seed_, windows,
+                            int(config["window"]))
+        if record is not None:
+            by_run[cell, seed_] = record
+    records = list(by_run.values())
     agg = aggregate(records)
     pure = sorted({float(c.split("_")[1]) for c, _ in runs if c.startswith("pure_")})
     coupled = sorted({tuple(map(float, c.split("_")[1:])) for c, _ in runs
@@ -154,11 +186,8 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
     extras, series = {}, {}
     for (cell, seed_), windows in sorted(runs.items()):
         folder = out / "runs" / cell / f"seed{seed_}"
-        if not (folder / "taps.txt").exists():
-            continue
-        stats_file = folder / "stats.json"
-        record = json.loads(stats_file.read_text()) if stats_file.exists() else {}
-        if record.get("status") != "ok":
+        record = by_run.get((cell, seed_), {})
+        if record.get("status") != "ok" or not (folder / "taps.txt").exists():
             continue
         more = run_extras(folder, windows, config["window"])
         for S, entry in more.items():
@@ -170,7 +199,10 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
         series.setdefault(cell, {})[seed_] = rho_a_series(folder)
     result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
               "grains": config["grains"], "model": model, "runs_planned": len(runs),
-              "runs_finished": sum(r.get("status") == "ok" for r in records)}
+              "runs_finished": sum(r.get("status") == "ok" and not r.get("in_progress")
+                                   for r in records),
+              "runs_in_progress": {f"{r['cell']}/seed{r['seed']}": r["taps_done"]
+                                   for r in records if r.get("in_progress")}}
     for cell, entry in agg.items():
         kind, *deltas = cell.split("_")
         for S, window in entry["windows"].items():
@@ -196,6 +228,14 @@ def _pm(m, e, digits=3):
     return f"{m:.{digits}f} ± {e:.{digits}f}" if np.isfinite(e) else f"{m:.{digits}f}"
 
 
+def _in_progress_note(result: dict) -> str:
+    going = result.get("runs_in_progress") or {}
+    if not going:
+        return ""
+    runs = ", ".join(f"{run} ({taps} taps)" for run, taps in sorted(going.items()))
+    return f", runs not finished included at the windows they reached: {runs}"
+
+
 def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[str]:
     lines = ["# The paper's study with our DEM: five widths, realisations, S up to 600", "",
              f"Command: `{command}`  ", f"Commit: `{commit}`  ",
@@ -205,7 +245,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              f"within {AGREE_SIGMAS:g} combined errors of the measurement.", "",
              f"Runs finished: {result.get('runs_finished', '?')} of the study's "
              f"{result.get('runs_planned', '?')}; a window counts the realisations that "
-             "reached it (column R).", "",
+             "reached it (column R)" + _in_progress_note(result) + ".", "",
              "## Pure cells", "",
              "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
@@ -244,6 +284,25 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
             lines.append("")
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
+    return lines
+
+
+def summary_lines(result: dict) -> list[str]:
+    """The README's short table: per cell and S, the realisations, rho_a (per half for a
+    coupled cell, narrow / wide), X and the couplings that agree within error."""
+    lines = ["| cell | S | R | rho_a | X | couplings within error |", "|---|---|---|---|---|---|"]
+    for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            lines.append(f"| pure {delta} | {S} | {e['realisations']} | "
+                         f"{_pm(e['rho']['a'], e['rho_err']['a'])} | "
+                         f"{_pm(e['X'], e['X_err'], 4)} | |")
+    for pair, per_S in sorted(result["coupled"].items()):
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            halves = " / ".join(_pm(e["measured"][k]["a"], e["measured_err"][k]["a"])
+                                for k in ("1", "2"))
+            agree = ", ".join(c for c, ok in e["agree"].items() if ok) or "none"
+            lines.append(f"| coupled {pair.replace('|', ' / ')} | {S} | {e['realisations']} "
+                         f"| {halves} | {_pm(e['X'], e['X_err'], 4)} | {agree} |")
     return lines
 
 
