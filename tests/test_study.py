@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.pipeline.study import aggregate, predictions
+from tapcell.pipeline.study import aggregate, predictions, report_lines
 from tapcell.stats import bootstrap_means, mean_and_error
 
 
@@ -106,3 +106,10 @@ def test_runs_ending_at_different_taps_are_averaged_per_window():
     assert agg["windows"]["600"]["rho"]["realisations"] == 2
     pred = predictions(long + [short], [0.3], [], resamples=5)
     assert set(pred["pure"]["pure_0.3"]) == {"100", "600"}
+    # The report counts per window the realisations that reached it.
+    config = {"grains": 6000, "taps": 600, "window": 10, "windows": [100, 600],
+              "seeds": [11, 13, 17]}
+    report = report_lines(config, {"pure_0.3": agg}, pred)
+    rows = [line for line in report if line.startswith("| pure_0.3 |")]
+    assert [row.split(" | ")[1] for row in rows] == ["3", "2"]
+    assert rows[0].startswith("| pure_0.3 | 3 | | 0.5000 ± ")

@@ -188,25 +188,29 @@ def report_lines(config: dict, agg: dict, pred: dict) -> list[str]:
                           for m, e in zip(mean, err))
     lines = [f"# Study {config.get('study', '')}", "",
              f"{config['grains']} grains, {config['taps']} taps, energy "
-             f"{config.get('energy', 3)} m g d_p, {len(config['seeds'])} realisations per cell; "
+             f"{config.get('energy', 3)} m g d_p, up to {len(config['seeds'])} realisations "
+             f"per cell (R: those that reached the window); "
              f"means over realisations ± standard error; X and predictions ± bootstrap "
              f"standard error over realisations ({config.get('bootstrap', 50)} resamples).", ""]
-    header = "| cell | half | " + " | ".join(f"rho_{g}" for g in GROUPS) + " | height (d_p) |"
+    header = ("| cell | R | half | " + " | ".join(f"rho_{g}" for g in GROUPS) +
+              " | height (d_p) |")
     for S in map(str, config["windows"]):
         lines += [f"## Taps {int(S) - config['window'] + 1}..{S}", "", header,
-                  "|---|---|" + "---|" * (len(GROUPS) + 1)]
+                  "|---|---|---|" + "---|" * (len(GROUPS) + 1)]
         for name, cell in agg.items():
             w = cell["windows"].get(S)
             if w is None:
                 continue
             h = w["height"]
             height = f"{h['mean']:.3f} ± {h['stderr']:.3f}"
+            R = len(w.get("seeds", cell["seeds"]))
             if "halves" in w:
                 for k, half in w["halves"].items():
-                    lines.append(f"| {name} | {k} | {pm(half['rho']['mean'], half['rho']['stderr'])}"
-                                 f" | {height} |")
+                    lines.append(f"| {name} | {R} | {k} | "
+                                 f"{pm(half['rho']['mean'], half['rho']['stderr'])} | {height} |")
             else:
-                lines.append(f"| {name} | | {pm(w['rho']['mean'], w['rho']['stderr'])} | {height} |")
+                lines.append(f"| {name} | {R} | | {pm(w['rho']['mean'], w['rho']['stderr'])} "
+                             f"| {height} |")
         lines.append("")
         for name, fits in pred["pure"].items():
             f = fits.get(S)
