@@ -55,6 +55,17 @@ def coupling_cells(delta1: float, delta2: float) -> list[Cell]:
                  {"delta1": delta1, "delta2": delta2}, "coupled")]
 
 
+def deck_defaults(deck: Path) -> dict:
+    """A deck's `variable NAME index VALUE` lines: the values a run gets unless its
+    command line (-var NAME ...) says otherwise, as text."""
+    defaults = {}
+    for line in Path(deck).read_text().splitlines():
+        words = line.split("#", 1)[0].split()
+        if len(words) >= 4 and words[0] == "variable" and words[2] == "index":
+            defaults[words[1]] = words[3]
+    return defaults
+
+
 def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
                 resume: bool, lmp: str = "lmp", mpirun: str = "mpirun",
                 decks: Path = DECKS) -> list[str]:

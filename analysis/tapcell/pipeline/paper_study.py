@@ -17,9 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.runfolder import RunFolderError, table_statistics, tap_series, taps_done
+from ..dem.runner import DECKS, deck_defaults
 from ..dem.taptable import read_tap_table
 from ..dem.windows import triangle_statistics, window_rows
 from ..stats import bootstrap_means, mean_and_error, spread
+from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .plots import GROUP_COLOURS
@@ -197,12 +199,18 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                 entry["rho_a"] = st["rho"][0] if "rho" in st else None
         extras.setdefault(cell, {})[seed_] = more
         series.setdefault(cell, {})[seed_] = rho_a_series(folder)
+    deck = config.get("deck", {})
+    settings = {"dt": str(deck.get("dt", deck_defaults(DECKS / "tap_pure.in").get("dt"))),
+                "deck": {k: str(v) for k, v in deck.items()},
+                "ranks": sorted({r["ranks"] for r in records if "ranks" in r})}
     result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
+              "settings": settings,
               "grains": config["grains"], "model": model, "runs_planned": len(runs),
               "runs_finished": sum(r.get("status") == "ok" and not r.get("in_progress")
                                    for r in records),
               "runs_in_progress": {f"{r['cell']}/seed{r['seed']}": r["taps_done"]
                                    for r in records if r.get("in_progress")}}
+    paper = paper_dem_values()       # the paper's own DEM, delta 0.2 and 0.3
     for cell, entry in agg.items():
         kind, *deltas = cell.split("_")
         for S, window in entry["windows"].items():
@@ -212,8 +220,11 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
             if kind == "pure":
                 key = f"{float(deltas[0]):g}"
                 runs_here = [e for e in runs_here if e.get("rho_a") is not None]
-                result["pure"].setdefault(key, {})[S] = pure_entry(
-                    float(deltas[0]), window, runs_here, resamples, rng, model=model, M=M, L=L)
+                entry = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
+                                   model=model, M=M, L=L)
+                if S in paper.get(key, {}):
+                    entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
+                result["pure"].setdefault(key, {})[S] = entry
             else:
                 key = f"{float(deltas[0]):g}|{float(deltas[1]):g}"
                 p = pred["coupled"].get(cell, {}).get(S)
@@ -236,6 +247,64 @@ def _in_progress_note(result: dict) -> str:
     return f", runs not finished included at the windows they reached: {runs}"
 
 
+def _settings_lines(result: dict) -> list[str]:
+    settings = result.get("settings")
+    if not settings:
+        return []
+    deck = ", ".join(f"{k} {v}" for k, v in settings["deck"].items())
+    ranks = " or ".join(map(str, settings.get("ranks") or [])) or "not recorded"
+    return [f"Settings: the decks' defaults{' with ' + deck if deck else ''}; "
+            f"dt = {settings['dt']} s; MPI ranks per run, where recorded: {ranks} (runs at different "
+            "ranks are equally valid realisations).  The coupling experiment's "
+            "realisations in [README.md](README.md) ran at dt = 6e-6 s and are not among "
+            "these.", ""]
+
+
+def findings_lines(result: dict) -> list[str]:
+    """What agrees and what does not, read off the numbers below: the order parameter
+    against the width, X at the measured grains per row against X at N = L, and per
+    coupled cell and S the couplings within error and the coupling effect (each half
+    against its pure cell)."""
+    lines = ["## What agrees and what does not", ""]
+    for S in sorted({S for per_S in result["pure"].values() for S in per_S}, key=int):
+        cells = [(d, per_S[S]) for d, per_S in sorted(result["pure"].items(),
+                                                      key=lambda kv: float(kv[0])) if S in per_S]
+        lines.append(f"- S = {S}, pure cells: rho_a " + ", ".join(
+            f"{_pm(e['rho']['a'], e['rho_err']['a'])} (delta {d}, R = {e['realisations']})"
+            for d, e in cells) + ".")
+        for d, e in cells:
+            if "paper_rho_a" in e:
+                diff = e["rho"]["a"] - e["paper_rho_a"]
+                err = e["rho_err"]["a"]
+                sigmas = f", {abs(diff) / err:.1f} standard errors" if err > 0 else ""
+                lines.append(f"  delta {d}: the paper's DEM has rho_a {e['paper_rho_a']:.3f}; "
+                             f"ours differs by {diff:+.3f}{sigmas}.")
+        moved = [(d, e["X_at_N"] - e["X"]) for d, e in cells
+                 if math.isfinite(e.get("X_at_N", math.nan)) and math.isfinite(e["X"])]
+        if moved:
+            d, shift = max(moved, key=lambda m: abs(m[1]))
+            lines.append(f"  X at the measured grains per row differs from X at N = L by at "
+                         f"most {shift:+.4f} (delta {d}).")
+    for pair, per_S in sorted(result["coupled"].items()):
+        narrow, wide = pair.split("|")
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            agree = [c for c, ok in e["agree"].items() if ok]
+            best = min(e["rms"], key=e["rms"].get)
+            text = (f"- {pair}, S = {S} (R = {e['realisations']}): "
+                    f"{'within error: ' + ', '.join(agree) if agree else 'no coupling within error'}"
+                    f"; smallest rms {best} ({e['rms'][best]:.3f}).")
+            for k, d in (("1", narrow), ("2", wide)):
+                pure = result["pure"].get(d, {}).get(S)
+                if pure:
+                    diff = e["measured"][k]["a"] - pure["rho"]["a"]
+                    err = math.hypot(np.nan_to_num(e["measured_err"][k]["a"]),
+                                     np.nan_to_num(pure["rho_err"]["a"]))
+                    text += (f"  {'Narrow' if k == '1' else 'Wide'} half minus pure {d}: "
+                             f"rho_a {diff:+.3f} ± {err:.3f}.")
+            lines.append(text)
+    return lines + [""]
+
+
 def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[str]:
     lines = ["# The paper's study with our DEM: five widths, realisations, S up to 600", "",
              f"Command: `{command}`  ", f"Commit: `{commit}`  ",
@@ -243,9 +312,11 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              "before S; ± is the standard error over realisations (X: bootstrap over "
              f"realisations); a coupling *agrees* when every `rho_i` of both halves lies "
              f"within {AGREE_SIGMAS:g} combined errors of the measurement.", "",
+             *_settings_lines(result),
              f"Runs finished: {result.get('runs_finished', '?')} of the study's "
              f"{result.get('runs_planned', '?')}; a window counts the realisations that "
              "reached it (column R)" + _in_progress_note(result) + ".", "",
+             *findings_lines(result),
              "## Pure cells", "",
              "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
@@ -289,12 +360,14 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
 
 def summary_lines(result: dict) -> list[str]:
     """The README's short table: per cell and S, the realisations, rho_a (per half for a
-    coupled cell, narrow / wide), X and the couplings that agree within error."""
+    coupled cell, narrow / wide; the paper's DEM beside it where it has one), X and the
+    couplings that agree within error."""
     lines = ["| cell | S | R | rho_a | X | couplings within error |", "|---|---|---|---|---|---|"]
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            paper = f" (paper {e['paper_rho_a']:.3f})" if "paper_rho_a" in e else ""
             lines.append(f"| pure {delta} | {S} | {e['realisations']} | "
-                         f"{_pm(e['rho']['a'], e['rho_err']['a'])} | "
+                         f"{_pm(e['rho']['a'], e['rho_err']['a'])}{paper} | "
                          f"{_pm(e['X'], e['X_err'], 4)} | |")
     for pair, per_S in sorted(result["coupled"].items()):
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):

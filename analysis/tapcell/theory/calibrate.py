@@ -20,9 +20,23 @@ class DataFileError(ValueError):
     """A triples file that cannot be read."""
 
 
-def read_triples(path) -> np.ndarray:
+def paper_dem_values() -> dict:
+    """The paper's published DEM values of the pure cells (data/paper_dem_triples.txt):
+    {delta: {S: (X, rho_a)}}, keys written as in '0.2' and '100'."""
+    from importlib import resources
+    with resources.as_file(resources.files("tapcell").joinpath(
+            "data", "paper_dem_triples.txt")) as path:
+        rows = read_triples(path, with_taps=True)
+    values = {}
+    for delta, X, rho, S in rows:
+        values.setdefault(f"{delta:g}", {})[f"{S:g}"] = (float(X), float(rho))
+    return values
+
+
+def read_triples(path, with_taps: bool = False) -> np.ndarray:
     """(delta, X, rho_a) rows of a whitespace table; '#' starts a comment; a fourth
-    column (the tap count) is allowed and ignored."""
+    column (the tap count S) is allowed, and returned as a fourth column with
+    with_taps (NaN where a row has none)."""
     rows = []
     with open(path) as handle:
         for number, line in enumerate(handle, start=1):
@@ -45,7 +59,14 @@ def read_triples(path) -> np.ndarray:
                 raise DataFileError(f"{path}:{number}: X must be > 0, got {X}")
             if not 0 < rho < 1:
                 raise DataFileError(f"{path}:{number}: rho_a must be in (0, 1), got {rho}")
-            rows.append((delta, X, rho))
+            if with_taps:
+                try:
+                    S = float(words[3]) if len(words) == 4 else float("nan")
+                except ValueError:
+                    raise DataFileError(f"{path}:{number}: not a tap count in '{text}'") from None
+                rows.append((delta, X, rho, S))
+            else:
+                rows.append((delta, X, rho))
     if not rows:
         raise DataFileError(f"{path}: no data rows")
     return np.array(rows)
