@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tapcell.pipeline.paper_study import findings_lines, summary_lines
+from tapcell.pipeline.paper_study import findings_lines, realisation_lines, summary_lines
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
 
@@ -105,3 +105,18 @@ def test_the_settings_line_takes_the_decks_defaults(tmp_path):
                     "variable half       equal ${dt}/2\n"
                     "variable out index out/pure\n")
     assert deck_defaults(deck) == {"dt": "2e-5", "out": "out/pure"}
+
+
+def test_each_realisation_has_a_row():
+    result = _result()
+    result["pure"]["0.2"]["100"]["per_realisation"] = {
+        "17": {"rho": {"a": 0.6}, "height": 72.0, "grains_per_row": {"cell": 69.0}},
+        "11": {"rho": {"a": 0.62}, "height": 72.5, "grains_per_row": {"cell": 70.0}}}
+    result["coupled"]["0.2|0.3"]["600"]["per_realisation"] = {
+        "11": {"halves": {"1": {"rho": {"a": 0.7}}, "2": {"rho": {"a": 0.5}}},
+               "height": 71.0, "grains_per_row": {"1": 69.0, "2": 69.5}}}
+    lines = realisation_lines(result)
+    assert lines[4:7] == ["| pure 0.2 | 100 | 11 | 0.620 | 72.50 | 70.00 |",
+                          "| pure 0.2 | 100 | 17 | 0.600 | 72.00 | 69.00 |",
+                          "| coupled 0.2 / 0.3 | 600 | 11 | 0.700 / 0.500 | 71.00 | "
+                          "69.00 / 69.50 |"]

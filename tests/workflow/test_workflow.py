@@ -87,6 +87,10 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     assert pure["rho"]["a"] == agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0]
     assert pure["realisations"] == 2 and pure["grains_per_row"] > 20
     assert pure["X"] > 0 and "X_err" in pure and "X_at_N" in pure
+    # each realisation's own numbers, whose mean is the window's
+    per = pure["per_realisation"]
+    assert sorted(per) == sorted(map(str, pure["seeds"]))
+    assert sum(r["rho"]["a"] for r in per.values()) / len(per) == pytest.approx(pure["rho"]["a"])
     coupled = result["coupled"]["0.2|0.3"]["4"]
     assert set(coupled["measured"]) == {"1", "2"} and "a" in coupled["measured"]["1"]
     assert set(coupled["predicted"]) == {"independent", "equal-height", "equal-c"}
@@ -95,7 +99,7 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     assert set(coupled["agree"]) == set(coupled["predicted"])
     files = write_outputs(result, tmp_path, "test", "abc")
     page = (tmp_path / "paper_study.md").read_text()
-    assert "| 0.3 | 4 | 2 |" in page and "equal-c" in page
+    assert "| 0.3 | 4 | 2 |" in page and "equal-c" in page and "## Realisations" in page
     back = json.loads((tmp_path / "paper_study.json").read_text())
     assert back["pure"]["0.2"]["4"]["realisations"] == 2
     assert {"fig4", "series", "stripes", "fig6 0.2|0.3"} <= set(files)

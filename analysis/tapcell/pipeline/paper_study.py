@@ -92,6 +92,24 @@ def rho_a_series(folder: Path) -> dict:
     return {"tap": series.tap.tolist(), **{k: v.tolist() for k, v in series.rho_a.items()}}
 
 
+def per_realisation(extras: list) -> dict:
+    """Each realisation's own numbers at one window, by seed: rho_i and <A_i> (per half
+    for a coupled cell), the height and the grains per lattice row."""
+    out = {}
+    for e in extras:
+        st = e.get("window_stats")
+        if st is None:
+            continue
+        row = {"height": st["height"], "grains_per_row": e["grains_per_row"]}
+        if "halves" in st:
+            row["halves"] = {k: {"rho": rho_dict(h["rho"]), "area": rho_dict(h["area"])}
+                             for k, h in st["halves"].items()}
+        else:
+            row.update(rho=rho_dict(st["rho"]), area=rho_dict(st["area"]))
+        out[str(e["seed"])] = row
+    return out
+
+
 def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
                model: str = "paper", M: int = 6000, L: float = 69) -> dict:
     """One pure cell at one window: the realisation means (aggregate) with their errors
@@ -109,7 +127,7 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
              "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
              "grains_per_row": float(mean_grains),
              "grains_per_row_err": float(err_grains), "realisations": len(extras),
-             "seeds": window.get("seeds")}
+             "seeds": window.get("seeds"), "per_realisation": per_realisation(extras)}
     rho_a = float(window["rho"]["mean"][0])
     for key, N in (("", None), ("_at_N", float(mean_grains))):
         kwargs = {"M": M, "L": L, "model": model, "row_length": N}
@@ -149,7 +167,8 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
              "predicted_err": predicted_err, "X": prediction["X"],
              "X_err": prediction["X_spread"]["stderr"], "agree": agree, "rms": rms,
              "realisations": len(extras), "seeds": window.get("seeds"),
-             "height": window["height"]["mean"], "height_err": window["height"]["stderr"]}
+             "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
+             "per_realisation": per_realisation(extras)}
     halves = [e["grains_per_row"] for e in extras]
     entry["grains_per_row"] = {k: float(np.mean([h[k] for h in halves])) for k in ("1", "2")}
     triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
@@ -197,6 +216,8 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                 st = record["stats"][S]
                 entry["rho"] = st.get("rho")
                 entry["rho_a"] = st["rho"][0] if "rho" in st else None
+                entry["window_stats"] = st
+            entry["seed"] = seed_
         extras.setdefault(cell, {})[seed_] = more
         series.setdefault(cell, {})[seed_] = rho_a_series(folder)
     deck = config.get("deck", {})
@@ -355,7 +376,29 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
             lines.append("")
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
-    return lines
+    return lines + realisation_lines(result)
+
+
+def realisation_lines(result: dict) -> list[str]:
+    """Every realisation at every window: rho_a (narrow / wide half for a coupled cell),
+    the height and the grains per lattice row."""
+    lines = ["## Realisations", "", "| cell | S | seed | rho_a | height (d_p) | grains per row |",
+             "|---|---|---|---|---|---|"]
+    cells = [(f"pure {d}", per_S) for d, per_S in sorted(result["pure"].items(),
+                                                          key=lambda kv: float(kv[0]))]
+    cells += [(f"coupled {pair.replace('|', ' / ')}", per_S)
+              for pair, per_S in sorted(result["coupled"].items())]
+    for name, per_S in cells:
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            for seed, r in sorted(e.get("per_realisation", {}).items()):
+                if "halves" in r:
+                    rho_a = " / ".join(f"{r['halves'][k]['rho']['a']:.3f}" for k in ("1", "2"))
+                    rows = " / ".join(f"{r['grains_per_row'][k]:.2f}" for k in ("1", "2"))
+                else:
+                    rho_a = f"{r['rho']['a']:.3f}"
+                    rows = f"{r['grains_per_row']['cell']:.2f}"
+                lines.append(f"| {name} | {S} | {seed} | {rho_a} | {r['height']:.2f} | {rows} |")
+    return lines + [""]
 
 
 def summary_lines(result: dict) -> list[str]:
