@@ -275,8 +275,9 @@ def _settings_lines(result: dict) -> list[str]:
     deck = ", ".join(f"{k} {v}" for k, v in settings["deck"].items())
     ranks = " or ".join(map(str, settings.get("ranks") or [])) or "not recorded"
     return [f"Settings: the decks' defaults{' with ' + deck if deck else ''}; "
-            f"dt = {settings['dt']} s; MPI ranks per run, where recorded: {ranks} (runs at different "
-            "ranks are equally valid realisations).  The coupling experiment's "
+            f"dt = {settings['dt']} s; MPI ranks per run, where recorded: {ranks} "
+            "(runs at different ranks are equally valid realisations).  The coupling "
+            "experiment's "
             "realisations in [README.md](README.md) ran at dt = 6e-6 s and are not among "
             "these.", ""]
 
@@ -310,9 +311,9 @@ def findings_lines(result: dict) -> list[str]:
         narrow, wide = pair.split("|")
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
             agree = [c for c, ok in e["agree"].items() if ok]
+            verdict = "within error: " + ", ".join(agree) if agree else "no coupling within error"
             best = min(e["rms"], key=e["rms"].get)
-            text = (f"- {pair}, S = {S} (R = {e['realisations']}): "
-                    f"{'within error: ' + ', '.join(agree) if agree else 'no coupling within error'}"
+            text = (f"- {pair}, S = {S} (R = {e['realisations']}): {verdict}"
                     f"; smallest rms {best} ({e['rms'][best]:.3f}).")
             for k, d in (("1", narrow), ("2", wide)):
                 pure = result["pure"].get(d, {}).get(S)
