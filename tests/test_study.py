@@ -113,3 +113,18 @@ def test_runs_ending_at_different_taps_are_averaged_per_window():
     rows = [line for line in report if line.startswith("| pure_0.3 |")]
     assert [row.split(" | ")[1] for row in rows] == ["3", "2"]
     assert rows[0].startswith("| pure_0.3 | 3 | | 0.5000 ± ")
+
+
+def test_a_bootstrap_fits_each_distinct_mean_once(monkeypatch):
+    import tapcell.pipeline.study as study
+    rho = EdwardsEnsemble(0.3).compute(0.2).results.rho[0]
+    values = [rho, rho + 0.01, rho, (rho + rho + 0.01) / 2, rho + 0.01, rho]
+    exact = [study.fit_or_nan(0.3, v) for v in values]
+    calls = []
+    real = study.fit_or_nan
+    monkeypatch.setattr(study, "fit_or_nan", lambda d, v, **m: calls.append(v) or real(d, v, **m))
+    fitted = study.fit_each(0.3, values)
+    assert fitted.tolist() == exact and fitted[0] == pytest.approx(0.2, rel=1e-6)
+    assert len(calls) == 3
+    # out of the model's reach: NaN, as fit_or_nan
+    assert math.isnan(study.fit_each(0.3, [0.01])[0])

@@ -80,7 +80,9 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     from tapcell.pipeline.study import study_runs
     config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
               "out": str(straight)}
-    result = analyse(straight, config, study_runs(config)[1], resamples=5)
+    # Each bootstrap resample is a joint prediction of the coupled cell (a minute at
+    # 276 grains, where the exact sum is taken): two are enough to have errors.
+    result = analyse(straight, config, study_runs(config)[1], resamples=2)
     agg = json.loads((straight / "aggregate.json").read_text())
     # The shape, with the workflow's means, and more keys.
     pure = result["pure"]["0.3"]["4"]

@@ -25,7 +25,7 @@ from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .plots import GROUP_COLOURS
-from .study import aggregate, fit_or_nan, predictions, run_statistics
+from .study import aggregate, fit_each, fit_or_nan, predictions, run_statistics
 
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
@@ -133,7 +133,7 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
         kwargs = {"M": M, "L": L, "model": model, "row_length": N}
         X = fit_or_nan(delta, rho_a, **kwargs)
         entry["X" + key] = X
-        entry["X" + key + "_err"] = spread([fit_or_nan(delta, v, **kwargs) for v in boot])["stderr"]
+        entry["X" + key + "_err"] = spread(fit_each(delta, boot, **kwargs))["stderr"]
         if math.isfinite(X):
             res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
             entry["model_rho" + key] = rho_dict(res.rho)

@@ -117,6 +117,19 @@ def fit_or_nan(delta: float, rho_a: float, **model) -> float:
         return float("nan")
 
 
+def fit_each(delta: float, values, **model) -> np.ndarray:
+    """fit_or_nan of every value.  A bootstrap over a few realisations draws the same
+    means again and again (2 realisations give 3 distinct ones): each distinct mean (to
+    1e-12) is fitted once."""
+    fits, out = {}, []
+    for value in values:
+        key = round(float(value), 12)
+        if key not in fits:
+            fits[key] = fit_or_nan(delta, value, **model)
+        out.append(fits[key])
+    return np.array(out, dtype=float)
+
+
 def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: int = 50,
                 seed: int = 15485863, M: int = 6000, L: float = 69, model: str = "paper",
                 couplings=None) -> dict:
@@ -141,7 +154,7 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
         for S, values in per_window.items():
             mean, boot = np.nanmean(values), bootstrap_means(values, resamples, rng)
             samples.setdefault(delta, {})[S] = (mean, boot)
-            X_boot = np.array([fit_or_nan(delta, v, M=M, L=L, model=model) for v in boot])
+            X_boot = fit_each(delta, boot, M=M, L=L, model=model)
             entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
         out["pure"][f"pure_{delta:g}"] = entry
 
