@@ -3,10 +3,13 @@ docs/results/paper_study.json gives, and rewriting it leaves the rest of README 
 
 import importlib.util
 import json
+import math
 
+import numpy as np
 import pytest
 
-from tapcell.pipeline.paper_study import findings_lines, realisation_lines, summary_lines
+from tapcell.pipeline.paper_study import (_nan_to_null, coupled_entry, findings_lines,
+                                          pure_entry, realisation_lines, summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
 
@@ -120,3 +123,61 @@ def test_each_realisation_has_a_row():
                           "| pure 0.2 | 100 | 17 | 0.600 | 72.00 | 69.00 |",
                           "| coupled 0.2 / 0.3 | 600 | 11 | 0.700 / 0.500 | 71.00 | "
                           "69.00 / 69.50 |"]
+
+
+def _one_realisation_coupled():
+    """coupled_entry for one realisation: measured errors NaN, a prediction that lies
+    far from the measurement in every coupling."""
+    nan = [math.nan] * 5
+    halves = {k: {"rho": {"mean": [0.55, 0.25, 0.18, 0.015, 0.005], "stderr": nan}}
+              for k in ("1", "2")}
+    window = {"halves": halves, "height": {"mean": 71.7, "stderr": math.nan}, "seeds": [11]}
+    couplings = {c: {"rho": {k: [0.70, 0.20, 0.08, 0.015, 0.005] for k in ("1", "2")},
+                     "stderr": {k: [0.001] * 5 for k in ("1", "2")}}
+                 for c in ("independent", "equal-c")}
+    prediction = {"couplings": couplings, "X": 0.26, "X_spread": {"stderr": 0.002}}
+    return coupled_entry(window, prediction, [{"grains_per_row": {"1": 34.8, "2": 35.5}}])
+
+
+def test_one_realisation_judges_no_coupling():
+    entry = _one_realisation_coupled()
+    # 0.15 apart with 0.001 of prediction error would be "no" if the NaN were taken as 0
+    assert entry["agree"] == {"independent": None, "equal-c": None}
+    result = {"pure": {"0.25": {"100": {"realisations": 4, "rho": {"a": 0.54},
+                                        "rho_err": {"a": 0.006}, "X": 0.17, "X_err": 0.002}}},
+              "coupled": {"0.25|0.35": {"100": entry}}}
+    text = "\n".join(findings_lines(result))
+    assert "0.25|0.35, S = 100 (R = 1): one realisation: no error to judge by" in text
+    assert "no coupling within error" not in text
+    # the half has no error, so the difference gets none either
+    assert "Narrow half minus pure 0.25: rho_a +0.010." in text
+    assert summary_lines(result)[3] == ("| coupled 0.25 / 0.35 | 100 | 1 | 0.550 / 0.550 "
+                                        "| 0.2600 ± 0.0020 | not judged (R = 1) |")
+
+
+def test_one_realisation_has_no_X_error():
+    """A bootstrap over one run resamples the same run: its spread is no error."""
+    rho = [0.55, 0.25, 0.18, 0.015, 0.005]
+    nan = [math.nan] * 5
+    window = {"rho": {"mean": rho, "stderr": nan}, "area": {"mean": [0.85] * 5, "stderr": nan},
+              "height": {"mean": 73.7, "stderr": math.nan}, "seeds": [11]}
+    extras = [{"rho_a": rho[0], "rho": rho, "grains_per_row": {"cell": 69.0}}]
+    entry = pure_entry(0.2, window, extras, 5, np.random.default_rng(1))
+    assert math.isfinite(entry["X"]) and math.isnan(entry["X_err"])
+    assert math.isnan(entry["X_at_N_err"])
+    result = {"pure": {"0.2": {"100": entry}}, "coupled": {}}
+    assert summary_lines(result)[2] == f"| pure 0.2 | 100 | 1 | 0.550 | {entry['X']:.4f} | |"
+
+
+def test_the_json_is_strict(tmp_path):
+    """NaN is not JSON: the page's JSON writes a missing error as null, and the page's
+    text reads null as no error."""
+    saved = _nan_to_null({"a": np.float64("nan"), "b": [1.0, math.nan], "c": np.arange(2),
+                          "d": {"e": np.nan}, "f": "text", "g": None})
+    assert saved == {"a": None, "b": [1.0, None], "c": [0, 1], "d": {"e": None},
+                     "f": "text", "g": None}
+    json.dumps(saved, allow_nan=False)
+    entry = _nan_to_null(_one_realisation_coupled())
+    result = json.loads(json.dumps({"pure": {}, "coupled": {"0.25|0.35": {"100": entry}}},
+                                   allow_nan=False))
+    assert summary_lines(result)[2].startswith("| coupled 0.25 / 0.35 | 100 | 1 | 0.550 / 0.550 |")

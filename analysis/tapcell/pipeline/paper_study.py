@@ -133,7 +133,9 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
         kwargs = {"M": M, "L": L, "model": model, "row_length": N}
         X = fit_or_nan(delta, rho_a, **kwargs)
         entry["X" + key] = X
-        entry["X" + key + "_err"] = spread(fit_each(delta, boot, **kwargs))["stderr"]
+        # One realisation: every resample is the same run, a spread of 0 is no error.
+        entry["X" + key + "_err"] = (spread(fit_each(delta, boot, **kwargs))["stderr"]
+                                     if len(extras) > 1 else math.nan)
         if math.isfinite(X):
             res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
             entry["model_rho" + key] = rho_dict(res.rho)
@@ -146,7 +148,9 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
 def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     """One coupled cell at one window: measured per half (realisation means, errors),
     predicted per coupling at the mean X with bootstrap errors, and which couplings
-    agree within AGREE_SIGMAS combined errors in every rho_i of both halves."""
+    agree within AGREE_SIGMAS combined errors in every rho_i of both halves (None for
+    every coupling with one realisation: the measurement has no error to judge by)."""
+    judged = len(extras) > 1
     measured = {k: rho_dict(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
     measured_err = {k: rho_dict(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
     predicted, predicted_err, agree, rms = {}, {}, {}, {}
@@ -161,7 +165,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
                 sigma = math.hypot(np.nan_to_num(errors[k][i]), np.nan_to_num(measured_err[k][g]))
                 diffs.append(d)
                 ok = ok and abs(d) <= AGREE_SIGMAS * sigma
-        agree[coupling] = bool(ok)
+        agree[coupling] = bool(ok) if judged else None
         rms[coupling] = float(np.sqrt(np.mean(np.square(diffs))))
     entry = {"measured": measured, "measured_err": measured_err, "predicted": predicted,
              "predicted_err": predicted_err, "X": prediction["X"],
@@ -256,8 +260,25 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
 
 # ---- the page -------------------------------------------------------------------
 
-def _pm(m, e, digits=3):
-    return f"{m:.{digits}f} ± {e:.{digits}f}" if np.isfinite(e) else f"{m:.{digits}f}"
+NO_ERROR = "one realisation: no error to judge by"
+
+
+def _finite(x) -> bool:
+    """A number, not NaN (in memory) or None (null in the JSON)."""
+    return x is not None and math.isfinite(x)
+
+
+def _pm(m, e, digits=3, sign=""):
+    """m ± e, or m alone where there is no error (NaN, or null in the JSON); sign "+"
+    writes m with its sign."""
+    if not _finite(e):
+        return f"{m:{sign}.{digits}f}"
+    return f"{m:{sign}.{digits}f} ± {e:.{digits}f}"
+
+
+def _judged(entry: dict) -> bool:
+    """Whether a coupled entry's agreement was judged (two realisations or more)."""
+    return all(ok is not None for ok in entry["agree"].values())
 
 
 def _in_progress_note(result: dict) -> str:
@@ -298,11 +319,11 @@ def findings_lines(result: dict) -> list[str]:
             if "paper_rho_a" in e:
                 diff = e["rho"]["a"] - e["paper_rho_a"]
                 err = e["rho_err"]["a"]
-                sigmas = f", {abs(diff) / err:.1f} standard errors" if err > 0 else ""
+                sigmas = f", {abs(diff) / err:.1f} standard errors" if _finite(err) and err > 0 else ""
                 lines.append(f"  delta {d}: the paper's DEM has rho_a {e['paper_rho_a']:.3f}; "
                              f"ours differs by {diff:+.3f}{sigmas}.")
         moved = [(d, e["X_at_N"] - e["X"]) for d, e in cells
-                 if math.isfinite(e.get("X_at_N", math.nan)) and math.isfinite(e["X"])]
+                 if _finite(e.get("X_at_N")) and _finite(e["X"])]
         if moved:
             d, shift = max(moved, key=lambda m: abs(m[1]))
             lines.append(f"  X at the measured grains per row differs from X at N = L by at "
@@ -311,7 +332,8 @@ def findings_lines(result: dict) -> list[str]:
         narrow, wide = pair.split("|")
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
             agree = [c for c, ok in e["agree"].items() if ok]
-            verdict = "within error: " + ", ".join(agree) if agree else "no coupling within error"
+            verdict = ("within error: " + ", ".join(agree) if agree else
+                       "no coupling within error") if _judged(e) else NO_ERROR
             best = min(e["rms"], key=e["rms"].get)
             text = (f"- {pair}, S = {S} (R = {e['realisations']}): {verdict}"
                     f"; smallest rms {best} ({e['rms'][best]:.3f}).")
@@ -319,10 +341,11 @@ def findings_lines(result: dict) -> list[str]:
                 pure = result["pure"].get(d, {}).get(S)
                 if pure:
                     diff = e["measured"][k]["a"] - pure["rho"]["a"]
-                    err = math.hypot(np.nan_to_num(e["measured_err"][k]["a"]),
-                                     np.nan_to_num(pure["rho_err"]["a"]))
+                    errors = (e["measured_err"][k]["a"], pure["rho_err"]["a"])
+                    # No ± unless both sides have an error: half of one would look small.
+                    err = math.hypot(*errors) if all(map(_finite, errors)) else None
                     text += (f"  {'Narrow' if k == '1' else 'Wide'} half minus pure {d}: "
-                             f"rho_a {diff:+.3f} ± {err:.3f}.")
+                             f"rho_a {_pm(diff, err, sign='+')}.")
             lines.append(text)
     return lines + [""]
 
@@ -366,7 +389,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                     lines.append(f"| {k} | {c} | " + " | ".join(
                         _pm(e["predicted"][c][k][g], e["predicted_err"][c][k][g])
                         for g in GROUPS) + f" | {e['rms'][c]:.3f} | "
-                        f"{'yes' if e['agree'][c] else 'no'} |")
+                        f"{_verdict(e['agree'][c])} |")
             if "triangle_rho" in e:
                 lines.append("")
                 lines.append(f"Narrow half in its 30-degree triangles: rho_a = "
@@ -378,6 +401,10 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
     return lines + realisation_lines(result)
+
+
+def _verdict(ok) -> str:
+    return "n/a (R = 1)" if ok is None else ("yes" if ok else "no")
 
 
 def realisation_lines(result: dict) -> list[str]:
@@ -417,7 +444,8 @@ def summary_lines(result: dict) -> list[str]:
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
             halves = " / ".join(_pm(e["measured"][k]["a"], e["measured_err"][k]["a"])
                                 for k in ("1", "2"))
-            agree = ", ".join(c for c, ok in e["agree"].items() if ok) or "none"
+            agree = (", ".join(c for c, ok in e["agree"].items() if ok) or "none"
+                     if _judged(e) else "not judged (R = 1)")
             lines.append(f"| coupled {pair.replace('|', ' / ')} | {S} | {e['realisations']} "
                          f"| {halves} | {_pm(e['X'], e['X_err'], 4)} | {agree} |")
     return lines
@@ -567,6 +595,21 @@ def write_outputs(result: dict, out: Path, command: str, commit: str,
     (out / f"{prefix}.md").write_text("\n".join(page_lines(result, command, commit, figures))
                                       + "\n")
     saved = {**result, "command": command, "commit": commit}
-    (out / f"{prefix}.json").write_text(json.dumps(saved, indent=1, default=float))
+    # Strict JSON (jq, JavaScript): a missing error is null, not NaN.
+    (out / f"{prefix}.json").write_text(json.dumps(_nan_to_null(saved), indent=1,
+                                                   default=float, allow_nan=False))
     return {"page": str(out / f"{prefix}.md"), "json": str(out / f"{prefix}.json"),
             **{k: str(out / v) for k, v in figures.items()}}
+
+
+def _nan_to_null(value):
+    """value with every NaN (numpy scalars and arrays included) as None."""
+    if isinstance(value, dict):
+        return {k: _nan_to_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_nan_to_null(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return None if math.isnan(value) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
