@@ -22,6 +22,7 @@ from pathlib import Path
 
 import yaml
 
+from tapcell.files import write_text_atomic
 from tapcell.pipeline.paper_study import analyse, summary_lines, write_outputs
 from tapcell.pipeline.study import study_runs
 
@@ -40,9 +41,7 @@ def update_readme(readme: Path, result: dict) -> None:
                  f"{README_BLOCK[1]}); use --no-readme")
     block = "\n".join([README_BLOCK[0], *summary_lines(result), ""])
     new = text[:start] + block + text[end:]
-    partial = readme.with_name(readme.name + ".partial")
-    partial.write_text(new)
-    partial.replace(readme)
+    write_text_atomic(readme, new)
 
 
 def main() -> None:

@@ -6,7 +6,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "analysis" / "tapcell"
-LAYERS = {"results": 0, "stats": 0, "errors": 0, "theory": 1, "dem": 2, "pipeline": 3, "cli": 4}
+LAYERS = {"results": 0, "stats": 0, "errors": 0, "files": 0, "theory": 1, "dem": 2, "pipeline": 3, "cli": 4}
 
 
 def module_name(path: Path) -> str:

@@ -19,6 +19,7 @@ from ..dem.dump import dump_box_bounds, read_jammed_states
 from ..dem.runfolder import taps_done
 from ..dem.runner import REPO, RunError, cell_from_name, run_cell
 from ..dem.taptable import read_tap_table, summarize_taps
+from ..files import write_text_atomic
 from ..pipeline.coupling_experiment import CouplingExperiment
 from ..pipeline.coupling_report import height_comparison, write_outputs
 from ..pipeline.plots import plot_fractions, plot_height, plot_state
@@ -65,7 +66,7 @@ def cmd_dem(args) -> dict:
     status["taps_done"] = taps_done(folder)
     status["seconds"] = time.time() - start
     if args.status:
-        Path(args.status).write_text(json.dumps(status, indent=1))
+        write_text_atomic(args.status, json.dumps(status, indent=1))
     elif status["status"] != "ok":
         raise UsageError(status["error"])
     return status

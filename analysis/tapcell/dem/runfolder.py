@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TapcellError
+from ..files import write_text_atomic
 from ..results import Results
 from .dump import dump_box_bounds, open_dump
 from .halves import half_tops
@@ -82,7 +83,7 @@ def write_rows(path: Path, taps, columns: dict) -> None:
              "tap " + " ".join(names)]
     for k, tap in enumerate(taps):
         lines.append(f"{int(tap)} " + " ".join(f"{columns[p][k]:.6f}" for p in names))
-    Path(path).write_text("\n".join(lines) + "\n")
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def read_rows(path: Path) -> tuple[np.ndarray, dict]:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
@@ -208,7 +209,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
                  f"![rho_i against <A_i> per half]({png.name})", "",
                  f"![rho_a and grains per row per tap]({series_png.name})", ""]
         md = out_dir / f"{prefix}_S{S}.md"
-        md.write_text("\n".join(lines) + kept_notes(md))
+        write_text_atomic(md, "\n".join(lines) + kept_notes(md))
         files[S] = {"table": str(md), "figure": str(png), "series": str(series_png)}
     windows = {str(S): _jsonable({
                 "command": command, "commit": commit,
@@ -232,7 +233,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
     data = {"command": command, "commit": commit, **identity, "dem_seconds": res.dem_seconds,
             "windows": dict(sorted(windows.items(), key=lambda item: int(item[0]))),
             "series": {name: _jsonable(ser) for name, ser in res.series.items()}}
-    json_path.write_text(json.dumps(data, indent=1))
+    write_text_atomic(json_path, json.dumps(data, indent=1))
     return files
 
 

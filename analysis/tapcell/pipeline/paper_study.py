@@ -20,6 +20,7 @@ from ..dem.runfolder import RunFolderError, table_statistics, tap_series, taps_d
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.taptable import read_tap_table
 from ..dem.windows import triangle_statistics, window_rows
+from ..files import write_text_atomic
 from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
@@ -592,12 +593,12 @@ def write_outputs(result: dict, out: Path, command: str, commit: str,
         name = f"{prefix}_fig6_{pair.replace('|', '_')}.png"
         plot_fig6(out / name, entries)
         figures[f"fig6 {pair}"] = name
-    (out / f"{prefix}.md").write_text("\n".join(page_lines(result, command, commit, figures))
-                                      + "\n")
+    write_text_atomic(out / f"{prefix}.md",
+                      "\n".join(page_lines(result, command, commit, figures)) + "\n")
     saved = {**result, "command": command, "commit": commit}
     # Strict JSON (jq, JavaScript): a missing error is null, not NaN.
-    (out / f"{prefix}.json").write_text(json.dumps(_nan_to_null(saved), indent=1,
-                                                   default=float, allow_nan=False))
+    write_text_atomic(out / f"{prefix}.json", json.dumps(_nan_to_null(saved), indent=1,
+                                                         default=float, allow_nan=False))
     return {"page": str(out / f"{prefix}.md"), "json": str(out / f"{prefix}.json"),
             **{k: str(out / v) for k, v in figures.items()}}
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..dem.runfolder import read_cell, table_statistics
 from ..dem.taptable import read_tap_table
+from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 
 
@@ -41,7 +42,7 @@ def fitted_compactivities(run: Path, delta: float, taps, rho_a, model="paper") -
                 cache[key] = None
         values.append(np.nan if cache[key] is None else cache[key])
     cache_path.parent.mkdir(parents=True, exist_ok=True)
-    cache_path.write_text(json.dumps(cache, indent=0))
+    write_text_atomic(cache_path, json.dumps(cache, indent=0))
     return np.array(values, dtype=float)
 
 
@@ -185,8 +186,8 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
             figures.append(f"{name}_state.png")
         lines += [f"![{f}]({f})" for f in figures] + [""]
         summary["runs"].append(entry)
-    (out / "report.md").write_text("\n".join(lines) + "\n")
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+    write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=float))
     return summary
 
 

@@ -12,6 +12,7 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..files import write_text_atomic
 from .edwards import EdwardsEnsemble
 from .model import Convention, check_delta
 
@@ -110,6 +111,5 @@ def write_preset(result: dict, path, source: str) -> None:
     data = {k: result[k] for k in ("p", "s", "G", "lambda")}
     data.update({"source": source, "rms_rho_a": result["rms"], "M": result["M"],
                  "L": result["L"]})
-    with open(path, "w") as out:
-        json.dump(data, out, indent=1)
-        out.write("\n")
+    # The model reads this preset: a half-written one would break every fit.
+    write_text_atomic(path, json.dumps(data, indent=1) + "\n")

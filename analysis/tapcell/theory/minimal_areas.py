@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
+from ..files import write_text_atomic
 from .configurations import CONFIGURATIONS
 from .model import check_delta
 
@@ -141,10 +142,8 @@ def _table(delta: float, starts: int, seed: int) -> tuple:
     values = tuple(minimal_area(c, delta, starts, seed)[0] for c in range(1, 14))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_suffix(".partial")
-        partial.write_text(json.dumps({"delta": delta, "starts": starts, "seed": seed,
-                                       "areas": list(values)}))
-        partial.replace(path)
+        write_text_atomic(path, json.dumps({"delta": delta, "starts": starts, "seed": seed,
+                                            "areas": list(values)}))
     except OSError as err:
         warnings.warn(f"minimal areas not cached in {path.parent}: {err}")
     return values
