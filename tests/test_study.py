@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.pipeline.study import aggregate, predictions, report_lines
+from tapcell.pipeline.study import aggregate, predictions, report_lines, statistics_record
 from tapcell.stats import bootstrap_means, mean_and_error
 
 
@@ -128,3 +128,15 @@ def test_a_bootstrap_fits_each_distinct_mean_once(monkeypatch):
     assert len(calls) == 3
     # out of the model's reach: NaN, as fit_or_nan
     assert math.isnan(study.fit_each(0.3, [0.01])[0])
+
+
+def test_a_run_folder_that_cannot_be_read_is_a_failed_run(tmp_path):
+    """The workflow's record (stats.json): a failed status passes through untouched, an
+    ok run whose folder has no table becomes failed with the reason, not a crash."""
+    failed = {"status": "failed", "error": "lmp: exit 1", "taps_done": 3}
+    assert statistics_record("pure_0.3", "17", failed, tmp_path, ["10"], 10) == {
+        "cell": "pure_0.3", "seed": 17, **failed}
+    record = statistics_record("pure_0.3", 17, {"status": "ok", "taps_done": 10},
+                               tmp_path, ["10"], 10)
+    assert record["status"] == "failed" and "stats" not in record
+    assert record["error"].startswith("statistics: ") and "cell.txt" in record["error"]

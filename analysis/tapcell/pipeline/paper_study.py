@@ -26,7 +26,7 @@ from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .plots import GROUP_COLOURS
-from .study import aggregate, fit_each, fit_or_nan, predictions, run_statistics
+from .study import aggregate, fit_each, fit_or_nan, predictions, statistics_record
 
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
@@ -40,22 +40,17 @@ def run_record(folder: Path, cell: str, seed: int, windows, window: int) -> dict
     folder = Path(folder)
     if (folder / "stats.json").exists():
         return {"cell": cell, "seed": seed, **json.loads((folder / "stats.json").read_text())}
-    record = {"cell": cell, "seed": seed, "status": "ok"}
+    status = {"status": "ok"}
     if (folder / "status.json").exists():
-        record.update(json.loads((folder / "status.json").read_text()))
-        if record.get("status") != "ok":
-            return record
+        status.update(json.loads((folder / "status.json").read_text()))
+        if status.get("status") != "ok":
+            return statistics_record(cell, seed, status, folder, [], window)
     done = taps_done(folder)
     reached = [S for S in windows if int(S) <= done]
     if not reached:
         return None
-    record["taps_done"] = done
-    record["in_progress"] = done < max(int(S) for S in windows)
-    try:
-        record["stats"] = run_statistics(folder, reached, window)
-    except (RunFolderError, OSError, ValueError) as err:
-        record.update(status="failed", error=f"statistics: {err}")
-    return record
+    status.update(taps_done=done, in_progress=done < max(int(S) for S in windows))
+    return statistics_record(cell, seed, status, folder, reached, window)
 
 
 def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:

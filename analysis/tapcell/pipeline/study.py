@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.windows import measure
+from ..errors import TapcellError
 from ..stats import bootstrap_means, mean_and_error, spread, summary
 from ..theory.configurations import GROUPS
 from ..theory.edwards import fit_compactivity
@@ -68,6 +69,24 @@ def run_statistics(folder: Path, windows, window: int) -> dict:
                                for k, h in m.halves.items()}
         out[str(S)] = entry
     return out
+
+
+# What a run folder that cannot be read raises (a damaged table or dump, a missing file).
+UNREADABLE = (TapcellError, OSError, ValueError)
+
+
+def statistics_record(cell: str, seed: int, status: dict, folder, windows,
+                      window: int) -> dict:
+    """One run's record, as the workflow keeps it in stats.json: {cell, seed, **status}
+    and, for a run whose status is ok, its run_statistics at windows; a run whose folder
+    cannot be read becomes a failed run, not a crash of the study."""
+    record = {"cell": cell, "seed": int(seed), **status}
+    if record.get("status") == "ok":
+        try:
+            record["stats"] = run_statistics(folder, windows, window)
+        except UNREADABLE as err:
+            record.update(status="failed", error=f"statistics: {err}")
+    return record
 
 
 def _windows_of(runs) -> list[str]:
