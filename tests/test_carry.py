@@ -3,7 +3,11 @@
 import numpy as np
 import pytest
 
-from tapcell.dem.runfolder import RunFolderError, merge_rows, read_rows, write_rows
+from tapcell.dem.runfolder import (COUPLED_STATE, RunFolderError, coupled_state, merge_rows,
+                                   read_rows, write_rows)
+from tapcell.dem.windows import triangle_statistics
+
+DP, L = 0.002, 23 * 0.002     # m: the tiny coupled cell's grain and length
 
 
 def test_rows_file_round_trip(tmp_path):
@@ -57,3 +61,60 @@ def test_tops_missing_from_an_older_carry_are_nan_and_others_are_refused():
     assert np.isnan(columns["top1"][0]) and columns["top2"][1] == 72.3
     with pytest.raises(RunFolderError, match="parts"):         # only the tops may be missing
         merge_rows([1], frame, older, 1, optional=("top1",))
+
+
+def test_a_coupled_state_keeps_tops_halves_and_triangle_grains_by_group():
+    """Hand-placed grains, top at 20 d_p: the triangles are the narrow half
+    (L/4 <= x < 3L/4) within z tan 30 of an interface and 10 layers below the top."""
+    xa, xb = 0.25 * L, 0.75 * L
+    grains = [  # x, z (m), group
+        (xa + 0.1 * DP, 1.0 * DP, 1),     # in, a
+        (xb - 0.2 * DP, 2.0 * DP, 3),     # in, c
+        (xb - 0.3 * DP, 3.0 * DP, 1),     # in, a
+        (xa + 0.1 * DP, 1.5 * DP, 0),     # in, but the compute gave it no group
+        (0.5 * L, 1.0 * DP, 2),           # the middle: 5.75 d_p from either interface
+        (xa + 0.1 * DP, 15.0 * DP, 2),    # too high: above top - 10 layers
+        (xa - 0.1 * DP, 1.0 * DP, 4),     # the wide half
+        (0.9 * L, 20.0 * DP, 5),          # the wide half, the top
+    ]
+    pos = np.array([[x, 0.0, z] for x, z, _ in grains])
+    group = np.array([g for _, _, g in grains])
+    top1, top2, n1, n2, *counts = coupled_state(pos, group, L, DP)
+    assert (n1, n2) == (6, 2) and counts == [2, 0, 1, 0, 0]
+    assert len(COUPLED_STATE) == 9
+
+
+def _carried_coupled_folder(folder, counts, tops):
+    """A coupled run folder as a carry leaves it (no dump): cell.txt, a table of taps
+    0..N and rows.txt with the coupled state per tap."""
+    folder.mkdir()
+    (folder / "cell.txt").write_text(f"cell coupled delta1 0.2 delta2 0.3 dp {DP} length 23\n")
+    (folder / "taps.txt").write_text("tap step height\n" + "".join(
+        f"{t} {1000 * (t + 1)} 10.0\n" for t in range(len(counts))))
+    columns = {"1": np.full(len(counts), 11.5), "2": np.full(len(counts), 11.5),
+               "top1": np.array(tops)[:, 0], "top2": np.array(tops)[:, 1],
+               "grains1": np.full(len(counts), 138.0), "grains2": np.full(len(counts), 138.0)}
+    columns.update({f"tri_{g}": np.array(counts, dtype=float)[:, i] for i, g in enumerate("abcde")})
+    write_rows(folder / "rows.txt", range(len(counts)), columns)
+    return folder
+
+
+def test_triangle_statistics_from_rows_alone(tmp_path):
+    counts = [[0, 0, 0, 0, 0], [6, 2, 2, 0, 0], [3, 1, 0, 0, 0], [0, 0, 0, 0, 0]]
+    tops = [[9.0, 9.5], [9.1, 9.4], [9.3, 9.6], [9.2, 9.2]]
+    folder = _carried_coupled_folder(tmp_path / "run", counts, tops)
+    window = triangle_statistics(folder, 2, 2)        # taps 1 and 2
+    np.testing.assert_allclose(window.rho, [(0.6 + 0.75) / 2, (0.2 + 0.25) / 2, 0.1, 0, 0])
+    assert window.grains == 7.0 and window.half_grains == {"1": 138.0, "2": 138.0}
+    assert window.top["1"] == pytest.approx(9.2) and window.top["2"] == pytest.approx(9.5)
+    # a tap without triangle grains is left out of the mean, not counted as zeros
+    np.testing.assert_allclose(triangle_statistics(folder, 3, 2).rho, [0.75, 0.25, 0, 0, 0])
+
+
+def test_an_older_carry_without_triangle_counts_says_so(tmp_path):
+    folder = _carried_coupled_folder(tmp_path / "run", [[1, 0, 0, 0, 0]] * 3, [[9.0, 9.0]] * 3)
+    taps, columns = read_rows(folder / "rows.txt")
+    write_rows(folder / "rows.txt", taps, {k: v for k, v in columns.items()
+                                          if not k.startswith("tri_")})
+    with pytest.raises(RunFolderError, match="neither a dump frame nor triangle counts"):
+        triangle_statistics(folder, 2, 2)

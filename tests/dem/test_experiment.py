@@ -172,9 +172,24 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
         if series.top is not None:                    # and the coupled halves' tops
             for half, tops in series.top.items():
                 np.testing.assert_allclose(carried.top[half], tops, atol=1e-6)
+    # the narrow half's triangles, tops and half grains from rows.txt alone, as from the dump
+    from tapcell.dem.windows import triangle_statistics
+    coupled = "coupled_0.2_0.3"
+    dumped, carried = (triangle_statistics(f / coupled, 3, 2) for f in (folder, again))
+    np.testing.assert_array_equal(carried.rho, dumped.rho)
+    assert carried.half_grains == dumped.half_grains and carried.grains == dumped.grains
+    for half in ("1", "2"):
+        assert carried.top[half] == pytest.approx(dumped.top[half], abs=1e-6)
     out = tmp_path / "results"
     assert main(["experiment", "--dir", str(again), "--taps", "5", "--out", str(out)]
                 + TINY) == 0
+    # a window across the carry point: tap 3 from rows.txt, tap 4 from the new dump (this
+    # cell is too low for grains in the triangles; tests/test_carry.py has counts)
+    across = triangle_statistics(again / coupled, 4, 2)
+    per_tap = [triangle_statistics(f / coupled, tap, 1) for f, tap in ((folder, 3), (again, 4))]
+    for half in ("1", "2"):
+        assert across.top[half] == pytest.approx(np.mean([t.top[half] for t in per_tap]))
+        assert across.half_grains[half] == np.mean([t.half_grains[half] for t in per_tap])
     series = json.loads((out / "coupling.json").read_text())["series"]
     for name, old in before.items():
         assert read_tap_table(again / name / "taps.txt")["tap"].astype(int).tolist() == \

@@ -8,10 +8,12 @@ per run, what resuming it and analysing it later need:
   it), with fix tap's record of it (``tap.restart.check``) when there is one;
 - ``taps.txt`` and ``cell.txt``: the per-tap table (rho_i of every tap) and the cell;
 - ``rows.txt``: grains per lattice row of every tap whose jammed state is in the run's dump
-  (or came with an earlier carry), and for the coupled cell the top of each half, so that
-  the per-tap series survives without the dump (tapcell.dem.runfolder).
+  (or came with an earlier carry), and for the coupled cell the top and the grains of
+  each half and the narrow half's 30-degree triangle counts, so that the per-tap series
+  and the triangle statistics survive without the dump (tapcell.dem.runfolder).
 
-The dump stays behind: a window analysed after unpacking must lie after the carry point.
+The dump stays behind: what else needs it (classify, the per-grain figures) is for the
+taps after the carry point.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import zlib
 from pathlib import Path
 
 from ..errors import TapcellError
-from .runfolder import ROWS, TOPS, tap_series, taps_done, write_rows
+from .runfolder import ROWS, tap_series, taps_done, write_rows
 
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
@@ -94,8 +96,7 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         target.mkdir(parents=True, exist_ok=True)
         for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
             shutil.copyfile(run / name, target / name)
-        write_rows(target / ROWS, series.row_tap, {**series.row_grains, **(
-            {} if series.top is None else {TOPS[k]: v for k, v in series.top.items()})})
+        write_rows(target / ROWS, series.row_tap, series.columns)
         with open(run / RESTART, "rb") as src, lzma.open(target / (RESTART + ".xz"), "wb") as dst:
             shutil.copyfileobj(src, dst)
         done[run.name] = taps

@@ -1,6 +1,8 @@
 """A DEM run folder as the decks write it (cell.txt, taps.txt, jammed.dump) and as a
 carry brings it back (rows.txt): the cell, the compute's columns per tap, the taps done,
-and the per-tap series of rho_a, grains per lattice row and the coupled halves' tops."""
+and the per-tap series of rho_a, grains per lattice row and, for the coupled cell, what
+else is read off a jammed state: the halves' tops and grains and the narrow half's
+30-degree triangle counts."""
 
 from __future__ import annotations
 
@@ -12,12 +14,16 @@ from ..errors import TapcellError
 from ..files import write_text_atomic
 from ..results import Results
 from .dump import dump_box_bounds, open_dump
-from .halves import half_tops
+from .halves import half_tops, in_triangles
 from .rows import row_grains
 from .taptable import TapTableError, read_tap_table
 
 ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
+HALF_GRAINS = {"1": "grains1", "2": "grains2"}            # ... and of their grains
+TRIANGLES = tuple(f"tri_{g}" for g in "abcde")   # the narrow half's triangles, per group
+# Columns a carry made before they were carried lacks (NaN for its taps).
+LATER_COLUMNS = (*TOPS.values(), *HALF_GRAINS.values(), *TRIANGLES)
 HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
 
 
@@ -75,11 +81,12 @@ def taps_done(folder: Path) -> int:
 
 def write_rows(path: Path, taps, columns: dict) -> None:
     """rows.txt: one line per tap, its grains per row for each part ('cell', or the
-    coupled cell's halves '1' and '2') and any further per-tap column (the halves'
-    tops 'top1', 'top2', d_p)."""
+    coupled cell's halves '1' and '2') and any further per-tap column (the coupled
+    cell's COUPLED_STATE)."""
     names = list(columns)
     lines = ["# per jammed state: grains per lattice row (tapcell.dem.rows) per part of the cell"
-             " and, for a coupled cell, the top of each half (d_p)",
+             " and, for a coupled cell, the top of each half (d_p), its grains and the narrow"
+             " half's 30-degree triangle grains per group",
              "tap " + " ".join(names)]
     for k, tap in enumerate(taps):
         lines.append(f"{int(tap)} " + " ".join(f"{columns[p][k]:.6f}" for p in names))
@@ -101,8 +108,9 @@ def read_rows(path: Path) -> tuple[np.ndarray, dict]:
     return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
 
 
-def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=()):
-    """Per-tap columns of taps 0..end: from the dump's frames where there is one (a
+def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=(),
+               start: int = 0):
+    """Per-tap columns of taps start..end: from the dump's frames where there is one (a
     resumed run's own state), else from a carried rows.txt; raises if a tap has neither.
     A column named in optional may be missing from rows.txt (a carry made without it):
     NaN for the carried taps."""
@@ -118,11 +126,11 @@ def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=()):
                                 for p in frame_columns}
     for k, tap in enumerate(frame_taps):
         by_tap[int(tap)] = {p: frame_columns[p][k] for p in frame_columns}
-    missing = [t for t in range(end + 1) if t not in by_tap]
+    missing = [t for t in range(start, end + 1) if t not in by_tap]
     if missing:
         raise RunFolderError(f"no jammed state (dump frame or rows.txt) of {len(missing)} taps "
-                         f"of 0..{end}, the first {missing[0]}")
-    taps = np.arange(end + 1)
+                             f"of {start}..{end}, the first {missing[0]}")
+    taps = np.arange(start, end + 1)
     return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_columns}
 
 
@@ -167,17 +175,44 @@ def row_parts(cell: dict) -> dict:
             else {"1": (0.25 * L, 0.75 * L), "2": (0.75 * L, 0.25 * L)})
 
 
+def coupled_state(pos: np.ndarray, group: np.ndarray, L: float, dp: float) -> list:
+    """What the carry keeps of a coupled jammed state besides its rows: the top of each
+    half (d_p), the grains in each half, and the narrow half's grains in its 30-degree
+    triangles per group a..e (in_triangles; positions and lengths in m)."""
+    n1, n2, top1, top2 = half_tops(pos, L, dp)
+    inside = in_triangles(pos[:, 0], pos[:, 2], 0.25 * L, 0.75 * L, pos[:, 2].max(), dp)
+    counts = np.bincount(group[inside & (group > 0)], minlength=6)[1:6]
+    return [top1, top2, n1, n2, *counts]
+
+
+COUPLED_STATE = (TOPS["1"], TOPS["2"], HALF_GRAINS["1"], HALF_GRAINS["2"], *TRIANGLES)
+
+
 def frame_columns(cell: dict, frames) -> dict:
     """Per frame: grains per row of each part (_row_parts) and, for the coupled cell,
-    the top of each half (half_tops, d_p) under the carry's column names."""
+    coupled_state under the carry's column names."""
     dp, L = cell["dp"], cell["length"]
     columns = {key: np.array([row_grains(pos[:, 0] / dp, pos[:, 2] / dp, L, lo, hi)
                               for _, pos, _ in frames])
                for key, (lo, hi) in row_parts(cell).items()}
     if cell["cell"] == "coupled":
-        tops = np.array([half_tops(pos, L * dp, dp)[2:] for _, pos, _ in frames]).reshape(-1, 2)
-        columns.update({TOPS["1"]: tops[:, 0], TOPS["2"]: tops[:, 1]})
+        state = np.array([coupled_state(pos, group, L * dp, dp) for _, pos, group in frames],
+                         dtype=float).reshape(-1, len(COUPLED_STATE))
+        columns.update({name: state[:, k] for k, name in enumerate(COUPLED_STATE)})
     return columns
+
+
+def carried_columns(folder: Path, frames, start: int, end: int) -> tuple:
+    """(taps, columns) of taps start..end: frame_columns of the dump's frames, the
+    carried rows.txt for taps before the dump's first."""
+    folder = Path(folder)
+    cell = read_cell(folder)
+    carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
+    try:
+        return merge_rows([tap for tap, _, _ in frames], frame_columns(cell, frames),
+                          carried, end, optional=LATER_COLUMNS, start=start)
+    except RunFolderError as err:
+        raise RunFolderError(f"{folder}: {err}") from None
 
 
 def tap_series(folder: Path, end: int) -> Results:
@@ -186,18 +221,13 @@ def tap_series(folder: Path, end: int) -> Results:
     whether a window sits on a plateau and in which row state; for the coupled cell
     also the top of each half per tap (d_p; None for a pure cell), the paper's
     equal-height premise.  Taps without a dump frame take these from the run's carried
-    rows.txt (tapcell.dem.carry); tops missing there (a carry without them) are NaN."""
+    rows.txt (tapcell.dem.carry); tops missing there (a carry without them) are NaN.
+    columns: every per-tap column the carry keeps (frame_columns)."""
     folder = Path(folder)
     stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
     rows = stats["tap"] <= end
     cell, frames = window_frames(folder, end, end + 1, complete=False)
-    try:
-        carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
-        row_tap, columns = merge_rows([tap for tap, _, _ in frames],
-                                      frame_columns(cell, frames), carried, end,
-                                      optional=TOPS.values())
-    except RunFolderError as err:
-        raise RunFolderError(f"{folder}: {err}") from None
+    row_tap, columns = carried_columns(folder, frames, 0, end)
     row_grains = {key: columns[key] for key in row_parts(cell)}
     top = None
     if cell["cell"] == "pure":
@@ -208,4 +238,5 @@ def tap_series(folder: Path, end: int) -> Results:
         rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
         top = {key: columns[name] for key, name in TOPS.items()}
     return Results(tap=stats["tap"][rows], rho_a=rho_a, row_tap=row_tap,
-                   row_grains=row_grains, top=top, length=float(cell["length"]))
+                   row_grains=row_grains, top=top, length=float(cell["length"]),
+                   columns=columns)

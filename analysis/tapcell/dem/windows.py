@@ -10,9 +10,8 @@ import numpy as np
 
 from ..results import Results
 from ..stats import mean_and_error
-from .halves import half_tops, in_triangles
-from .runfolder import (RunFolderError, read_cell, table_statistics, window_frames,
-                        window_mask)
+from .runfolder import (HALF_GRAINS, TOPS, TRIANGLES, RunFolderError, carried_columns,
+                        read_cell, table_statistics, window_frames, window_mask)
 from .taptable import read_tap_table
 
 
@@ -59,26 +58,27 @@ def window_rows(series: Results, end: int, length: int) -> Results:
 
 
 def triangle_statistics(folder: Path, end: int, length: int) -> Results:
-    """rho_i of the narrow half in its 30-degree triangles (in_triangles), from the
-    compute's per-atom groups in jammed.dump, over the taps of the window; and the
-    top of each half (top_height, in d_p), the paper's equal-height premise, and the
-    grains in each half (the halves may trade grains)."""
-    cell, frames = window_frames(folder, end, length)
-    dp, L = cell["dp"], cell["length"] * cell["dp"]
-    xa, xb = 0.25 * L, 0.75 * L
-    per_tap, grains, tops, counts_per_half = [], [], [], []
-    for _, pos, group in frames:
-        mask = in_triangles(pos[:, 0], pos[:, 2], xa, xb, pos[:, 2].max(), dp) & (group > 0)
-        counts = np.bincount(group[mask], minlength=6)[1:6].astype(float)
-        per_tap.append(counts / counts.sum() if counts.sum() > 0 else np.full(5, np.nan))
-        grains.append(int(mask.sum()))
-        n1, n2, top1, top2 = half_tops(pos, L, dp)
-        counts_per_half.append([n1, n2])
-        tops.append([top1, top2])
-    rho, err = mean_and_error(np.array(per_tap))
-    top, top_err = mean_and_error(np.array(tops))
-    return Results(rho=rho, rho_err=err, grains=float(np.mean(grains)),
+    """rho_i of the narrow half in its 30-degree triangles (in_triangles), over the taps
+    of the window; the top of each half (top_height, in d_p), the paper's equal-height
+    premise, and the grains in each half (the halves may trade grains).  Per tap from
+    the compute's per-atom groups in jammed.dump, or from rows.txt for taps carried
+    without their dump (runfolder.coupled_state)."""
+    folder = Path(folder)
+    cell, frames = window_frames(folder, end, length, complete=False)
+    if cell["cell"] != "coupled":
+        raise RunFolderError(f"{folder}: triangle statistics are the coupled cell's, "
+                             f"this is a {cell['cell']} cell")
+    _, columns = carried_columns(folder, frames, end - length + 1, end)
+    counts = np.column_stack([columns[name] for name in TRIANGLES])
+    if not np.isfinite(counts).all():
+        raise RunFolderError(f"{folder}: taps {end - length + 1}..{end} have neither a dump "
+                             "frame nor triangle counts in rows.txt (carried before it held them)")
+    totals = counts.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_tap = np.where(totals[:, None] > 0, counts / totals[:, None], np.nan)
+    rho, err = mean_and_error(per_tap)
+    top, top_err = mean_and_error(np.column_stack([columns[TOPS[k]] for k in ("1", "2")]))
+    return Results(rho=rho, rho_err=err, grains=float(totals.mean()),
                    top={"1": float(top[0]), "2": float(top[1])},
                    top_err={"1": float(top_err[0]), "2": float(top_err[1])},
-                   half_grains={"1": float(np.mean(counts_per_half, axis=0)[0]),
-                                "2": float(np.mean(counts_per_half, axis=0)[1])})
+                   half_grains={k: float(np.mean(columns[HALF_GRAINS[k]])) for k in ("1", "2")})

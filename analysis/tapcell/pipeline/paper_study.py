@@ -175,6 +175,8 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     if triangles:
         mean, err = mean_and_error(triangles)
         entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
+        # a run carried before rows.txt kept the triangle counts has none for that window
+        entry["triangle_realisations"] = len(triangles)
         tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
         entry["wide_minus_narrow_top"] = float(np.mean(tops))
     return entry
@@ -388,8 +390,10 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                         f"{_verdict(e['agree'][c])} |")
             if "triangle_rho" in e:
                 lines.append("")
+                counted = e.get("triangle_realisations", e["realisations"])
                 lines.append(f"Narrow half in its 30-degree triangles: rho_a = "
-                             f"{_pm(e['triangle_rho']['a'], e['triangle_rho_err']['a'])}; "
+                             f"{_pm(e['triangle_rho']['a'], e['triangle_rho_err']['a'])} "
+                             f"({counted} of the {e['realisations']} realisations); "
                              f"grains per half row {e['grains_per_row']['1']:.2f} (narrow), "
                              f"{e['grains_per_row']['2']:.2f} (wide); wide minus narrow top "
                              f"{e['wide_minus_narrow_top']:+.2f} d_p.")
