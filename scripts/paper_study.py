@@ -24,7 +24,7 @@ import yaml
 
 from tapcell.files import write_text_atomic
 from tapcell.pipeline.paper_study import analyse, summary_lines, write_outputs
-from tapcell.pipeline.study import study_runs
+from tapcell.pipeline.study import study_runs, validate_config
 
 REPO = Path(__file__).resolve().parents[1]
 # README's summary table sits between these two lines; the script rewrites it.
@@ -44,12 +44,22 @@ def update_readme(readme: Path, result: dict) -> None:
     write_text_atomic(readme, new)
 
 
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=REPO / "workflow/config/paper_study.yaml")
     parser.add_argument("--out", type=Path, default=Path("docs/results"))
     parser.add_argument("--prefix", default="paper_study")
-    parser.add_argument("--bootstrap", type=int, default=None,
+    parser.add_argument("--bootstrap", type=positive_int, default=None,
                         help="resamples over realisations (default: the config's)")
     parser.add_argument("--study-dir", type=Path, help="the workflow's out folder "
                         "(default: the config's out)")
@@ -57,7 +67,11 @@ def main() -> None:
                         help="leave README.md's summary table alone (it is rewritten only "
                         "for --out docs/results)")
     args = parser.parse_args()
-    config = yaml.safe_load(args.config.read_text())
+    try:
+        config = yaml.safe_load(args.config.read_text())
+        validate_config(config)
+    except (OSError, yaml.YAMLError, ValueError) as err:
+        sys.exit(f"--config {args.config}: {err}")
     study_dir = args.study_dir or Path(config["out"])
     if not (study_dir / "runs").is_dir():
         sys.exit(f"{study_dir}: no runs/; run the workflow first")

@@ -181,3 +181,18 @@ def test_the_json_is_strict(tmp_path):
     result = json.loads(json.dumps({"pure": {}, "coupled": {"0.25|0.35": {"100": entry}}},
                                    allow_nan=False))
     assert summary_lines(result)[2].startswith("| coupled 0.25 / 0.35 | 100 | 1 | 0.550 / 0.550 |")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--config", "nowhere.yaml"], "--config nowhere.yaml: [Errno 2]"),
+    (["--config", "README.md"], "--config README.md: mapping values are not allowed"),
+    (["--bootstrap", "0"], "argument --bootstrap: must be at least 1, got 0"),
+])
+def test_bad_arguments_are_named_without_a_traceback(args, message, tmp_path):
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "paper_study.py"), *args,
+                           "--out", str(tmp_path), "--no-readme"], cwd=REPO,
+                          capture_output=True, text=True)
+    assert proc.returncode != 0 and message in proc.stderr
+    assert "Traceback" not in proc.stderr and list(tmp_path.iterdir()) == []

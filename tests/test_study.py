@@ -2,12 +2,14 @@
 known mean and spread (tapcell.study)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.pipeline.study import aggregate, predictions, report_lines, statistics_record
+from tapcell.pipeline.study import (aggregate, predictions, report_lines, statistics_record,
+                                    validate_config)
 from tapcell.stats import bootstrap_means, mean_and_error
 
 
@@ -140,3 +142,27 @@ def test_a_run_folder_that_cannot_be_read_is_a_failed_run(tmp_path):
                                tmp_path, ["10"], 10)
     assert record["status"] == "failed" and "stats" not in record
     assert record["error"].startswith("statistics: ") and "cell.txt" in record["error"]
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"grains": None}, "'grains' is missing"),
+    ({"seeds": [997]}, "seeds are primes > 10000"),
+    ({"coupled": [[0.2, 0.35]]}, "needs pure cell 0.35"),
+    ({"coupled": [[0.2]]}, "coupled cells are [delta1, delta2]"),
+    ({"pure": [0.2, 0.9]}, "delta must satisfy"),
+    ({"windows": [5]}, "every window end must lie in window..taps"),
+    ({"taps": None}, "'taps' is missing"),
+])
+def test_a_bad_study_config_is_named(change, message):
+    config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.2, 0.3],
+              "coupled": [[0.2, 0.3]], "taps": 20, "windows": [10, 20], "seeds": [15485863]}
+    validate_config(config)
+    for key, value in change.items():
+        if value is None:
+            del config[key]
+        else:
+            config[key] = value
+    with pytest.raises(ValueError, match=re.escape(message)):
+        validate_config(config)
+    with pytest.raises(ValueError, match="expected a mapping"):
+        validate_config(["not", "a", "mapping"])

@@ -19,6 +19,7 @@ from ..stats import bootstrap_means, mean_and_error, spread, summary
 from ..theory.configurations import GROUPS
 from ..theory.edwards import fit_compactivity
 from ..theory.joint_ensemble import COUPLINGS, joint_prediction
+from ..theory.model import check_delta
 
 __all__ = ["run_statistics", "aggregate", "predictions", "report_lines", "plot_study",
            "mean_and_error", "bootstrap_means"]
@@ -34,6 +35,34 @@ def run_groups(config: dict) -> list[dict]:
             if key not in group:
                 raise ValueError(f"config: group {k + 1}: '{key}' is missing")
     return groups
+
+
+def validate_config(cfg: dict) -> None:
+    """A study's config (workflow/config/*.yaml) as the workflow needs it; ValueError
+    naming what is wrong."""
+    if not isinstance(cfg, dict):
+        raise ValueError("config: expected a mapping of keys (out, grains, window, ...)")
+    for key in ("out", "grains", "window", "ranks"):
+        if key not in cfg:
+            raise ValueError(f"config: '{key}' is missing")
+    for k, group in enumerate(run_groups(cfg)):
+        where = f"group {k + 1}: " if cfg.get("groups") else ""
+        for d in group.get("pure", []):
+            check_delta(float(d))
+        for pair in group.get("coupled", []):
+            if len(pair) != 2:
+                raise ValueError(f"config: {where}coupled cells are [delta1, delta2], got {pair}")
+            for d in pair:
+                check_delta(float(d))
+                if float(d) not in [float(p) for p in group.get("pure", [])]:
+                    raise ValueError(f"config: {where}coupled cell {pair} needs pure cell {d} "
+                                     "for its compactivity")
+        for s in group["seeds"]:
+            if int(s) <= 10000:
+                raise ValueError(f"config: {where}seeds are primes > 10000 (LIGGGHTS), got {s}")
+        windows = [int(S) for S in group["windows"]]
+        if max(windows) > int(group["taps"]) or min(windows) < cfg["window"]:
+            raise ValueError(f"config: {where}every window end must lie in window..taps")
 
 
 def cell_names(group: dict) -> list[str]:
