@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from tapcell.pipeline.paper_study import (_nan_to_null, coupled_entry, findings_lines,
-                                          pure_entry, realisation_lines, summary_lines)
+                                          page_lines, pure_entry, realisation_lines,
+                                          summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
 
@@ -196,3 +197,31 @@ def test_bad_arguments_are_named_without_a_traceback(args, message, tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode != 0 and message in proc.stderr
     assert "Traceback" not in proc.stderr and list(tmp_path.iterdir()) == []
+
+
+def test_two_realisations_give_the_spread_beside_the_error():
+    """The coupled cell's DEM rows: rho_a ± standard error (sd spread) of two
+    realisations 0.54 and 0.56 per half: mean 0.55, sd 0.0141, error 0.01."""
+    runs = [[0.54, 0.26, 0.18, 0.015, 0.005], [0.56, 0.24, 0.18, 0.015, 0.005]]
+    halves = {k: {"rho": {"mean": np.mean(runs, axis=0).tolist(),
+                          "stderr": (np.std(runs, axis=0, ddof=1) / math.sqrt(2)).tolist()}}
+              for k in ("1", "2")}
+    window = {"halves": halves, "height": {"mean": 71.7, "stderr": 0.1}, "seeds": [11, 13]}
+    couplings = {"equal-c": {"rho": {k: [0.55, 0.25, 0.18, 0.015, 0.005] for k in ("1", "2")},
+                             "stderr": {k: [0.001] * 5 for k in ("1", "2")}}}
+    prediction = {"couplings": couplings, "X": 0.26, "X_spread": {"stderr": 0.002}}
+    extras = [{"seed": seed, "grains_per_row": {"1": 34.8, "2": 35.5},
+               "window_stats": {"height": 71.7, "halves": {
+                   k: {"rho": rho, "area": [0.85] * 5} for k in ("1", "2")}}}
+              for seed, rho in zip((11, 13), runs)]
+    entry = coupled_entry(window, prediction, extras)
+    assert entry["measured_sd"]["1"]["a"] == pytest.approx(0.02 / math.sqrt(2))
+    assert entry["agree"] == {"equal-c": True}
+    lines = page_lines({"pure": {}, "coupled": {"0.25|0.35": {"100": entry}}, "grains": 6000,
+                        "window": 10}, "cmd", "abc1234", {})
+    assert "### 0.25|0.35, S = 100 (2 realisations, mean X = 0.2600 ± 0.0020)" in lines
+    assert "| 1 | DEM | 0.550 ± 0.010 (sd 0.014) | 0.250 ± 0.010 |" in "\n".join(lines)
+    one = page_lines({"pure": {}, "coupled": {"0.25|0.35": {"100": _one_realisation_coupled()}},
+                      "grains": 6000, "window": 10}, "cmd", "abc1234", {})
+    assert "### 0.25|0.35, S = 100 (1 realisation, mean X = 0.2600 ± 0.0020)" in one
+    assert "| 1 | DEM | 0.550 | 0.250 |" in "\n".join(one)

@@ -106,6 +106,12 @@ def per_realisation(extras: list) -> dict:
     return out
 
 
+def _spread(rows) -> list:
+    """The standard deviation over realisations (rows) of each group, NaN for one."""
+    return (np.std(np.array(rows, dtype=float), axis=0, ddof=1).tolist() if len(rows) > 1
+            else [math.nan] * 5)
+
+
 def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
                model: str = "paper", M: int = 6000, L: float = 69) -> dict:
     """One pure cell at one window: the realisation means (aggregate) with their errors
@@ -116,8 +122,7 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
     mean_grains, err_grains = mean_and_error(grains)
     boot = bootstrap_means(per_run_rho_a, resamples, rng)
     entry = {"rho": rho_dict(window["rho"]["mean"]), "rho_err": rho_dict(window["rho"]["stderr"]),
-             "rho_sd": rho_dict(np.std(np.array([e["rho"] for e in extras]), axis=0, ddof=1)
-                               if len(extras) > 1 else [math.nan] * 5),
+             "rho_sd": rho_dict(_spread([e["rho"] for e in extras])),
              "area": rho_dict(window["area"]["mean"]),
              "area_err": rho_dict(window["area"]["stderr"]),
              "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
@@ -169,6 +174,9 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
              "realisations": len(extras), "seeds": window.get("seeds"),
              "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
              "per_realisation": per_realisation(extras)}
+    per_half = [e["window_stats"]["halves"] for e in extras if e.get("window_stats")]
+    entry["measured_sd"] = {k: rho_dict(_spread([h[k]["rho"] for h in per_half]))
+                            for k in ("1", "2")}
     halves = [e["grains_per_row"] for e in extras]
     entry["grains_per_row"] = {k: float(np.mean([h[k] for h in halves])) for k in ("1", "2")}
     triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
@@ -274,6 +282,11 @@ def _pm(m, e, digits=3, sign=""):
     return f"{m:{sign}.{digits}f} ± {e:.{digits}f}"
 
 
+def _with_sd(m, e, sd) -> str:
+    """m ± e with the spread over realisations (sd) beside it where there is one."""
+    return _pm(m, e) + (f" (sd {sd:.3f})" if _finite(sd) else "")
+
+
 def _judged(entry: dict) -> bool:
     """Whether a coupled entry's agreement was judged (two realisations or more)."""
     return all(ok is not None for ok in entry["agree"].values())
@@ -352,7 +365,8 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
     lines = ["# The paper's study with our DEM: five widths, realisations, S up to 600", "",
              f"Command: `{command}`  ", f"Commit: `{commit}`  ",
              f"{result['grains']} grains per cell, windows of the last {result['window']} taps "
-             "before S; ± is the standard error over realisations (X: bootstrap over "
+             "before S; ± is the standard error over realisations, sd their standard "
+             "deviation (the spread), beside rho_a (X: bootstrap over "
              f"realisations); a coupling *agrees* when every `rho_i` of both halves lies "
              f"within {AGREE_SIGMAS:g} combined errors of the measurement.", "",
              *_settings_lines(result),
@@ -365,7 +379,9 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
-            rho = " | ".join(_pm(e["rho"][g], e["rho_err"][g]) for g in GROUPS)
+            rho = " | ".join([_with_sd(e["rho"]["a"], e["rho_err"]["a"],
+                                       e.get("rho_sd", {}).get("a"))] +
+                             [_pm(e["rho"][g], e["rho_err"][g]) for g in GROUPS[1:]])
             lines.append(f"| {delta} | {S} | {e['realisations']} | {rho} | "
                          f"{_pm(e['height'], e['height_err'], 2)} | "
                          f"{_pm(e['grains_per_row'], e['grains_per_row_err'], 2)} | "
@@ -376,13 +392,17 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
     lines += ["", "## Coupled cells", ""]
     for pair, per_S in sorted(result["coupled"].items()):
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
-            lines += [f"### {pair}, S = {S} ({e['realisations']} realisations, mean X = "
+            count = e["realisations"]
+            lines += [f"### {pair}, S = {S} ({count} realisation{'s' * (count != 1)}, mean X = "
                       f"{_pm(e['X'], e['X_err'], 4)})", "",
                       "| half | source | " + " | ".join(f"rho_{g}" for g in GROUPS) +
                       " | rms | agrees |", "|---|---|" + "---|" * 7]
             for k in ("1", "2"):
+                sd = e.get("measured_sd", {}).get(k, {}).get("a")
                 lines.append(f"| {k} | DEM | " + " | ".join(
-                    _pm(e["measured"][k][g], e["measured_err"][k][g]) for g in GROUPS) + " | | |")
+                    [_with_sd(e["measured"][k]["a"], e["measured_err"][k]["a"], sd)] +
+                    [_pm(e["measured"][k][g], e["measured_err"][k][g]) for g in GROUPS[1:]])
+                    + " | | |")
                 for c in e["predicted"]:
                     lines.append(f"| {k} | {c} | " + " | ".join(
                         _pm(e["predicted"][c][k][g], e["predicted_err"][c][k][g])
