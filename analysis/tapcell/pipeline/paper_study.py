@@ -231,7 +231,8 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
         extras.setdefault(cell, {})[seed_] = more
         series.setdefault(cell, {})[seed_] = rho_a_series(folder)
     deck = config.get("deck", {})
-    settings = {"dt": str(deck.get("dt", deck_defaults(DECKS / "tap_pure.in").get("dt"))),
+    dt = deck["dt"] if "dt" in deck else deck_defaults(DECKS / "tap_pure.in").get("dt")
+    settings = {"dt": str(dt),
                 "deck": {k: str(v) for k, v in deck.items()},
                 "ranks": sorted({r["ranks"] for r in records if "ranks" in r})}
     result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
