@@ -69,3 +69,13 @@ def test_no_private_names_across_modules():
     private = [(m, t, n) for m, targets in imports().items() for t, n in targets
                if n and n.startswith("_") and t != m]
     assert private == []
+
+
+def test_the_command_line_does_not_load_mdanalysis():
+    """`tapcell` starts without MDAnalysis (0.4 s of every call); it comes with the
+    commands that read dumps, and tapcell.ConfigGroupAnalysis still works."""
+    import subprocess
+    import sys
+    code = ("import sys, tapcell.cli; assert 'MDAnalysis' not in sys.modules; "
+            "import tapcell; tapcell.ConfigGroupAnalysis; assert 'MDAnalysis' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -16,14 +16,26 @@ The package in layers (imports go downwards only):
 over ``results`` (the results container), ``stats`` and ``errors``.
 """
 
-from .dem.classify import CellWalls
-from .dem.configanalysis import ConfigGroupAnalysis
-from .pipeline.coupling_experiment import CouplingExperiment
-from .theory.edwards import EdwardsEnsemble, FitError, fit_compactivity
-from .theory.joint_ensemble import CoupledEnsemble, joint_prediction
-from .theory.montecarlo import SpinModel
+from importlib import import_module
 
 __version__ = "0.1.0"
 
-__all__ = ["CellWalls", "ConfigGroupAnalysis", "CouplingExperiment", "CoupledEnsemble",
-           "EdwardsEnsemble", "FitError", "SpinModel", "fit_compactivity", "joint_prediction"]
+# The package's main objects, each imported from its module when first asked for, so
+# that `import tapcell.cli` (every `tapcell` command) does not load MDAnalysis.
+_HOMES = {"CellWalls": ".dem.classify", "ConfigGroupAnalysis": ".dem.configanalysis",
+          "CouplingExperiment": ".pipeline.coupling_experiment",
+          "CoupledEnsemble": ".theory.joint_ensemble", "EdwardsEnsemble": ".theory.edwards",
+          "FitError": ".theory.edwards", "SpinModel": ".theory.montecarlo",
+          "fit_compactivity": ".theory.edwards", "joint_prediction": ".theory.joint_ensemble"}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name):
+    if name in _HOMES:
+        return getattr(import_module(_HOMES[name], __name__), name)
+    raise AttributeError(f"module 'tapcell' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_HOMES))

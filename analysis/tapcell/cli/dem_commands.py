@@ -14,7 +14,6 @@ import numpy as np
 
 from ..dem.carry import pack, unpack
 from ..dem.classify import CellWalls, classify_state
-from ..dem.configanalysis import ConfigGroupAnalysis
 from ..dem.dump import dump_box_bounds, read_jammed_states
 from ..dem.runfolder import taps_done
 from ..dem.runner import REPO, RunError, cell_from_name, run_cell
@@ -123,6 +122,7 @@ def cmd_classify(args) -> dict:
     yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
     require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
     walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
+    from ..dem.configanalysis import ConfigGroupAnalysis   # MDAnalysis: only here
     ana = ConfigGroupAnalysis(args.dump, walls, args.dp, stripes=args.stripes,
                               xranges=[tuple(r) for r in args.xrange or []]).run()
     r = ana.results
