@@ -204,7 +204,7 @@ def frame_columns(cell: dict, frames) -> dict:
 
 def carried_columns(folder: Path, frames, start: int, end: int) -> tuple:
     """(taps, columns) of taps start..end: frame_columns of the dump's frames, the
-    carried rows.txt for taps before the dump's first."""
+    carried rows.txt for taps without one (before the carry point)."""
     folder = Path(folder)
     cell = read_cell(folder)
     carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
