@@ -26,10 +26,23 @@ def write_text_atomic(path, text: str) -> None:
         if path.exists():       # mkstemp makes the file 0600; keep the file's mode
             os.chmod(partial, path.stat().st_mode & 0o7777)
         else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(partial, 0o666 & ~umask)
+            os.chmod(partial, 0o666 & ~_umask())
         os.replace(partial, path)
     except BaseException:
         Path(partial).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it (Linux: /proc/self/status) where
+    possible: setting it to read it would touch files other threads create meanwhile
+    (snakemake runs its rules' Python in threads)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
