@@ -268,6 +268,7 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
 # ---- the page -------------------------------------------------------------------
 
 NO_ERROR = "one realisation: no error to judge by"
+NOT_JUDGED = "not judged (R = 1)"            # the same, in a table cell
 
 
 def _finite(x) -> bool:
@@ -283,9 +284,12 @@ def _pm(m, e, digits=3, sign=""):
     return f"{m:{sign}.{digits}f} ± {e:.{digits}f}"
 
 
-def _with_sd(m, e, sd) -> str:
-    """m ± e with the spread over realisations (sd) beside it where there is one."""
-    return _pm(m, e) + (f" (sd {sd:.3f})" if _finite(sd) else "")
+def _rho_cells(rho: dict, err: dict, sd_a) -> str:
+    """A table's rho_a .. rho_e cells: m ± e, with the spread over realisations of rho_a
+    (sd) beside it where there is one."""
+    cells = [_pm(rho[g], err[g]) for g in GROUPS]
+    cells[0] += f" (sd {sd_a:.3f})" if _finite(sd_a) else ""
+    return " | ".join(cells)
 
 
 def _judged(entry: dict) -> bool:
@@ -380,9 +384,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
         for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
-            rho = " | ".join([_with_sd(e["rho"]["a"], e["rho_err"]["a"],
-                                       e.get("rho_sd", {}).get("a"))] +
-                             [_pm(e["rho"][g], e["rho_err"][g]) for g in GROUPS[1:]])
+            rho = _rho_cells(e["rho"], e["rho_err"], e.get("rho_sd", {}).get("a"))
             lines.append(f"| {delta} | {S} | {e['realisations']} | {rho} | "
                          f"{_pm(e['height'], e['height_err'], 2)} | "
                          f"{_pm(e['grains_per_row'], e['grains_per_row_err'], 2)} | "
@@ -400,10 +402,8 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                       " | rms | agrees |", "|---|---|" + "---|" * 7]
             for k in ("1", "2"):
                 sd = e.get("measured_sd", {}).get(k, {}).get("a")
-                lines.append(f"| {k} | DEM | " + " | ".join(
-                    [_with_sd(e["measured"][k]["a"], e["measured_err"][k]["a"], sd)] +
-                    [_pm(e["measured"][k][g], e["measured_err"][k][g]) for g in GROUPS[1:]])
-                    + " | | |")
+                lines.append(f"| {k} | DEM | "
+                             f"{_rho_cells(e['measured'][k], e['measured_err'][k], sd)} | | |")
                 for c in e["predicted"]:
                     lines.append(f"| {k} | {c} | " + " | ".join(
                         _pm(e["predicted"][c][k][g], e["predicted_err"][c][k][g])
@@ -425,7 +425,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
 
 
 def _verdict(ok) -> str:
-    return "n/a (R = 1)" if ok is None else ("yes" if ok else "no")
+    return NOT_JUDGED if ok is None else ("yes" if ok else "no")
 
 
 def realisation_lines(result: dict) -> list[str]:
@@ -466,7 +466,7 @@ def summary_lines(result: dict) -> list[str]:
             halves = " / ".join(_pm(e["measured"][k]["a"], e["measured_err"][k]["a"])
                                 for k in ("1", "2"))
             agree = (", ".join(c for c, ok in e["agree"].items() if ok) or "none"
-                     if _judged(e) else "not judged (R = 1)")
+                     if _judged(e) else NOT_JUDGED)
             lines.append(f"| coupled {pair.replace('|', ' / ')} | {S} | {e['realisations']} "
                          f"| {halves} | {_pm(e['X'], e['X_err'], 4)} | {agree} |")
     return lines
