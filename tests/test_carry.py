@@ -1,11 +1,17 @@
-"""tapcell.carry without a DEM run: the row-count file and how it fills a series."""
+"""tapcell.carry without a DEM run: the row-count file and how it fills a series, and
+packing and unpacking that stop half way (a full disk, a kill) without losing a carry."""
+
+import errno
+import os
+import shutil
 
 import numpy as np
 import pytest
 
-from tapcell.dem.runfolder import (COUPLED_STATE, RunFolderError, coupled_state, merge_rows,
-                                   read_rows, write_rows)
-from tapcell.dem.windows import triangle_statistics
+from tapcell.dem.carry import pack, unpack
+from tapcell.dem.runfolder import (COUPLED_STATE, HEAD, PER_RANGE, PER_STRIPE, RunFolderError, coupled_state, merge_rows,
+                                   read_rows, tap_series, taps_done, write_rows)
+from tapcell.dem.windows import triangle_statistics, triangle_window
 
 DP, L = 0.002, 23 * 0.002     # m: the tiny coupled cell's grain and length
 
@@ -118,3 +124,114 @@ def test_an_older_carry_without_triangle_counts_says_so(tmp_path):
                                           if not k.startswith("tri_")})
     with pytest.raises(RunFolderError, match="neither a dump frame nor triangle counts"):
         triangle_statistics(folder, 2, 2)
+
+
+def _write_compute_table(folder, taps):
+    """taps.txt with the compute's columns (9 stripes, 2 halves), as tap_series needs."""
+    values = HEAD + PER_STRIPE * 9 + PER_RANGE * 2
+    (folder / "taps.txt").write_text(
+        "tap step height " + " ".join(f"c_cg[{k}]" for k in range(1, values + 1)) + "\n"
+        + "".join(f"{t} {1000 * (t + 1)} 10.0 " + " 0.2" * values + "\n"
+                  for t in range(taps + 1)))
+
+
+def test_a_tap_series_windows_the_triangles_as_triangle_statistics_does(tmp_path):
+    counts = [[0, 0, 0, 0, 0], [6, 2, 2, 0, 0], [3, 1, 0, 0, 0], [0, 0, 0, 0, 0], [1, 1, 1, 1, 0]]
+    tops = [[9.0, 9.5], [9.1, 9.4], [9.3, 9.6], [9.2, 9.2], [9.0, 9.9]]
+    folder = _carried_coupled_folder(tmp_path / "run", counts, tops)
+    _write_compute_table(folder, 4)
+    series = tap_series(folder, 4)        # the whole run read once, windowed twice
+    for end, length in ((2, 2), (4, 2), (4, 4)):
+        one, other = triangle_window(series.row_tap, series.columns, end, length), \
+            triangle_statistics(folder, end, length)
+        np.testing.assert_array_equal(one.rho, other.rho)
+        assert (one.top, one.half_grains, one.grains) == \
+            (other.top, other.half_grains, other.grains)
+    assert triangle_window(series.row_tap, series.columns, 4, 2).top["2"] == \
+        pytest.approx((9.2 + 9.9) / 2)
+    # the paper study's per-run extras take them from that one read
+    from tapcell.pipeline.paper_study import run_extras
+    extras = run_extras(folder, [2, 4, 9], 2)
+    assert set(extras) == {"2", "4"}            # S = 9 not reached
+    assert extras["4"]["triangle_rho"] == triangle_statistics(folder, 4, 2).rho.tolist()
+    assert extras["2"]["top"] == triangle_statistics(folder, 2, 2).top
+
+
+def _packable_run(folder, taps):
+    """A carried coupled run folder with taps 0..taps and a restart file to pack."""
+    _carried_coupled_folder(folder, [[1, 0, 0, 0, 0]] * (taps + 1), [[9.0, 9.0]] * (taps + 1))
+    _write_compute_table(folder, taps)
+    (folder / "tap.restart").write_bytes(bytes(range(256)) * 40 + bytes([taps]))
+    return folder
+
+
+def _files(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _fail_fsync_at(monkeypatch, call):
+    """os.fsync raises ENOSPC (a full disk) from its call-th call on."""
+    real, calls = os.fsync, []
+
+    def fsync(fd):
+        calls.append(fd)
+        if len(calls) >= call:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(fd)
+    monkeypatch.setattr(os, "fsync", fsync)
+
+
+@pytest.mark.parametrize("call", [1, 3, 4, 5])   # a copied file, rows.txt, the restart, the folder
+def test_a_pack_that_fails_half_way_leaves_the_old_carry_whole(tmp_path, monkeypatch, call):
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "r", 2)
+    pack(runs, carry, echo=lambda m: None)
+    before = _files(carry)
+    shutil.rmtree(runs / "r")
+    _packable_run(runs / "r", 3)                   # the run went on by a tap
+    _fail_fsync_at(monkeypatch, call)
+    with pytest.raises(OSError, match="No space left"):
+        pack(runs, carry, echo=lambda m: None)
+    monkeypatch.undo()
+    assert _files(carry) == before and sorted(p.name for p in carry.iterdir()) == ["r"]
+    unpack(carry, tmp_path / "back", echo=lambda m: None)
+    assert taps_done(tmp_path / "back" / "r") == 2
+    assert (tmp_path / "back" / "r" / "tap.restart").read_bytes()[-1] == 2
+
+
+def test_a_pack_killed_between_its_renames_is_mended(tmp_path):
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "r", 2)
+    pack(runs, carry, echo=lambda m: None)
+    before = _files(carry / "r")
+    # killed after the old carry stepped aside, before the new one took its name, with
+    # the new one's staging folder left behind
+    (carry / "r").rename(carry / ".r.replaced")
+    (carry / ".r.packing").mkdir()
+    (carry / ".r.packing" / "taps.txt").write_text("tap step\n0 1\n")
+    said = []
+    done = unpack(carry, tmp_path / "back", echo=said.append)
+    assert done == {"r": 2} and _files(carry / "r") == before
+    assert any("restored" in m for m in said)
+    shutil.rmtree(runs / "r")
+    _packable_run(runs / "r", 3)
+    assert pack(runs, carry, echo=lambda m: None) == {"r": 3}
+    assert sorted(p.name for p in carry.iterdir()) == ["r"]
+
+
+def test_an_unpack_that_fails_half_way_can_be_done_again(tmp_path, monkeypatch):
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "r", 2)
+    pack(runs, carry, echo=lambda m: None)
+    _fail_fsync_at(monkeypatch, 4)           # restart, rows.txt, cell.txt: taps.txt fails
+    with pytest.raises(OSError, match="No space left"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+    monkeypatch.undo()
+    assert not (tmp_path / "back" / "r" / "taps.txt").exists()
+    assert unpack(carry, tmp_path / "back", echo=lambda m: None) == {"r": 2}
+    assert (tmp_path / "back" / "r" / "tap.restart").read_bytes() == \
+        (runs / "r" / "tap.restart").read_bytes()

@@ -1,26 +1,36 @@
 """Writing a file so that a full disk or a kill never leaves it half written: the new
 text goes to a temporary file beside it, is flushed to the disk, and only then takes the
 file's name (os.replace is atomic on one file system).  On failure the old file is as
-it was, the temporary one is removed and the OSError goes to the caller."""
+it was, the temporary one is removed and the OSError goes to the caller.  A folder of
+files that belong together (a carried run) is written whole beside its old self and then
+takes its name (replace_folder)."""
 
 from __future__ import annotations
 
 import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
+
+ASIDE = ".replaced"     # the suffix of a folder set aside by replace_folder
 
 
 def write_text_atomic(path, text: str) -> None:
     """Replace the file path with text (UTF-8), all or nothing."""
+    write_file_atomic(path, lambda out: out.write(text.encode("utf-8")))
+
+
+def write_file_atomic(path, fill) -> None:
+    """Replace the file path with what fill(binary file) writes into it, all or nothing."""
     path = Path(path)
     if not path.parent.is_dir():    # else mkstemp's error names the temporary file
         raise FileNotFoundError(errno.ENOENT, "no such folder", str(path.parent))
     handle, partial = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
                                        suffix=".partial")
     try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(text)
+        with os.fdopen(handle, "wb") as out:
+            fill(out)
             out.flush()
             os.fsync(out.fileno())
         if path.exists():       # mkstemp makes the file 0600; keep the file's mode
@@ -31,6 +41,65 @@ def write_text_atomic(path, text: str) -> None:
     except BaseException:
         Path(partial).unlink(missing_ok=True)
         raise
+
+
+def save_figure(fig, path, **options) -> None:
+    """A matplotlib figure into the file path (its format from the file's suffix), all
+    or nothing."""
+    path = Path(path)
+    fmt = path.suffix[1:] or None
+    write_file_atomic(path, lambda out: fig.savefig(out, format=fmt, **options))
+
+
+def replace_folder(staged, target) -> None:
+    """Let the complete folder staged take target's place.  Two renames: target steps
+    aside as .NAME.replaced, staged takes its name, the old one is removed.  A kill
+    between the renames leaves .NAME.replaced and no NAME: finish_replacing restores it."""
+    staged, target = Path(staged), Path(target)
+    _sync_folder(staged)
+    _mend(target)
+    aside = _aside(target)
+    if target.exists():
+        os.rename(target, aside)
+    os.rename(staged, target)
+    _sync_folder(target.parent)
+    if aside.exists():
+        shutil.rmtree(aside)
+
+
+def finish_replacing(folder, echo=print) -> None:
+    """Mend what a replace_folder stopped half way left in folder: an old folder set
+    aside whose successor never took its name gets its name back; one whose successor
+    did is removed."""
+    for aside in sorted(Path(folder).glob(".*" + ASIDE)):
+        target = aside.with_name(aside.name[1:-len(ASIDE)])
+        if _mend(target):
+            echo(f"{target}: restored as it was before an interrupted replacement")
+
+
+def _mend(target: Path) -> bool:
+    """Whether target had to get its name back from a replacement stopped half way."""
+    aside = _aside(target)
+    if not aside.exists():
+        return False
+    if target.exists():
+        shutil.rmtree(aside)
+        return False
+    os.rename(aside, target)
+    return True
+
+
+def _aside(target: Path) -> Path:
+    return target.with_name(f".{target.name}{ASIDE}")
+
+
+def _sync_folder(folder: Path) -> None:
+    """Flush a folder's entries (the renames into it) to the disk."""
+    handle = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(handle)
+    finally:
+        os.close(handle)
 
 
 def _umask() -> int:

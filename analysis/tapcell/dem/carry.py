@@ -14,6 +14,11 @@ per run, what resuming it and analysing it later need:
 
 The dump stays behind: what else needs it (classify, the per-grain figures) is for the
 taps after the carry point.
+
+Nothing is half written: a run's carry is written whole into a folder beside the old one
+and only then takes its place, and unpacking writes the run's taps.txt (what says a run
+folder has taps) last, each file complete before it takes its name.  A full disk or a
+kill while packing leaves the carry as it was.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import zlib
 from pathlib import Path
 
 from ..errors import TapcellError
+from ..files import finish_replacing, replace_folder, write_file_atomic
 from .runfolder import ROWS, tap_series, taps_done, write_rows
 
 RESTART = "tap.restart"
@@ -39,7 +45,9 @@ class CarryError(TapcellError):
 
 
 def _runs(folder: Path) -> list[Path]:
-    runs = sorted(p for p in Path(folder).iterdir() if (p / "taps.txt").exists())
+    # (a name with a leading dot is a carry being written or set aside)
+    runs = sorted(p for p in Path(folder).iterdir()
+                  if not p.name.startswith(".") and (p / "taps.txt").exists())
     if not runs:
         raise CarryError(f"{folder}: no run folders (with a taps.txt) in it")
     return runs
@@ -75,12 +83,31 @@ def restart_damage(run: Path) -> str:
     return ""
 
 
+def _copy(source: Path, target: Path) -> None:
+    with open(source, "rb") as src:
+        write_file_atomic(target, lambda out: shutil.copyfileobj(src, out))
+
+
+def _compress(source: Path, target: Path) -> None:
+    def fill(out):
+        with open(source, "rb") as src, lzma.LZMAFile(out, "wb") as packed:
+            shutil.copyfileobj(src, packed)
+    write_file_atomic(target, fill)
+
+
+def _decompress(source: Path, target: Path) -> None:
+    with lzma.open(source, "rb") as src:
+        write_file_atomic(target, lambda out: shutil.copyfileobj(src, out))
+
+
 def pack(folder: Path, carry: Path, echo=print) -> dict:
     """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
     done per run.  Stop the runs first: a run still going writes on."""
     carry = Path(carry)
     done = {}
     runs = _runs(folder)
+    if carry.is_dir():
+        finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
     for run in runs:        # every run is checked before any carry is written
         if not (run / RESTART).exists():
             raise CarryError(f"{run}: no {RESTART}, nothing to resume from")
@@ -93,12 +120,19 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         taps = taps_done(run)
         series = tap_series(run, taps)
         target = carry / run.name
-        target.mkdir(parents=True, exist_ok=True)
-        for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
-            shutil.copyfile(run / name, target / name)
-        write_rows(target / ROWS, series.row_tap, series.columns)
-        with open(run / RESTART, "rb") as src, lzma.open(target / (RESTART + ".xz"), "wb") as dst:
-            shutil.copyfileobj(src, dst)
+        staged = carry / f".{run.name}.packing"
+        if staged.exists():             # left by a pack that was killed
+            shutil.rmtree(staged)
+        staged.mkdir(parents=True)
+        try:
+            for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
+                _copy(run / name, staged / name)
+            write_rows(staged / ROWS, series.row_tap, series.columns)
+            _compress(run / RESTART, staged / (RESTART + ".xz"))
+            replace_folder(staged, target)
+        finally:
+            if staged.exists():
+                shutil.rmtree(staged, ignore_errors=True)
         done[run.name] = taps
         echo(f"carry: {run.name}: {taps} taps packed into {target}")
     return done
@@ -109,6 +143,7 @@ def unpack(carry: Path, folder: Path, echo=print) -> dict:
     folder that already has a table (it may hold more than the carry)."""
     folder = Path(folder)
     done = {}
+    finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
     runs = _runs(carry)
     for run in runs:        # every file of every run is there before any run is written
         for name in (*COPIED, ROWS, RESTART + ".xz"):
@@ -119,10 +154,11 @@ def unpack(carry: Path, folder: Path, echo=print) -> dict:
     for run in runs:
         target = folder / run.name
         target.mkdir(parents=True, exist_ok=True)
-        for name in (*COPIED, ROWS, *(n for n in OPTIONAL if (run / n).exists())):
-            shutil.copyfile(run / name, target / name)
-        with lzma.open(run / (RESTART + ".xz"), "rb") as src, open(target / RESTART, "wb") as dst:
-            shutil.copyfileobj(src, dst)
+        _decompress(run / (RESTART + ".xz"), target / RESTART)
+        # taps.txt last: a run folder unpacked half way has none, and unpacks again
+        optional = (n for n in OPTIONAL if (run / n).exists())
+        for name in (ROWS, *optional, "cell.txt", "taps.txt"):
+            _copy(run / name, target / name)
         done[run.name] = taps_done(target)
         echo(f"carry: {run.name}: {done[run.name]} taps unpacked into {target}")
     return done
