@@ -61,6 +61,9 @@ def main() -> None:
     parser.add_argument("--prefix", default="paper_study")
     parser.add_argument("--bootstrap", type=positive_int, default=None,
                         help="resamples over realisations (default: the config's)")
+    parser.add_argument("--jobs", type=positive_int, default=1,
+                        help="worker processes for the coupled cells' bootstrap "
+                        "predictions (the same numbers for any number)")
     parser.add_argument("--study-dir", type=Path, help="the workflow's out folder "
                         "(default: the config's out)")
     parser.add_argument("--no-readme", action="store_true",
@@ -78,7 +81,7 @@ def main() -> None:
     _, windows = study_runs(config)
     result = analyse(study_dir, config, windows,
                      resamples=args.bootstrap or config.get("bootstrap", 200),
-                     model=config.get("model", "paper"))
+                     model=config.get("model", "paper"), jobs=args.jobs)
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
     python = (".venv/bin/python" if Path(sys.prefix).resolve() == (REPO / ".venv").resolve()

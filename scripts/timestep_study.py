@@ -32,6 +32,7 @@ import numpy as np
 from tapcell.dem.runfolder import table_statistics, tap_series
 from tapcell.dem.runner import Cell, run_cell
 from tapcell.dem.taptable import read_tap_table
+from tapcell.files import save_figure
 
 GROUPS = "abcde"
 SEEDS = [15485863, 32452843, 49979687, 67867967]   # primes > 10000
@@ -221,7 +222,7 @@ def plot(path: Path, per_dt: dict) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle("Timestep study: pure cell delta = 0.3")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

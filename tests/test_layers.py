@@ -72,10 +72,13 @@ def test_no_private_names_across_modules():
 
 
 def test_the_command_line_does_not_load_mdanalysis():
-    """`tapcell` starts without MDAnalysis (0.4 s of every call); it comes with the
-    commands that read dumps, and tapcell.ConfigGroupAnalysis still works."""
+    """`tapcell` starts without MDAnalysis (0.4 s of every call) and numba (0.2 s);
+    they come with the commands that use them (classify, mc), and
+    tapcell.ConfigGroupAnalysis still works."""
     import subprocess
     import sys
-    code = ("import sys, tapcell.cli; assert 'MDAnalysis' not in sys.modules; "
+    code = ("import sys, tapcell.cli; "
+            "late = {'MDAnalysis', 'numba'} & set(sys.modules); "
+            "assert not late, late; "
             "import tapcell; tapcell.ConfigGroupAnalysis; assert 'MDAnalysis' in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -23,24 +23,29 @@ def snakemake(*args, timeout=1800):
     return proc.returncode, proc.stdout + proc.stderr
 
 
-def test_dry_run_of_the_full_study():
-    code, out = snakemake("-n", "--configfile", "workflow/config/paper.yaml")
+# The dry runs plan into an empty folder: what a user's out/ holds (runs done, runs
+# snakemake marks incomplete) is not theirs to count.
+def test_dry_run_of_the_full_study(tmp_path):
+    code, out = snakemake("-n", "--configfile", "workflow/config/paper.yaml",
+                          "--config", f"out={tmp_path}")
     assert code == 0, out[-3000:]
     # 5 widths and one coupled cell, 50 realisations each: 300 DEM runs
     assert any(line.split()[:2] == ["dem", "300"] for line in out.splitlines()), out[-3000:]
 
 
-def test_dry_run_of_the_coupling_study():
-    code, out = snakemake("-n", "--configfile", "workflow/config/coupling.yaml")
+def test_dry_run_of_the_coupling_study(tmp_path):
+    code, out = snakemake("-n", "--configfile", "workflow/config/coupling.yaml",
+                          "--config", f"out={tmp_path}")
     assert code == 0, out[-3000:]
     assert any(line.split()[:2] == ["dem", "30"] for line in out.splitlines()), out[-3000:]
 
 
-def test_dry_run_of_the_paper_study_in_run_groups():
+def test_dry_run_of_the_paper_study_in_run_groups(tmp_path):
     # Five widths x 4 seeds to S = 100, pure 0.2, 0.3 and the coupled cell x 3 seeds to 600
     # (their first three S = 100 runs are the same runs), the experimental cell
     # 0.25 | 0.35 x 3 seeds to 100: 20 + 3 + 3 distinct DEM runs.
-    code, out = snakemake("-n", "-p", "--configfile", "workflow/config/paper_study.yaml")
+    code, out = snakemake("-n", "-p", "--configfile", "workflow/config/paper_study.yaml",
+                          "--config", f"out={tmp_path}")
     assert code == 0, out[-3000:]
     assert any(line.split()[:2] == ["dem", "26"] for line in out.splitlines()), out[-3000:]
     # a long run goes to 600 taps, a width run to 100

@@ -12,8 +12,6 @@ from ..theory.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError, fi
 from ..theory.joint_ensemble import COUPLINGS, CoupledEnsemble, mean_compactivity, paper_effect
 from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
-from ..theory.montecarlo import (flip_statistics, order_parameter_curve, plot_curves,
-                                 temperature_curve)
 from ..theory.pair_counts import pair_counts
 from .common import (UsageError, areas_parent, check_model_args, delta_option, finite_float,
                      json_parent, model_parent, require)
@@ -190,6 +188,9 @@ def print_areas(result: dict) -> None:
 
 
 def cmd_mc(args) -> dict:
+    # here, not at the top: numba's import would slow every tapcell command's start
+    from ..theory.montecarlo import (flip_statistics, order_parameter_curve, plot_curves,
+                                     temperature_curve)
     for delta in args.delta:
         delta_option(delta)
     require(args.size >= 3, f"--size must be >= 3, got {args.size}")

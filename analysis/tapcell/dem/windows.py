@@ -68,17 +68,29 @@ def triangle_statistics(folder: Path, end: int, length: int) -> Results:
     if cell["cell"] != "coupled":
         raise RunFolderError(f"{folder}: triangle statistics are the coupled cell's, "
                              f"this is a {cell['cell']} cell")
-    _, columns = carried_columns(folder, frames, end - length + 1, end)
-    counts = np.column_stack([columns[name] for name in TRIANGLES])
+    taps, columns = carried_columns(folder, frames, end - length + 1, end)
+    try:
+        return triangle_window(taps, columns, end, length)
+    except RunFolderError as err:
+        raise RunFolderError(f"{folder}: {err}") from None
+
+
+def triangle_window(taps, columns: dict, end: int, length: int) -> Results:
+    """triangle_statistics from per-tap columns (runfolder.COUPLED_STATE by tap, as
+    carried_columns or a tap_series' .columns give them)."""
+    in_window = window_mask(np.asarray(taps), end, length)
+    counts = np.column_stack([columns[name] for name in TRIANGLES])[in_window]
     if not np.isfinite(counts).all():
-        raise RunFolderError(f"{folder}: taps {end - length + 1}..{end} have neither a dump "
+        raise RunFolderError(f"taps {end - length + 1}..{end} have neither a dump "
                              "frame nor triangle counts in rows.txt (carried before it held them)")
     totals = counts.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         per_tap = np.where(totals[:, None] > 0, counts / totals[:, None], np.nan)
     rho, err = mean_and_error(per_tap)
-    top, top_err = mean_and_error(np.column_stack([columns[TOPS[k]] for k in ("1", "2")]))
+    tops = np.column_stack([columns[TOPS[k]] for k in ("1", "2")])[in_window]
+    top, top_err = mean_and_error(tops)
     return Results(rho=rho, rho_err=err, grains=float(totals.mean()),
                    top={"1": float(top[0]), "2": float(top[1])},
                    top_err={"1": float(top_err[0]), "2": float(top_err[1])},
-                   half_grains={k: float(np.mean(columns[HALF_GRAINS[k]])) for k in ("1", "2")})
+                   half_grains={k: float(np.mean(np.asarray(columns[HALF_GRAINS[k]])[in_window]))
+                                for k in ("1", "2")})

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import write_text_atomic
+from ..files import save_figure, write_text_atomic
 from ..theory.configurations import GROUPS
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
@@ -106,7 +106,7 @@ def plot_window(path, S: int, w) -> None:
     fig.suptitle(f"Coupled cell after S = {S} taps, X = {w.prediction.X:.4g} "
                  "(mean of the pure fits)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -150,7 +150,7 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
     middle.set_ylabel("grains per row / L")
     bottom.set_xlabel("tap")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 

@@ -19,8 +19,8 @@ import numpy as np
 from ..dem.runfolder import RunFolderError, table_statistics, tap_series, taps_done
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.taptable import read_tap_table
-from ..dem.windows import triangle_statistics, window_rows
-from ..files import write_text_atomic
+from ..dem.windows import triangle_window, window_rows
+from ..files import save_figure, write_text_atomic
 from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
@@ -73,10 +73,10 @@ def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:
             entry["stripes"] = np.nanmean(stats["stripe_rho"][in_window], axis=0).tolist()
         else:
             try:
-                tri = triangle_statistics(folder, S, window)
+                tri = triangle_window(series.row_tap, series.columns, S, window)
                 entry["triangle_rho"] = tri.rho.tolist()
                 entry["top"] = tri.top
-            except RunFolderError:     # a carried run's window without its dump
+            except RunFolderError:     # carried before rows.txt kept the triangle counts
                 pass
         out[str(S)] = entry
     return out
@@ -191,7 +191,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
 
 
 def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
-            seed: int = 15485863, model: str = "paper") -> dict:
+            seed: int = 15485863, model: str = "paper", jobs: int = 1) -> dict:
     """The study's result from the workflow's folder `out` (runs/CELL/seedP/): runs maps
     (cell, seed) to its windows.  Every run counts at the windows it has reached
     (run_record: the workflow's stats.json, or statistics made from the folder of a run
@@ -212,7 +212,7 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
     coupled = sorted({tuple(map(float, c.split("_")[1:])) for c, _ in runs
                       if c.startswith("coupled_")})
     pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
-                       model=model)
+                       model=model, jobs=jobs)
     rng = np.random.default_rng(seed)
     extras, series = {}, {}
     for (cell, seed_), windows in sorted(runs.items()):
@@ -511,7 +511,7 @@ def plot_fig4(path, result: dict, S: str | None = None) -> bool:
                  "(x: N = L, +: the measured N)", fontsize=8)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return True
 
@@ -538,7 +538,7 @@ def plot_fig6(path, entries: dict) -> None:
             ax.set_title(f"S = {S}, half {k} ({'narrow' if k == '1' else 'wide'})", fontsize=8)
             ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -562,7 +562,7 @@ def plot_series(path, series: dict) -> None:
     ax.set_ylabel(r"$\rho_a$")
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -591,7 +591,7 @@ def plot_stripes(path, result: dict, S: str | None = None) -> bool:
     axes[0][0].set_ylabel("relative difference to the cell")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return True
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..files import save_figure
 from ..theory.configurations import GROUPS
 
 GROUP_COLOURS = ["#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd"]
@@ -48,7 +49,7 @@ def plot_state(positions, radii, side, group, path, dp=0.002, title="jammed stat
     fig.legend(handles=handles, loc="lower center", fontsize=8, ncol=5, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -63,7 +64,7 @@ def plot_fractions(taps, rho, path, title="configuration groups"):
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.22))
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -79,5 +80,5 @@ def plot_height(table: dict[str, np.ndarray], path) -> None:
     ax.set_ylabel(r"height $2\langle z\rangle$ / $d_p$")
     ax.set_title("compaction by tapping")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)

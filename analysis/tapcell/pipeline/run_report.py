@@ -20,7 +20,7 @@ import numpy as np
 
 from ..dem.runfolder import read_cell, table_statistics
 from ..dem.taptable import read_tap_table
-from ..files import write_text_atomic
+from ..files import save_figure, write_text_atomic
 from ..theory.configurations import GROUPS
 
 
@@ -71,7 +71,7 @@ def _plot_rho_against_area(path, panels):
         ax.set_title(title, fontsize=9)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -87,7 +87,7 @@ def _plot_order_and_X(path, taps, rho_a, X, title):
         ax2.set_ylabel("fitted X", color="#1f77b4")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -110,7 +110,7 @@ def _plot_stripes(path, stripe_rho, whole, title):
     axes[1].axhline(0, color="#999999", lw=0.8)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..dem.windows import measure
 from ..errors import TapcellError
+from ..files import save_figure
 from ..stats import bootstrap_means, mean_and_error, spread, summary
 from ..theory.configurations import GROUPS
 from ..theory.edwards import fit_compactivity
@@ -167,23 +168,31 @@ def fit_or_nan(delta: float, rho_a: float, **model) -> float:
 
 def fit_each(delta: float, values, **model) -> np.ndarray:
     """fit_or_nan of every value.  A bootstrap over a few realisations draws the same
-    means again and again (2 realisations give 3 distinct ones): each distinct mean (to
-    1e-12) is fitted once."""
-    fits, out = {}, []
-    for value in values:
-        key = round(float(value), 12)
-        if key not in fits:
-            fits[key] = fit_or_nan(delta, value, **model)
-        out.append(fits[key])
-    return np.array(out, dtype=float)
+    means again and again (2 realisations give 3 distinct ones): each distinct mean is
+    fitted once (once_each)."""
+    return np.array(once_each(values, lambda distinct: [fit_or_nan(delta, v, **model)
+                                                        for v in distinct]), dtype=float)
+
+
+def once_each(items, compute_all) -> list:
+    """compute_all(distinct items) -> their results, spread back over items: each
+    distinct item (a number or a tuple of numbers, to 1e-12) is computed once."""
+    def key(item):
+        return tuple(round(float(v), 12) for v in np.atleast_1d(item))
+    distinct = {}
+    for item in items:
+        distinct.setdefault(key(item), item)
+    result = dict(zip(distinct, compute_all(list(distinct.values()))))
+    return [result[key(item)] for item in items]
 
 
 def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: int = 50,
                 seed: int = 15485863, M: int = 6000, L: float = 69, model: str = "paper",
-                couplings=None) -> dict:
+                couplings=None, jobs: int = 1) -> dict:
     """Per window: X of each pure cell fitted to the realisation mean of rho_a, with a
     bootstrap over realisations; for each coupled cell joint_prediction from the mean
-    rho_a of its pure cells, with the same bootstrap resamples carried through."""
+    rho_a of its pure cells, with the same bootstrap resamples carried through (each
+    distinct pair of means once, in jobs processes: the same numbers for any jobs)."""
     couplings = list(couplings or COUPLINGS)
     rng = np.random.default_rng(seed)
     ok = [r for r in runs if r.get("status") == "ok"]
@@ -206,16 +215,6 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
             entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
         out["pure"][f"pure_{delta:g}"] = entry
 
-    def predicted(d1, rho1, d2, rho2):
-        """Mean X and rho_i per coupling and half (NaN where a fit fails)."""
-        try:
-            res = joint_prediction(d1, rho1, d2, rho2, M=M, L=L, model=model,
-                                   couplings=couplings)
-        except ValueError:          # FitError is one
-            return math.nan, {c: np.full((2, 5), np.nan) for c in couplings}
-        return res.X, {c: np.array([r.halves["1"].rho, r.halves["2"].rho])
-                       for c, r in res.couplings.items()}
-
     for d1, d2 in coupled:
         name = f"coupled_{d1:g}_{d2:g}"
         if d1 not in samples or d2 not in samples:
@@ -226,8 +225,9 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
             if S not in samples[d2]:
                 continue
             (mean1, boot1), (mean2, boot2) = samples[d1][S], samples[d2][S]
-            X, central = predicted(d1, mean1, d2, mean2)
-            resampled = [predicted(d1, r1, d2, r2) for r1, r2 in zip(boot1, boot2)]
+            (X, central), *resampled = predict_each(
+                d1, d2, [(mean1, mean2), *zip(boot1, boot2)], jobs=jobs,
+                M=M, L=L, model=model, couplings=tuple(couplings))
             w = {"X": X, "X_spread": spread([x for x, _ in resampled]), "couplings": {}}
             for coupling in couplings:
                 spread_rho = spread(np.array([rho[coupling] for _, rho in resampled]))
@@ -239,6 +239,37 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
             entry[S] = w
         out["coupled"][name] = entry
     return out
+
+
+def joint_rho(d1: float, rho1: float, d2: float, rho2: float, couplings, **model):
+    """(mean X, rho_i per coupling as a (half, group) array) of joint_prediction; NaN
+    where a fit fails."""
+    try:
+        res = joint_prediction(d1, rho1, d2, rho2, couplings=list(couplings), **model)
+    except ValueError:          # FitError is one
+        return math.nan, {c: np.full((2, 5), np.nan) for c in couplings}
+    return res.X, {c: np.array([r.halves["1"].rho, r.halves["2"].rho])
+                   for c, r in res.couplings.items()}
+
+
+def _joint_rho_of(job):
+    d1, rho1, d2, rho2, model = job
+    return joint_rho(d1, rho1, d2, rho2, **model)
+
+
+def predict_each(d1: float, d2: float, pairs, jobs: int = 1, **model) -> list:
+    """joint_rho of every (rho_a 1, rho_a 2) pair.  As fit_each, a bootstrap over a few
+    realisations draws the same pair again and again: each distinct pair is predicted
+    once (once_each), in jobs worker processes when jobs > 1 (each prediction is seconds
+    of the saddle-point solver)."""
+    def compute_all(distinct):
+        todo = [(d1, float(a), d2, float(b), model) for a, b in distinct]
+        if jobs > 1 and len(todo) > 1:
+            from concurrent.futures import ProcessPoolExecutor
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                return list(pool.map(_joint_rho_of, todo))
+        return [_joint_rho_of(job) for job in todo]
+    return once_each([(float(a), float(b)) for a, b in pairs], compute_all)
 
 
 def report_lines(config: dict, agg: dict, pred: dict) -> list[str]:
@@ -334,5 +365,5 @@ def plot_study(path, config: dict, agg: dict, pred: dict) -> None:
         ax.set_ylabel(r"$\rho_i$")
         ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)

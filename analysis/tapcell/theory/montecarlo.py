@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import math
 
-
 import numpy as np
 
+from ..files import save_figure
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
 from .model import AREA_COEFFICIENTS, area_equilateral, area_isosceles, minimal_areas
 
@@ -395,5 +395,5 @@ def plot_curves(curves, path) -> None:
                  fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
