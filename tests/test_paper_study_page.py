@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from tapcell.pipeline.paper_study import (_nan_to_null, coupled_entry, findings_lines,
-                                          page_lines, pure_entry, realisation_lines,
+from tapcell.pipeline.paper_study import (_nan_to_null, area_lines, coupled_entry,
+                                          findings_lines, page_lines, pure_entry, realisation_lines,
                                           summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
@@ -124,6 +124,23 @@ def test_each_realisation_has_a_row():
                           "| pure 0.2 | 100 | 17 | 0.600 | 72.00 | 69.00 |",
                           "| coupled 0.2 / 0.3 | 600 | 11 | 0.700 / 0.500 | 71.00 | "
                           "69.00 / 69.50 |"]
+
+
+def test_the_areas_have_a_row_per_source():
+    result = _result()
+    fives = lambda *v: dict(zip("abcde", v))
+    result["pure"]["0.2"]["100"].update(
+        area=fives(0.844, 0.848, 0.85, 0.854, 0.859),
+        area_err=fives(0.0002, 0.0001, 0.0001, math.nan, 0.0003),
+        model_area=fives(0.858, 0.864, 0.866, 0.869, 0.875))
+    lines = area_lines(result)
+    # one DEM row, one model row (no model at the measured N); the entries without
+    # areas (0.2 at S = 600, 0.3) have none
+    assert lines[-2:] == [
+        "| 0.2 | 100 | DEM | 0.8440 ± 0.0002 | 0.8480 ± 0.0001 | 0.8500 ± 0.0001 | "
+        "0.8540 | 0.8590 ± 0.0003 |",
+        "| 0.2 | 100 | model, N = L | 0.8580 | 0.8640 | 0.8660 | 0.8690 | 0.8750 |"]
+    assert lines[-3].startswith("|---|") and area_lines(_result()) == []
 
 
 def _one_realisation_coupled():

@@ -389,6 +389,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                          f"{_pm(e['height'], e['height_err'], 2)} | "
                          f"{_pm(e['grains_per_row'], e['grains_per_row_err'], 2)} | "
                          f"{_pm(e['X'], e['X_err'], 4)} | {_pm(e['X_at_N'], e['X_at_N_err'], 4)} |")
+    lines += area_lines(result)
     for key in ("fig4", "series", "stripes"):
         if key in figures:
             lines += ["", f"![{key}]({figures[key]})"]
@@ -422,6 +423,28 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
     return lines + realisation_lines(result)
+
+
+def area_lines(result: dict) -> list[str]:
+    """The pure cells' mean free area per grain of each group, <A_i> in d_p^2 (what Fig. 4
+    plots rho_i against): DEM with its standard error over realisations, and the model's
+    at the fitted X, at N = L and at the measured grains per row."""
+    lines = ["", "Mean area per grain of each group, <A_i> / d_p^2: DEM and the model at the "
+             "fitted X.", "", "| delta | S | source | " +
+             " | ".join(f"A_{g}" for g in GROUPS) + " |", "|---|---|---|" + "---|" * 5]
+    rows = 0
+    for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
+        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+            if "area" not in e:
+                continue
+            rows += 1
+            lines.append(f"| {delta} | {S} | DEM | " + " | ".join(
+                _pm(e["area"][g], e["area_err"][g], 4) for g in GROUPS) + " |")
+            for key, source in (("", "model, N = L"), ("_at_N", "model, measured N")):
+                if "model_area" + key in e:
+                    lines.append(f"| {delta} | {S} | {source} | " + " | ".join(
+                        f"{e['model_area' + key][g]:.4f}" for g in GROUPS) + " |")
+    return lines if rows else []
 
 
 def _verdict(ok) -> str:
