@@ -188,3 +188,20 @@ def test_coupled_predictions_are_made_once_per_distinct_pair_in_any_number_of_pr
     exact = real(0.2, rho2 + 0.01, 0.3, rho3, **model)
     assert serial[1][0] == exact[0]
     assert np.array_equal(serial[1][1]["independent"], exact[1]["independent"])
+
+
+def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_processes(
+        monkeypatch):
+    import tapcell.pipeline.study as study
+    rho = EdwardsEnsemble(0.2).compute(0.15).results.rho[0]
+    values = [rho, rho + 0.01, rho, rho + 0.01 + 1e-15, 2.0]     # 2.0: out of reach
+    model = {"M": 6000, "L": 69, "model": "paper"}
+    calls, real = [], study.fit_or_nan
+    monkeypatch.setattr(study, "fit_or_nan", lambda *a, **m: calls.append(a) or real(*a, **m))
+    serial = study.fit_each(0.2, values, **model)
+    assert len(calls) == 3 and serial.shape == (5,)
+    monkeypatch.undo()
+    parallel = study.fit_each(0.2, values, jobs=2, **model)
+    assert np.array_equal(serial, parallel, equal_nan=True)
+    assert serial[0] == serial[2] and serial[1] == serial[3] and np.isnan(serial[4])
+    assert abs(serial[0] - 0.15) < 0.005 and serial[1] == real(0.2, rho + 0.01, **model)

@@ -113,7 +113,7 @@ def _spread(rows) -> list:
 
 
 def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
-               model: str = "paper", M: int = 6000, L: float = 69) -> dict:
+               model: str = "paper", M: int = 6000, L: float = 69, jobs: int = 1) -> dict:
     """One pure cell at one window: the realisation means (aggregate) with their errors
     and spread, grains per row, X at N = L and at the measured N with bootstrap errors
     over realisations, and the model's rho_i and <A_i> at both."""
@@ -135,8 +135,9 @@ def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
         X = fit_or_nan(delta, rho_a, **kwargs)
         entry["X" + key] = X
         # One realisation: every resample is the same run, a spread of 0 is no error.
-        entry["X" + key + "_err"] = (spread(fit_each(delta, boot, **kwargs))["stderr"]
-                                     if len(extras) > 1 else math.nan)
+        entry["X" + key + "_err"] = (
+            spread(fit_each(delta, boot, jobs=jobs, **kwargs))["stderr"]
+            if len(extras) > 1 else math.nan)
         if math.isfinite(X):
             res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
             entry["model_rho" + key] = rho_dict(res.rho)
@@ -253,7 +254,7 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                 key = f"{float(deltas[0]):g}"
                 runs_here = [e for e in runs_here if e.get("rho_a") is not None]
                 entry = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
-                                   model=model, M=M, L=L)
+                                   model=model, M=M, L=L, jobs=jobs)
                 if S in paper.get(key, {}):
                     entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
                 result["pure"].setdefault(key, {})[S] = entry

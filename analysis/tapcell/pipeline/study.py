@@ -166,12 +166,28 @@ def fit_or_nan(delta: float, rho_a: float, **model) -> float:
         return float("nan")
 
 
-def fit_each(delta: float, values, **model) -> np.ndarray:
+def fit_each(delta: float, values, jobs: int = 1, **model) -> np.ndarray:
     """fit_or_nan of every value.  A bootstrap over a few realisations draws the same
     means again and again (2 realisations give 3 distinct ones): each distinct mean is
-    fitted once (once_each)."""
-    return np.array(once_each(values, lambda distinct: [fit_or_nan(delta, v, **model)
-                                                        for v in distinct]), dtype=float)
+    fitted once (once_each), in jobs worker processes when jobs > 1."""
+    def compute_all(distinct):
+        return map_jobs(_fit_of, [(delta, float(v), model) for v in distinct], jobs)
+    return np.array(once_each(values, compute_all), dtype=float)
+
+
+def _fit_of(job):
+    delta, rho_a, model = job
+    return fit_or_nan(delta, rho_a, **model)
+
+
+def map_jobs(function, todo: list, jobs: int = 1) -> list:
+    """[function(job) for job in todo], in jobs worker processes when jobs > 1 and there
+    is more than one job: the same results in the same order for any jobs."""
+    if jobs > 1 and len(todo) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            return list(pool.map(function, todo))
+    return [function(job) for job in todo]
 
 
 def once_each(items, compute_all) -> list:
@@ -192,7 +208,8 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
     """Per window: X of each pure cell fitted to the realisation mean of rho_a, with a
     bootstrap over realisations; for each coupled cell joint_prediction from the mean
     rho_a of its pure cells, with the same bootstrap resamples carried through (each
-    distinct pair of means once, in jobs processes: the same numbers for any jobs)."""
+    distinct mean and pair of means once, in jobs processes: the same numbers for any
+    jobs)."""
     couplings = list(couplings or COUPLINGS)
     rng = np.random.default_rng(seed)
     ok = [r for r in runs if r.get("status") == "ok"]
@@ -211,7 +228,7 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
         for S, values in per_window.items():
             mean, boot = np.nanmean(values), bootstrap_means(values, resamples, rng)
             samples.setdefault(delta, {})[S] = (mean, boot)
-            X_boot = fit_each(delta, boot, M=M, L=L, model=model)
+            X_boot = fit_each(delta, boot, jobs=jobs, M=M, L=L, model=model)
             entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
         out["pure"][f"pure_{delta:g}"] = entry
 
@@ -263,12 +280,8 @@ def predict_each(d1: float, d2: float, pairs, jobs: int = 1, **model) -> list:
     once (once_each), in jobs worker processes when jobs > 1 (each prediction is seconds
     of the saddle-point solver)."""
     def compute_all(distinct):
-        todo = [(d1, float(a), d2, float(b), model) for a, b in distinct]
-        if jobs > 1 and len(todo) > 1:
-            from concurrent.futures import ProcessPoolExecutor
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                return list(pool.map(_joint_rho_of, todo))
-        return [_joint_rho_of(job) for job in todo]
+        return map_jobs(_joint_rho_of, [(d1, float(a), d2, float(b), model)
+                                        for a, b in distinct], jobs)
     return once_each([(float(a), float(b)) for a, b in pairs], compute_all)
 
 
