@@ -10,7 +10,7 @@ import pytest
 
 from tapcell.dem.carry import pack, unpack
 from tapcell.dem.runfolder import (COUPLED_STATE, HEAD, PER_RANGE, PER_STRIPE, RunFolderError, coupled_state, merge_rows,
-                                   read_rows, tap_series, taps_done, write_rows)
+                                   read_rows, tap_series, taps_done, window_frames, write_rows)
 from tapcell.dem.windows import triangle_statistics, triangle_window
 
 DP, L = 0.002, 23 * 0.002     # m: the tiny coupled cell's grain and length
@@ -163,6 +163,19 @@ def _packable_run(folder, taps):
     _write_compute_table(folder, taps)
     (folder / "tap.restart").write_bytes(bytes(range(256)) * 40 + bytes([taps]))
     return folder
+
+
+def test_a_carried_run_stopped_before_its_first_new_tap_packs_from_its_rows(tmp_path):
+    # resumed from a carry, the deck opens an empty jammed.dump before the first new frame
+    (tmp_path / "runs").mkdir()
+    run = _packable_run(tmp_path / "runs" / "seed1", 3)
+    (run / "jammed.dump").write_text("")
+    series = tap_series(run, 3)
+    assert list(series.row_tap) == [0, 1, 2, 3]
+    assert pack(tmp_path / "runs", tmp_path / "carry", echo=lambda m: None) == {"seed1": 3}
+    assert read_rows(tmp_path / "carry" / "seed1" / "rows.txt")[1]["1"].tolist() == [11.5] * 4
+    with pytest.raises(RunFolderError, match="jammed.dump is empty"):
+        window_frames(run, 3, 2)        # what needs the dump's frames says so
 
 
 def _files(folder):

@@ -151,10 +151,14 @@ def window_frames(folder: Path, end: int, length: int, complete: bool = True):
     rows = window_mask(table["tap"].astype(int), end, length)
     tap_of = dict(zip(table["step"][rows].astype(int), table["tap"][rows].astype(int)))
     frames, seen = [], set()
-    if not complete and not (folder / "jammed.dump").exists():
+    dump = folder / "jammed.dump"
+    # (an empty dump: a carried run resumed and stopped before its first new frame)
+    if not complete and (not dump.exists() or dump.stat().st_size == 0):
         return cell, frames
-    universe = open_dump(folder / "jammed.dump", ["c_cg[2]"])
-    bounds = dump_box_bounds(folder / "jammed.dump")
+    if dump.exists() and dump.stat().st_size == 0:
+        raise RunFolderError(f"{dump} is empty: no jammed state written yet")
+    universe = open_dump(dump, ["c_cg[2]"])
+    bounds = dump_box_bounds(dump)
     for frame, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
         if step not in tap_of or step in seen:    # a resumed run may repeat frames
