@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tapcell.pipeline.paper_study import (_nan_to_null, area_lines, coupled_entry,
+from tapcell.pipeline.paper_study import (_nan_to_null, area_lines, coupled_entry, series_band,
                                           findings_lines, page_lines, pure_entry, realisation_lines,
                                           summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
@@ -242,3 +242,14 @@ def test_two_realisations_give_the_spread_beside_the_error():
                       "grains": 6000, "window": 10}, "cmd", "abc1234", {})
     assert "### 0.25|0.35, S = 100 (1 realisation, mean X = 0.2600 ± 0.0020)" in one
     assert "| 1 | DEM | 0.550 | 0.250 |" in "\n".join(one)
+
+
+def test_the_series_band_keeps_the_taps_of_the_runs_that_went_on():
+    # two runs to tap 3, one of them on to tap 5: the later taps are that run's alone
+    per_seed = {1: {"tap": [0, 1, 2, 3], "cell": [0.3, 0.4, 0.5, 0.6]},
+                2: {"tap": [0, 1, 2, 3, 4, 5], "cell": [0.3, 0.2, 0.5, 0.4, 0.7, 0.8]}}
+    taps, mean, sd, count = series_band(per_seed, "cell")
+    assert taps.tolist() == [0, 1, 2, 3, 4, 5] and count.tolist() == [2, 2, 2, 2, 1, 1]
+    np.testing.assert_allclose(mean, [0.3, 0.3, 0.5, 0.5, 0.7, 0.8])
+    np.testing.assert_allclose(sd[:4], [0.0, np.sqrt(0.02), 0.0, np.sqrt(0.02)], atol=1e-12)
+    assert np.isnan(sd[4:]).all()        # one run left: no spread, not a spread of 0

@@ -566,25 +566,40 @@ def plot_fig6(path, entries: dict) -> None:
     plt.close(fig)
 
 
+def series_band(per_seed: dict, part: str) -> tuple:
+    """(taps, mean, sd, count) of rho_a per tap over the realisations that reached each
+    tap: a run that stopped earlier leaves the later taps to the others (sd NaN where
+    fewer than two are left)."""
+    longest = max(per_seed.values(), key=lambda s: len(s["tap"]))
+    taps = np.asarray(longest["tap"])
+    values = np.full((len(per_seed), len(taps)), np.nan)
+    for k, s in enumerate(per_seed.values()):
+        values[k, :len(s[part])] = s[part]
+    count = np.sum(np.isfinite(values), axis=0)
+    mean = np.nanmean(values, axis=0)
+    sd = np.full(len(taps), np.nan)
+    two = count > 1
+    sd[two] = np.nanstd(values[:, two], axis=0, ddof=1)
+    return taps, mean, sd, count
+
+
 def plot_series(path, series: dict) -> None:
-    """rho_a per tap: mean over realisations with a band of one standard deviation."""
+    """rho_a per tap: mean over the realisations that reached the tap, with a band of
+    one standard deviation where there are two or more."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
     for cell, per_seed in sorted(series.items()):
         parts = [p for p in next(iter(per_seed.values())) if p != "tap"]
         for part in parts:
-            end = min(len(s["tap"]) for s in per_seed.values())
-            values = np.array([s[part][:end] for s in per_seed.values()])
-            taps = np.array(next(iter(per_seed.values()))["tap"][:end])
-            mean = values.mean(axis=0)
+            taps, mean, sd, count = series_band(per_seed, part)
             label = cell if part == "cell" else f"{cell} half {part}"
-            line, = ax.plot(taps, mean, lw=1, label=f"{label} ({len(values)})")
-            if len(values) > 1:
-                sd = values.std(axis=0, ddof=1)
-                ax.fill_between(taps, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
+            runs = str(count.max()) if count.min() == count.max() else \
+                f"{count.max()}; {count[-1]} at tap {int(taps[-1])}"
+            line, = ax.plot(taps, mean, lw=1, label=f"{label} ({runs})")
+            ax.fill_between(taps, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
     ax.set_xlabel("tap S")
     ax.set_ylabel(r"$\rho_a$")
-    ax.legend(fontsize=6, ncol=2)
+    ax.legend(fontsize=6, ncol=2, title="(realisations)", title_fontsize=6)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
