@@ -152,10 +152,12 @@ def window_frames(folder: Path, end: int, length: int, complete: bool = True):
     tap_of = dict(zip(table["step"][rows].astype(int), table["tap"][rows].astype(int)))
     frames, seen = [], set()
     dump = folder / "jammed.dump"
-    # (an empty dump: a carried run resumed and stopped before its first new frame)
-    if not complete and (not dump.exists() or dump.stat().st_size == 0):
+    # a carried run has no dump, or an empty one if resumed and stopped before its first
+    # new frame
+    written = dump.exists() and dump.stat().st_size > 0
+    if not complete and not written:
         return cell, frames
-    if dump.exists() and dump.stat().st_size == 0:
+    if dump.exists() and not written:
         raise RunFolderError(f"{dump} is empty: no jammed state written yet")
     universe = open_dump(dump, ["c_cg[2]"])
     bounds = dump_box_bounds(dump)
