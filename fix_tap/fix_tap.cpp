@@ -537,8 +537,19 @@ void FixTap::keep_table_rows_up_to(long tap)
     if (!(words >> row_tap) || row_tap <= tap) kept << line << '\n';
   }
   in.close();
-  std::ofstream out(settings_.file.c_str(), std::ios::trunc);
+  // Written beside the table and renamed over it: a kill or a full disk here keeps the
+  // whole old table (its extra rows are dropped again at the next resume).
+  const std::string partial = settings_.file + ".partial";
+  std::ofstream out(partial.c_str(), std::ios::trunc);
   out << kept.str();
+  out.close();
+  if (!out || rename(partial.c_str(), settings_.file.c_str()) != 0) {
+    remove(partial.c_str());
+    std::string message = "Fix tap 'file': cannot write '" + partial +
+                          "' to drop the rows after tap " + std::to_string(tap) +
+                          " (the table is unchanged)";
+    error->one(FLERR, message.c_str());
+  }
 }
 
 // The same for the dump: frames written after the restart point belong to a tap that

@@ -5,20 +5,32 @@
 #include <cmath>
 #include <sstream>
 
+#include "tap_logic.h"
+
 namespace tapcell {
 
 namespace {
 
-// Not part of cell.txt: they say how the run goes on, not which cell it is.
-const char *const kRunVariables[] = {"taps", "dt", "out", "resume", "overwrite",
-                                     "restart_from"};
+// Not part of cell.txt: they say how the run goes on, not which run it is.
+const char *const kRunVariables[] = {"taps", "out", "resume", "overwrite", "restart_from"};
+// Part of cell.txt and compared on a resume of the run, but free to differ when a new
+// run branches off another run's restart file (the same grains under other physics).
+const char *const kPhysicsVariables[] = {"dt", "youngs", "poisson", "restitution",
+                                         "friction", "density", "threshold", "hold_time",
+                                         "sample_time", "max_time"};
+// Which cell and which realisation: compared on every resume, a branch too.
+const char *const kCellVariables[] = {"delta", "delta1", "delta2", "dp", "length",
+                                      "ngrains", "energy", "gravity", "seed", "fill"};
 
-bool is_run_variable(const std::string &name)
+template <size_t N>
+bool is_one_of(const std::string &name, const char *const (&names)[N])
 {
-  for (const char *run : kRunVariables)
-    if (name == run) return true;
+  for (const char *known : names)
+    if (name == known) return true;
   return false;
 }
+
+bool is_run_variable(const std::string &name) { return is_one_of(name, kRunVariables); }
 
 std::string bad(const std::string &name, const std::string &rule, const std::string &value)
 {
@@ -52,6 +64,29 @@ void require(bool ok, const CellRequest &request, const std::string &name,
 
 }  // namespace
 
+void check_timestep_margin(const CellRequest &request)
+{
+  for (const char *name : {"youngs", "poisson", "density"})
+    if (request.value(name).empty()) return;
+  const std::string positive = "a number > 0";
+  const double dp = number_of(request, "dp", positive);
+  const double gravity = number_of(request, "gravity", positive);
+  const double lift_speed = std::sqrt(2.0 * gravity * number_of(request, "energy", positive) * dp);
+  const ContactTimes times = contact_times(dp, number_of(request, "density", positive),
+                                           number_of(request, "youngs", positive),
+                                           number_of(request, "poisson", positive), lift_speed);
+  const double hertz = std::fmin(times.hertz_pair, times.hertz_wall);
+  const double dt = number_of(request, "dt", positive);
+  if (dt > kMaxDtOverRayleigh * times.rayleigh || dt > kMaxDtOverHertz * hertz) {
+    std::ostringstream rule;
+    rule << "at most " << kMaxDtOverRayleigh * 100 << " % of the Rayleigh time "
+         << times.rayleigh << " s and " << kMaxDtOverHertz * 100
+         << " % of the Hertz contact time " << hertz
+         << " s of an impact at the lift speed (the integrator's margin)";
+    throw ArgumentError(bad("dt", rule.str(), request.value("dt")));
+  }
+}
+
 std::string CellRequest::value(const std::string &name) const
 {
   for (const auto &pair : values)
@@ -66,7 +101,17 @@ CellRequest parse_cell_request(const std::vector<std::string> &args)
   if (args.size() % 2 == 0) throw ArgumentError("every variable needs a value");
   CellRequest request;
   request.kind = args[0];
-  for (size_t i = 1; i + 1 < args.size(); i += 2) request.values.push_back({args[i], args[i + 1]});
+  for (size_t i = 1; i + 1 < args.size(); i += 2) {
+    const std::string &name = args[i];
+    if (!is_one_of(name, kRunVariables) && !is_one_of(name, kPhysicsVariables) &&
+        !is_one_of(name, kCellVariables))
+      throw ArgumentError("unknown variable '" + name +
+                          "' (a deck variable's value with a space adds words to the line)");
+    if (!request.value(name).empty())
+      throw ArgumentError("deck variable '" + name + "' is given twice: a value with a space "
+                          "(-var out \"DIR " + name + " 1\") adds words to check_cell's line");
+    request.values.push_back({name, args[i + 1]});
+  }
   return request;
 }
 
@@ -93,10 +138,38 @@ void check_cell_values(const CellRequest &request)
             "smaller than delta2 = " + request.value("delta2") + " (the middle half is the narrow one)");
   }
   const std::string positive = "a number > 0";
-  require(number_of(request, "dp", positive) > 0.0, request, "dp", positive);
+  const std::string grain = "a diameter in m with 1e-5 <= dp <= 0.1";
+  const double dp = number_of(request, "dp", grain);
+  require(dp >= 1e-5 && dp <= 0.1, request, "dp", grain);
   require(number_of(request, "energy", positive) > 0.0, request, "energy", positive);
   require(number_of(request, "gravity", positive) > 0.0, request, "gravity", positive);
   require(number_of(request, "dt", positive) > 0.0, request, "dt", positive);
+  // The contact and jam-test settings, where the deck hands them over (both decks do).
+  for (const char *name : {"youngs", "density", "hold_time", "sample_time", "max_time"})
+    if (!request.value(name).empty())
+      require(number_of(request, name, positive) > 0.0, request, name, positive);
+  if (!request.value("threshold").empty()) {
+    // kinetic energy per grain, m g d_p: at or above the lift's 'energy' nothing is jammed
+    const std::string rule = "a number with 0 < threshold < 0.01 energy (m g d_p)";
+    const double threshold = number_of(request, "threshold", rule);
+    require(threshold > 0.0 && threshold < 0.01 * number_of(request, "energy", positive),
+            request, "threshold", rule);
+  }
+  if (!request.value("poisson").empty()) {
+    const std::string rule = "a number with 0 <= poisson < 0.5";
+    const double poisson = number_of(request, "poisson", rule);
+    require(poisson >= 0.0 && poisson < 0.5, request, "poisson", rule);
+  }
+  if (!request.value("restitution").empty()) {
+    const std::string rule = "a number with 0 < restitution <= 1";
+    const double e = number_of(request, "restitution", rule);
+    require(e > 0.0 && e <= 1.0, request, "restitution", rule);
+  }
+  if (!request.value("friction").empty()) {
+    const std::string rule = "a number >= 0";
+    require(number_of(request, "friction", rule) >= 0.0, request, "friction", rule);
+  }
+  check_timestep_margin(request);
   const long long length = whole_number(request, "length", "a whole number >= 4 (d_p)");
   require(length >= 4, request, "length", "a whole number >= 4 (d_p)");
   const std::string grains = "a whole number >= length (" + request.value("length") +
@@ -123,7 +196,8 @@ std::string cell_line(const CellRequest &request)
   return line;
 }
 
-std::string cell_mismatch(const std::string &cell_file_text, const CellRequest &request)
+std::string cell_mismatch(const std::string &cell_file_text, const CellRequest &request,
+                          bool branch)
 {
   std::istringstream words(cell_file_text);
   std::string word, kind;
@@ -136,6 +210,7 @@ std::string cell_mismatch(const std::string &cell_file_text, const CellRequest &
   std::string differences;
   for (const auto &pair : request.values) {
     if (is_run_variable(pair.first)) continue;
+    if (branch && is_one_of(pair.first, kPhysicsVariables)) continue;
     auto it = run.find(pair.first);
     const std::string held = it == run.end() ? "nothing" : it->second;
     // Numbers compare as numbers: 0.30 is 0.3.

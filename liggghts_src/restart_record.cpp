@@ -112,8 +112,15 @@ std::string damage(const std::string &file, long &tap)
       return "";
     }
   }
-  if (!recorded)
-    return measured.bytes > 0 ? "" : "restart file " + file + " is empty (0 bytes)";
+  if (!recorded) {
+    if (measured.bytes == 0) return "restart file " + file + " is empty (0 bytes)";
+    std::ifstream there(record_path(file).c_str());
+    if (there.good())
+      return "the record " + record_path(file) + " of restart file " + file +
+             " is unreadable (not 'restart bytes N crc32 HEX tap T'), so the restart "
+             "cannot be checked: delete the record to resume from it unchecked";
+    return "";
+  }
   tap = record.tap;
   std::ostringstream what;
   what << "restart file " << file << " is damaged: " << measured.bytes << " bytes, CRC-32 "
@@ -124,6 +131,16 @@ std::string damage(const std::string &file, long &tap)
 }
 
 }  // namespace
+
+std::string restart_unchecked(const std::string &restart_file)
+{
+  for (const std::string &path : {record_path(restart_file), record_path(restart_file + ".partial")}) {
+    std::ifstream there(path.c_str());
+    if (there.good()) return "";
+  }
+  return "restart file " + restart_file + " has no record (" + record_path(restart_file) +
+         ") to check it against: resuming from it unchecked";
+}
 
 std::string restart_problem(const std::string &restart_file)
 {

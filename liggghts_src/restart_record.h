@@ -38,9 +38,14 @@ std::string record_path(const std::string &restart_file);
 std::string previous_path(const std::string &restart_file);
 
 // "" if restart_file is there and matches its record (or has no record but is not
-// empty), else what is wrong with it and, when the previous restart is intact, how
+// empty), else what is wrong with it (an unreadable record among it) and, when the previous restart is intact, how
 // to resume from it.  Reads the files named.
 std::string restart_problem(const std::string &restart_file);
+
+// "" if restart_file has a record, else the warning a resume from it gives (a restart
+// written by plain LIGGGHTS, or whose record was deleted, cannot be checked).  A record
+// that is there but unreadable is a restart_problem.
+std::string restart_unchecked(const std::string &restart_file);
 
 }  // namespace tapcell
 

@@ -13,6 +13,10 @@ double parse_number(const std::string &keyword, const std::string &text)
   const char *begin = text.c_str();
   char *end = nullptr;
   errno = 0;
+  // Decimal only: strtod takes "0x1p-9" and "infinity", which LIGGGHTS's own
+  // variables read otherwise (or not at all).
+  if (text.find_first_not_of("0123456789+-.eE") != std::string::npos)
+    throw ArgumentError("'" + keyword + "' expects a decimal number, got '" + text + "'");
   const double value = std::strtod(begin, &end);
   if (end == begin || *end != '\0' || errno == ERANGE || !std::isfinite(value))
     throw ArgumentError("'" + keyword + "' expects a number, got '" + text + "'");

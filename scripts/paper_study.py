@@ -23,7 +23,8 @@ from pathlib import Path
 import yaml
 
 from tapcell.files import write_text_atomic
-from tapcell.pipeline.paper_study import analyse, summary_lines, write_outputs
+from tapcell.pipeline.paper_study import (analyse, study_mismatches, summary_lines,
+                                          write_outputs)
 from tapcell.pipeline.study import study_runs, validate_config
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,7 +58,9 @@ def positive_int(text: str) -> int:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=REPO / "workflow/config/paper_study.yaml")
-    parser.add_argument("--out", type=Path, default=Path("docs/results"))
+    parser.add_argument("--out", type=Path, default=None,
+                        help="where the page goes (default: docs/results, the committed "
+                        "results, and README.md's table with them)")
     parser.add_argument("--prefix", default="paper_study")
     parser.add_argument("--bootstrap", type=positive_int, default=None,
                         help="resamples over realisations (default: the config's)")
@@ -66,6 +69,9 @@ def main() -> None:
                         "predictions (the same numbers for any number)")
     parser.add_argument("--study-dir", type=Path, help="the workflow's out folder "
                         "(default: the config's out)")
+    parser.add_argument("--allow-missing", action="store_true",
+                        help="make the page although some of the config's runs have no "
+                        "run folder yet (the page counts the runs there are)")
     parser.add_argument("--no-readme", action="store_true",
                         help="leave README.md's summary table alone (it is rewritten only "
                         "for --out docs/results)")
@@ -79,6 +85,20 @@ def main() -> None:
     if not (study_dir / "runs").is_dir():
         sys.exit(f"{study_dir}: no runs/; run the workflow first")
     _, windows = study_runs(config)
+    # A page from a runs folder that is not this study's would replace the committed
+    # results with numbers of other runs, or of none.
+    missing, wrong = study_mismatches(study_dir, config, windows)
+    if wrong:
+        sys.exit(f"{study_dir}: runs that are not the config's ({args.config}); nothing "
+                 "was written:\n  " + "\n  ".join(wrong))
+    if missing and (len(missing) == len(windows) or not args.allow_missing):
+        sys.exit(f"{study_dir}: {len(missing)} of the config's {len(windows)} runs have no "
+                 "run folder" + (" (--allow-missing to go on)" if len(missing) < len(windows)
+                                 else "") + "; nothing was written:\n  " + "\n  ".join(missing))
+    if args.out is None:
+        args.out = REPO / "docs/results"
+        print(f"paper_study: writing the committed results in {args.out} and README.md's "
+              "table (--out DIR to write elsewhere)", flush=True)
     result = analyse(study_dir, config, windows,
                      resamples=args.bootstrap or config.get("bootstrap", 200),
                      model=config.get("model", "paper"), jobs=args.jobs)

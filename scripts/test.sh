@@ -9,4 +9,4 @@ echo "== C++ unit tests"
 ctest --test-dir "$here/build" --output-on-failure
 echo "== Python and DEM tests"
 cd "$here"
-TAPCELL_REQUIRE_LMP=1 "$here/.venv/bin/python" -m pytest tests "$@"
+TAPCELL_REQUIRE_LMP=1 "$here/.venv/bin/python" -m pytest tests --strict-markers -rs --durations=25 "$@"

@@ -248,3 +248,101 @@ def test_an_unpack_that_fails_half_way_can_be_done_again(tmp_path, monkeypatch):
     assert unpack(carry, tmp_path / "back", echo=lambda m: None) == {"r": 2}
     assert (tmp_path / "back" / "r" / "tap.restart").read_bytes() == \
         (runs / "r" / "tap.restart").read_bytes()
+
+
+@pytest.mark.parametrize("lock", [".run.lock", ".dem.lock"])
+def test_a_running_run_is_not_packed(tmp_path, lock):
+    from tapcell.dem.carry import CarryError
+    from tapcell.files import hold_lock
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "a", 2)
+    _packable_run(runs / "b", 2)
+    with hold_lock(runs / "b" / lock, "pid 4242 on host"):
+        with pytest.raises(CarryError, match=r"b is still running \(pid 4242 on host\)"):
+            pack(runs, carry, echo=lambda m: None)
+    assert not carry.exists()            # not even the other run
+    assert pack(runs, carry, echo=lambda m: None) == {"a": 2, "b": 2}
+
+
+def _two_run_carry(tmp_path):
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "a", 2)
+    _packable_run(runs / "b", 3)
+    pack(runs, carry, echo=lambda m: None)
+    return carry
+
+
+def _edit_taps_value(path):
+    lines = path.read_text().splitlines()
+    words = lines[-1].split()
+    words[5] = "99.5"                       # the last tap's height
+    lines[-1] = " ".join(words)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _drop_a_tap(path):
+    lines = path.read_text().splitlines()
+    del lines[-2]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _spoil_xz(path):
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda run: _edit_taps_value(run / "taps.txt"), "taps.txt differs from the carry's record"),
+    (lambda run: _drop_a_tap(run / "taps.txt"), "taps.txt differs from the carry's record"),
+    (lambda run: _spoil_xz(run / "tap.restart.xz"), "tap.restart.xz differs from the carry's record"),
+    (lambda run: (run / "record.json").unlink(), "no record.json"),
+    (lambda run: (run / "record.json").write_text("{"), "is not a carry record"),
+    (lambda run: (run / "extra.txt").write_text("x"), "extra.txt is not in the carry's record"),
+])
+def test_every_run_of_a_carry_is_checked_before_any_is_unpacked(tmp_path, damage, message):
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    damage(carry / "b")                      # the second run: the first must not be written
+    with pytest.raises(CarryError, match=message):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+    assert not (tmp_path / "back").exists()
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda run: _drop_a_tap(run / "taps.txt"), "taps missing after tap 1"),
+    (lambda run: _spoil_xz(run / "tap.restart.xz"), "tap.restart.xz is damaged"),
+])
+def test_a_carry_without_its_record_is_still_checked(tmp_path, damage, message):
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    for run in ("a", "b"):
+        (carry / run / "record.json").unlink()
+    damage(carry / "b")
+    with pytest.raises(CarryError, match=message):
+        unpack(carry, tmp_path / "back", echo=lambda m: None, unrecorded=True)
+    assert not (tmp_path / "back").exists()
+
+
+def test_the_restart_inside_the_xz_must_be_the_one_fix_tap_recorded(tmp_path):
+    from tapcell.dem.carry import CarryError, write_record
+    carry = _two_run_carry(tmp_path)
+    # fix tap's record of another restart file, the carry re-recorded around it
+    (carry / "b" / "tap.restart.check").write_text("restart bytes 5 crc32 0badf00d tap 3\n")
+    write_record(carry / "b", 3)
+    with pytest.raises(CarryError, match="differs from fix tap's record of it"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_an_unpack_does_not_leave_another_runs_dump_to_append_to(tmp_path):
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    stale = tmp_path / "back" / "b"
+    stale.mkdir(parents=True)
+    (stale / "jammed.dump").write_text("ITEM: TIMESTEP\n0\n")
+    with pytest.raises(CarryError, match="holds jammed.dump of another run"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+    assert sorted(p.name for p in stale.iterdir()) == ["jammed.dump"]
+    assert not (tmp_path / "back" / "a").exists()

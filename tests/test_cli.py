@@ -47,6 +47,13 @@ def test_fit_per_tap_windows(capsys, tmp_path):
     assert code == 0 and len(data["windows"]) == 2
     assert data["windows"][0]["first_tap"] == 1 and data["windows"][1]["last_tap"] == 20
     assert data["windows"][1]["X"] < data["windows"][0]["X"]   # more order, smaller X
+    # whole windows only, and none longer than the run
+    code, out, _ = run(capsys, "fit", "--delta", "0.3", str(table), "--window", "15", "--json")
+    data = json.loads(out)
+    assert len(data["windows"]) == 1 and data["windows"][0]["last_tap"] == 15
+    assert data["taps_left_out"] == 5
+    code, _, err = run(capsys, "fit", "--delta", "0.3", str(table), "--window", "21")
+    assert code == 2 and "--window 21 is longer than the run" in err
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -131,6 +138,18 @@ def test_classify_errors(capsys, tmp_path):
     code, _, err = run(capsys, "classify", str(dump), "--plot-state", str(tmp_path / "s.png"),
                        "--frame", "5")
     assert code == 2 and "--frame" in err
+    # --dp in other units than the dump's (d_p against a dump in m): no contacts, no word
+    code, _, err = run(capsys, "classify", str(dump), "--dp", "1")
+    assert code == 2 and "--dp 1 is not the diameter of the dump's grains (0.002" in err
+
+
+def test_a_repeated_frame_in_a_dump_is_a_warning(tmp_path):
+    from tapcell.dem.dump import DumpWarning, read_jammed_states
+    dump = tmp_path / "lattice.dump"
+    write_lattice_dump(dump, [(100, lambda i, j: j % 2), (200, lambda i, j: 0),
+                              (200, lambda i, j: 0)])
+    with pytest.warns(DumpWarning, match=r"frame 2 \(step 200\) does not follow step 200"):
+        assert len(read_jammed_states(dump)) == 3
 
 
 def test_mc_uses_the_per_configuration_areas_by_default(capsys, tmp_path, monkeypatch):
@@ -191,3 +210,52 @@ def test_a_value_the_library_refuses_is_a_usage_error(capsys, monkeypatch):
     monkeypatch.setattr(theory_commands, "cmd_cij", refuse)   # bound when the parser is built
     assert cli.main(["cij"]) == 2
     assert capsys.readouterr().err.strip() == "tapcell cij: error: X must be > 0, got inf"
+
+
+def test_a_tiny_width_is_an_answer_or_an_error_never_a_traceback(capsys):
+    # A1 - A2 cancelled to 0 below delta ~ 1e-8: ZeroDivisionError in fit, edwards, mc.
+    from tapcell.cli import main
+    assert main(["fit", "--delta", "1e-10", "--rho-a", "0.5"]) == 2
+    assert "no compactivity gives rho_a = 0.5 at delta = 1e-10" in capsys.readouterr().err
+    assert main(["edwards", "--delta", "1e-10", "--X", "0.1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["V_f"] > 0
+    assert main(["mc", "--delta", "1e-10", "--runs", "1", "--size", "10"]) == 0
+
+
+def test_the_area_gap_is_the_difference_of_the_areas_and_its_small_width_limit():
+    import math
+    from tapcell.theory.model import area_equilateral, area_gap, area_isosceles
+    for delta in (0.05, 0.2, 0.3, 0.44):
+        assert area_gap(delta) == pytest.approx(area_equilateral() - area_isosceles(delta),
+                                                rel=1e-12)
+    for delta in (1e-4, 1e-9, 1e-12):     # (A1 - A2) -> delta^2 / (6 sqrt3)
+        assert area_gap(delta) == pytest.approx(delta**2 / (6 * math.sqrt(3)), rel=1e-7)
+
+
+def test_a_reader_that_goes_away_is_no_traceback():
+    import subprocess
+    import sys
+    command = [sys.executable, "-c", "import sys; from tapcell.cli import main; sys.exit(main())",
+               "edwards", "--delta", "0.3", "--X", "0.2", "--json"]
+    tapcell = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    tapcell.stdout.close()      # gone before tapcell writes (it takes ~0.5 s to start)
+    err = tapcell.stderr.read().decode()
+    assert tapcell.wait() == 0 and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["edwards", "--delta", "0.3", "--X", "0.2", "--M", "5"], "--M must be at least --L (69)"),
+    (["edwards", "--delta", "0.3", "--X", "0.2", "--L", "0.5"], "--L must be >= 4"),
+    (["edwards", "--delta", "0.3", "--X", "0.2", "--L", "1e9"], "--M must be at least --L"),
+    (["fit", "--delta", "0.3", "--rho-a", "0.55", "--M", "20"], "--M must be at least --L"),
+])
+def test_a_cell_the_model_cannot_hold_is_named(args, message, capsys):
+    assert main(args) == 2 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("rows", [["0.2 0.1 0.545"], ["0.2 0.1 0.545"] * 3])
+def test_calibrate_needs_as_many_data_as_it_fits_parameters(rows, tmp_path, capsys):
+    data = tmp_path / "triples.txt"
+    data.write_text("\n".join(rows) + "\n")
+    assert main(["calibrate", str(data)]) == 2
+    assert "needs at least 2 distinct 'delta X rho_a' triples, got 1" in capsys.readouterr().err

@@ -151,3 +151,13 @@ def test_grains_per_row_enter_as_in_the_grand_canonical_sum():
     grand = grand_canonical(0.2, 0.1, rows=[69, 70])
     assert grand.ln_z[1] == pytest.approx(at_70.ln_z, rel=1e-12)
     assert grand.ln_z[0] == pytest.approx(default.ln_z, rel=1e-12)
+
+
+def test_the_halving_fit_gives_up_with_an_error_instead_of_looping(monkeypatch):
+    # a tolerance no X meets (and a mutant that swaps the bounds) ended in while True
+    import tapcell.theory.edwards as edwards
+    monkeypatch.setattr(edwards, "HALVING_CAP", 6)      # each step is a full sum
+    with pytest.raises(edwards.FitError, match="did not come within 0.0 in 6 steps"):
+        edwards.fit_compactivity(0.3, 0.565, tolerance=0.0)
+    monkeypatch.undo()
+    assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0

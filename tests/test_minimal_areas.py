@@ -64,6 +64,12 @@ def test_tables_are_kept_on_disk_and_a_bad_cache_is_recomputed(tmp_path, monkeyp
     ma._table.cache_clear()
     assert list(ma.minimal_area_table(0.27, starts=3, seed=10007)) == list(first)
     assert len(calls) == 26
+    # JSON that parses, with an area that is none (NaN, negative): recomputed too
+    for bad in ("NaN", "-0.5"):
+        path.write_text('{"areas": [' + ", ".join([bad] + ["0.8"] * 12) + "]}")
+        ma._table.cache_clear()
+        assert list(ma.minimal_area_table(0.27, starts=3, seed=10007)) == list(first)
+    assert len(calls) == 52
     ma._table.cache_clear()
 
 

@@ -253,3 +253,38 @@ def test_the_series_band_keeps_the_taps_of_the_runs_that_went_on():
     np.testing.assert_allclose(mean, [0.3, 0.3, 0.5, 0.5, 0.7, 0.8])
     np.testing.assert_allclose(sd[:4], [0.0, np.sqrt(0.02), 0.0, np.sqrt(0.02)], atol=1e-12)
     assert np.isnan(sd[4:]).all()        # one run left: no spread, not a spread of 0
+
+
+def _page(args, cwd):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, str(REPO / "scripts" / "paper_study.py"), *args],
+                          cwd=cwd, capture_output=True, text=True)
+
+
+def test_an_empty_or_wrong_runs_folder_writes_nothing(tmp_path):
+    # It exited 0 and replaced docs/results/paper_study.{md,json} and README's table.
+    config = tmp_path / "study.yaml"
+    config.write_text(f"out: {tmp_path}/study\ngrains: 690\nwindow: 2\nranks: 1\n"
+                      "pure: [0.2]\ntaps: 4\nwindows: [4]\nseeds: [15485863, 32452843]\n"
+                      "deck: {length: 69}\n")
+    committed = {p: p.read_bytes() for p in [REPO / "README.md",
+                                             *(REPO / "docs" / "results").glob("paper_study*")]}
+    (tmp_path / "study" / "runs").mkdir(parents=True)
+    proc = _page(["--config", str(config)], tmp_path)       # the default --out
+    assert proc.returncode != 0 and "2 of the config's 2 runs have no run folder" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    run = tmp_path / "study" / "runs" / "pure_0.2" / "seed15485863"
+    run.mkdir(parents=True)
+    (run / "taps.txt").write_text("tap step time jammed steps height top ke_trans ke_rot wall\n")
+    (run / "cell.txt").write_text("cell pure delta 0.3 dp 0.002 length 69 ngrains 690 "
+                                  "seed 15485863 fill random\n")
+    proc = _page(["--config", str(config), "--allow-missing"], tmp_path)
+    assert proc.returncode != 0 and "runs that are not the config's" in proc.stderr
+    assert "pure_0.2 seed 15485863: delta 0.3 in" in proc.stderr
+    (run / "cell.txt").write_text("cell pure delta 0.2 dp 0.002 length 69 ngrains 690 "
+                                  "seed 15485863 fill random\n")
+    proc = _page(["--config", str(config)], tmp_path)
+    assert proc.returncode != 0 and "1 of the config's 2 runs have no run folder " \
+        "(--allow-missing to go on)" in proc.stderr
+    assert {p: p.read_bytes() for p in committed} == committed

@@ -205,3 +205,32 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     assert np.array_equal(serial, parallel, equal_nan=True)
     assert serial[0] == serial[2] and serial[1] == serial[3] and np.isnan(serial[4])
     assert abs(serial[0] - 0.15) < 0.005 and serial[1] == real(0.2, rho + 0.01, **model)
+
+
+@pytest.mark.parametrize("change, message", [
+    # values that would reach the dem rule's shell line
+    ({"grains": "276; id > FILE; exit 1 #"}, "grains must be a whole number >= 1"),
+    ({"ranks": "1 && touch x"}, "ranks must be a whole number >= 1"),
+    ({"mpi": "mpirun; touch x"}, "mpi must be one word"),
+    ({"out": "out/a b"}, "out must be one word"),
+    ({"out": "out/$(touch x)"}, "out must be one word"),
+    ({"deck": {"energy": "3; touch x"}}, "deck: deck variable 'energy' must be one word"),
+    ({"deck": {"energy; touch x": 3}}, "is not an identifier"),
+    ({"deck": {"out": "elsewhere"}}, "'out' is set by the study itself"),
+    ({"deck": {"friction": float("nan")}}, "'friction' must be finite"),
+    ({"seeds": ["15485863; touch x"]}, "seeds are primes > 10000"),
+    ({"seeds": [15485865]}, "seeds are primes > 10000"),          # not a prime
+    ({"seeds": [15485863, 15485863]}, "a seed is given twice"),
+    ({"taps": 2.5}, "taps must be a whole number >= 1"),
+    ({"grains": True}, "grains must be a whole number >= 1"),
+    ({"pure": ["0.2; touch x"]}, "pure must be a number"),
+    ({"model": "other"}, "model must be one of paper, text"),
+    ({"bootsrap": 10}, "unknown key 'bootsrap'"),
+])
+def test_every_config_value_is_checked_before_any_job(change, message):
+    config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.2, 0.3],
+              "coupled": [[0.2, 0.3]], "taps": 20, "windows": [10, 20], "seeds": [15485863],
+              "deck": {"energy": 3}}
+    validate_config(config)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        validate_config({**config, **change})

@@ -115,3 +115,49 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+# A run folder's locks: lmp's check_cell holds RUN_LOCK for the run's life, tapcell dem
+# holds DEM_LOCK around its lmp (a second file: the child's flock on the first would
+# meet its parent's).  Advisory flocks, gone with the process that holds them.
+RUN_LOCK = ".run.lock"
+DEM_LOCK = ".dem.lock"
+
+
+class FolderBusy(OSError):
+    """Another process holds a run folder's lock; the message names it."""
+
+
+def hold_lock(path, holder: str):
+    """Takes the advisory lock on path (made if need be) and writes holder into it;
+    returns the open file, which keeps the lock until it is closed or the process
+    ends.  FolderBusy if another process holds it."""
+    import fcntl
+    handle = open(path, "a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        who = handle.read().strip() or "a process"
+        handle.close()
+        raise FolderBusy(f"{Path(path).parent} is in use by another run ({who})") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(holder + "\n")
+    handle.flush()
+    return handle
+
+
+def lock_holder(path) -> str | None:
+    """Who holds the lock on path (its text), or None if nobody does."""
+    import fcntl
+    try:
+        handle = open(path)
+    except FileNotFoundError:
+        return None
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return handle.read().strip() or "a process"
+    return None

@@ -93,16 +93,74 @@ TEST(CellChecks, PrimesAndTheCellLine)
   EXPECT_FALSE(tapcell::is_prime(15485865));
   EXPECT_FALSE(tapcell::is_prime(1));
   const CellRequest request = tapcell::parse_cell_request(words(kPure));
+  // dt is physics: recorded, so that a resume at another dt is refused.
   EXPECT_EQ(tapcell::cell_line(request),
             "cell pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 "
-            "seed 15485863 fill random");
+            "seed 15485863 fill random dt 6e-6");
+}
+
+TEST(CellChecks, AValueWithASpaceCannotAddAKeywordPair)
+{
+  // -var out "DIR overwrite 1" puts these words on check_cell's line.
+  try {
+    tapcell::parse_cell_request(words(
+        "pure delta 0.3 out DIR overwrite 1 resume 0 overwrite 0"));
+    FAIL() << "a variable given twice was accepted";
+  } catch (const ArgumentError &e) {
+    EXPECT_NE(std::string(e.what()).find("'overwrite' is given twice"), std::string::npos)
+        << e.what();
+  }
+  try {
+    tapcell::parse_cell_request(words("pure delta 0.3 out DIR verbose 1"));
+    FAIL() << "an unknown variable was accepted";
+  } catch (const ArgumentError &e) {
+    EXPECT_NE(std::string(e.what()).find("unknown variable 'verbose'"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(CellChecks, ThePhysicsVariablesHaveRanges)
+{
+  const std::string base = kPure + " youngs 5e6 poisson 0.45 restitution 0.5 friction 0.1 "
+                                   "density 2500 threshold 1e-5 hold_time 3e-3 "
+                                   "sample_time 6e-5 max_time 2.4";
+  EXPECT_EQ(message_with("friction", "0", base), "");
+  EXPECT_EQ(message_with("restitution", "1", base), "");
+  EXPECT_NE(message_with("friction", "-0.1", base).find("'friction' must be a number >= 0"),
+            std::string::npos);
+  EXPECT_NE(message_with("restitution", "0", base).find("'restitution' must be"),
+            std::string::npos);
+  EXPECT_NE(message_with("restitution", "1.2", base).find("'restitution' must be"),
+            std::string::npos);
+  EXPECT_NE(message_with("poisson", "0.5", base).find("'poisson' must be"), std::string::npos);
+  for (const char *name : {"youngs", "density", "hold_time", "sample_time", "max_time"})
+    EXPECT_NE(message_with(name, "0", base).find(std::string("'") + name + "' must be a number > 0"),
+              std::string::npos) << name;
+}
+
+TEST(CellChecks, AResumeComparesThePhysicsABranchDoesNot)
+{
+  const std::string held =
+      "cell pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 "
+      "seed 15485863 fill random dt 2e-5 friction 0.1\n";
+  CellRequest request = tapcell::parse_cell_request(words(
+      "pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 seed 15485863 "
+      "fill random taps 10 dt 6e-6 friction 0 youngs 5e6 out o resume 1 overwrite 0"));
+  EXPECT_EQ(tapcell::cell_mismatch(held, request),
+            "dt 2e-5 in the run, 6e-6 asked, friction 0.1 in the run, 0 asked, "
+            "youngs nothing in the run, 5e6 asked");
+  EXPECT_EQ(tapcell::cell_mismatch(held, request, true), "");
+  for (auto &pair : request.values)
+    if (pair.first == "seed") pair.second = "32452843";
+  EXPECT_EQ(tapcell::cell_mismatch(held, request, true),
+            "seed 15485863 in the run, 32452843 asked");
 }
 
 TEST(CellChecks, AResumedRunMustAskForItsOwnCell)
 {
   const std::string held =
       "cell pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 "
-      "seed 15485863 fill random\n";
+      "seed 15485863 fill random dt 6e-6\n";
   CellRequest request = tapcell::parse_cell_request(words(kPure));
   EXPECT_EQ(tapcell::cell_mismatch(held, request), "");
   // Run variables may change on a resume: more taps, another folder name.
@@ -132,4 +190,27 @@ TEST(CellChecks, TheRequestItself)
   EXPECT_THROW(tapcell::parse_cell_request(words("round delta 0.3")), ArgumentError);
   EXPECT_THROW(tapcell::parse_cell_request(words("pure delta")), ArgumentError);
   EXPECT_NE(message_with("delta", "").find("got nothing"), std::string::npos);
+}
+
+TEST(CellChecks, ValuesLiggghtsWouldMisreadAreRefused)
+{
+  const std::string base = kPure + " youngs 5e6 poisson 0.45 restitution 0.5 friction 0.1 "
+                                   "density 2500 threshold 1e-5 hold_time 3e-3 "
+                                   "sample_time 6e-5 max_time 2.4";
+  EXPECT_EQ(message_with("dt", "2e-5", base), "");
+  // a hex float: strtod reads it, LIGGGHTS's variables do not
+  EXPECT_NE(message_with("dp", "0x1p-9", base).find("'dp' must be a diameter in m"),
+            std::string::npos);
+  EXPECT_NE(message_with("energy", "nan", base).find("'energy' must be a number > 0"),
+            std::string::npos);
+  EXPECT_NE(message_with("dp", "2", base).find("1e-5 <= dp <= 0.1"), std::string::npos);
+  EXPECT_NE(message_with("dp", "1e-7", base).find("1e-5 <= dp <= 0.1"), std::string::npos);
+  EXPECT_NE(message_with("threshold", "0.5", base).find("0 < threshold < 0.01 energy"),
+            std::string::npos);
+  EXPECT_EQ(message_with("threshold", "0.029", base), "");
+  // Rayleigh time of 2 mm glass at E = 5e6 Pa: 1.26e-4 s; 40 % of it is 5.0e-5 s
+  EXPECT_EQ(message_with("dt", "4.5e-5", base), "");
+  const std::string refused = message_with("dt", "1e-4", base);
+  EXPECT_NE(refused.find("'dt' must be at most 40 % of the Rayleigh time"), std::string::npos)
+      << refused;
 }

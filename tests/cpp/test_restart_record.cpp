@@ -137,7 +137,22 @@ TEST_F(RestartFiles, MissingEmptyAndUnrecordedFiles)
   EXPECT_NE(tapcell::restart_problem(file_).find("cannot be read"), std::string::npos);
   std::ofstream(file_.c_str()) << "";
   EXPECT_NE(tapcell::restart_problem(file_).find("is empty"), std::string::npos);
-  // A file without a record (written before records existed) is read as it is.
+  // A file without a record (plain LIGGGHTS's, or its record deleted) is read as it is,
+  // with a warning that it is unchecked.
   std::ofstream(file_.c_str()) << "restart";
   EXPECT_EQ(tapcell::restart_problem(file_), "");
+  EXPECT_NE(tapcell::restart_unchecked(file_).find("has no record (" + file_ +
+                                                   ".check) to check it against"),
+            std::string::npos);
+}
+
+TEST_F(RestartFiles, AnUnreadableRecordIsAProblemARecordedFileNoWarning)
+{
+  write_restart(file_, "restart bytes", 7);
+  EXPECT_EQ(tapcell::restart_unchecked(file_), "");
+  std::ofstream(tapcell::record_path(file_).c_str()) << "restart bytes twelve\n";
+  const std::string problem = tapcell::restart_problem(file_);
+  EXPECT_NE(problem.find("is unreadable"), std::string::npos) << problem;
+  EXPECT_NE(problem.find("delete the record to resume from it unchecked"), std::string::npos);
+  EXPECT_EQ(tapcell::restart_unchecked(file_), "");
 }

@@ -97,3 +97,109 @@ def test_a_wall_mesh_that_cannot_be_written_is_an_error_in_the_log(lmp, repo, tm
         output[-2000:]
     assert message in (out / "log.liggghts").read_text()
     assert "Cannot open mesh file" not in output
+
+
+def test_a_value_with_a_space_cannot_add_a_keyword_pair(lmp, repo, tmp_path):
+    # -var out "DIR overwrite 1" put 'overwrite 1' on check_cell's line, ahead of the
+    # deck's own 'overwrite 0', and so replaced an existing run.
+    out = tmp_path / "run"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"out": out, "ngrains": 276, "taps": 1, "restart_every": 1}
+    assert lmp(deck, small)[0] == 0
+    before = (out / "taps.txt").read_bytes()
+    code, output = lmp(deck, {**small, "out": f"{out} overwrite 1"})
+    assert code != 0 and "'overwrite' is given twice" in output, output[-2000:]
+    assert (out / "taps.txt").read_bytes() == before
+
+
+def test_a_run_does_not_go_on_from_another_runs_restart(lmp, repo, tmp_path):
+    # Resuming run A from run B's restart spliced B's taps onto A's table.
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"ngrains": 276, "taps": 1, "restart_every": 1}
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert lmp(deck, {**small, "out": a})[0] == 0
+    assert lmp(deck, {**small, "out": b, "seed": 32452843})[0] == 0
+    before = {p.name: p.read_bytes() for p in a.iterdir() if p.is_file()}
+    for seed in (15485863, 32452843):
+        code, output = lmp(deck, {**small, "out": a, "taps": 2, "resume": 1, "seed": seed,
+                                  "restart_from": b / "tap.restart"})
+        assert code != 0 and "would splice two realisations" in output, output[-2000:]
+    assert {p.name: p.read_bytes() for p in a.iterdir() if p.is_file()} == before
+
+
+@pytest.mark.parametrize("other", [{"friction": 0}, {"restitution": 0.6}, {"dt": 1e-5},
+                                   {"youngs": 1e7}, {"threshold": 1e-4}])
+def test_a_resume_keeps_the_runs_physics_a_branch_may_change_it(lmp, repo, tmp_path, other):
+    deck = repo / "inputs" / "tap_pure.in"
+    run, branch = tmp_path / "run", tmp_path / "branch"
+    small = {"ngrains": 276, "taps": 1, "restart_every": 1, "out": run}
+    assert lmp(deck, small)[0] == 0
+    name = next(iter(other))
+    assert f" {name} " in (run / "cell.txt").read_text()
+    table = (run / "taps.txt").read_bytes()
+    code, output = lmp(deck, {**small, "taps": 2, "resume": 1, **other})
+    assert code != 0 and "other cell variables (" in output, output[-2000:]
+    assert output.split("other cell variables (", 1)[1].startswith(f"{name} ")
+    assert (run / "taps.txt").read_bytes() == table
+    # the same grains under other physics, in a folder of its own
+    code, output = lmp(deck, {**small, "out": branch, "taps": 2, "resume": 1, **other,
+                              "restart_from": run / "tap.restart"})
+    assert code == 0, output[-2000:]
+    recorded = (branch / "cell.txt").read_text().split()
+    assert float(recorded[recorded.index(name) + 1]) == float(other[name])
+
+
+def test_a_run_folder_is_locked_for_the_runs_life(repo, tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    from tests.conftest import _lmp_executable, mpi_env, run_lmp
+
+    deck = repo / "inputs" / "tap_pure.in"
+    out = tmp_path / "run"
+    small = {"ngrains": 276, "restart_every": 1, "out": out}
+    command = [_lmp_executable(), "-log", "none", "-in", str(deck)]
+    for key, value in {**small, "taps": 500}.items():
+        command += ["-var", key, str(value)]
+    first = subprocess.Popen(command, env=mpi_env(), stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while not (out / "tap.restart").exists() and time.time() < deadline:
+            time.sleep(0.2)
+        assert first.poll() is None, "the first run ended before the test could start"
+        for second in ({**small, "taps": 500, "resume": 1}, {**small, "overwrite": 1}):
+            code, output = run_lmp(deck, second)
+            assert code != 0, output[-2000:]
+            assert f"is in use by another run (pid {first.pid} on " in output, output[-2000:]
+    finally:
+        first.send_signal(signal.SIGKILL)
+        first.wait()
+    # the lock dies with its process: the killed run resumes
+    code, output = run_lmp(deck, {**small, "taps": 2, "resume": 1})
+    assert code == 0, output[-2000:]
+
+
+@pytest.mark.parametrize("deck", ["tap_pure.in", "tap_coupled.in"])
+def test_check_only_stops_after_the_checks(lmp, repo, tmp_path, deck):
+    out = tmp_path / "run"
+    code, output = lmp(repo / "inputs" / deck, {"out": out, "taps": 1, "check_only": 1})
+    assert code == 0, output[-2000:]
+    assert "Created" not in output and not (out / "taps.txt").exists()
+    code, output = lmp(repo / "inputs" / deck, {"out": out, "taps": 1, "check_only": 1,
+                                                "friction": -1})
+    assert code != 0 and "'friction' must be a number >= 0" in output
+
+
+def test_an_experiment_checks_every_deck_before_any_run(repo, tmp_path):
+    # the coupled deck's delta1 > delta2 reached lmp after both pure runs' hours
+    import os
+    from tapcell.dem.runner import RunError
+    from tapcell.pipeline.coupling_experiment import CouplingExperiment
+    exp = CouplingExperiment(tmp_path / "exp", taps=[2], grains=276, delta1=0.3, delta2=0.2,
+                             window=1, protocol={"length": 23},
+                             lmp=os.environ.get("TAPCELL_LMP", "lmp"), echo=lambda m: None)
+    with pytest.raises(RunError, match="'delta1' must be smaller than delta2"):
+        exp.run()
+    assert not list((tmp_path / "exp").rglob("taps.txt"))

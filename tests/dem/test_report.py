@@ -10,9 +10,16 @@ from tapcell.pipeline.run_report import make_report
 from tapcell.dem.taptable import read_tap_table
 
 
+def _files(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
 def test_report_of_a_pure_and_a_coupled_run(pure_run, coupled_run, tmp_path, monkeypatch):
     out = tmp_path / "report"
+    before = {run: _files(run) for run in (pure_run, coupled_run)}
     summary = make_report([pure_run, coupled_run], out, window=3)
+    # a report reads its runs and writes nothing into them (its cache is its own)
+    assert {run: _files(run) for run in (pure_run, coupled_run)} == before
     text = (out / "report.md").read_text()
     for run in (pure_run, coupled_run):
         for kind in ("order", "rho_area", "stripes", "state"):
@@ -26,16 +33,23 @@ def test_report_of_a_pure_and_a_coupled_run(pure_run, coupled_run, tmp_path, mon
     assert pure["X"] > 0 and "narrow half" in coupled["halves"]
     assert json.loads((out / "summary.json").read_text())["runs"][0]["X"] == pure["X"]
 
-    # Made again: every compactivity comes from report/fits.json, none is refitted.
+    # Made again: every compactivity comes from the report's fits.json, none is refitted.
     def refuse(*args, **kwargs):
         raise AssertionError("a cached compactivity was fitted again")
     import tapcell.theory.edwards
     monkeypatch.setattr(tapcell.theory.edwards, "fit_compactivity", refuse)
-    fits = json.loads((pure_run / "report" / "fits.json").read_text())
+    fits = json.loads((out / "fits.json").read_text())
     assert len(fits) == 4
     again = report_module.fitted_compactivities(
-        pure_run, 0.3, table["tap"][1:], table["c_cg[2]"][1:])
+        out / "fits.json", 0.3, table["tap"][1:], table["c_cg[2]"][1:])
     assert np.all(np.isfinite(again))
+    # a cached value that is no compactivity is fitted again, not reported
+    key = next(iter(fits))
+    (out / "fits.json").write_text(json.dumps({**fits, key: -1.0}))
+    monkeypatch.undo()
+    again = report_module.fitted_compactivities(
+        out / "fits.json", 0.3, table["tap"][1:], table["c_cg[2]"][1:])
+    assert np.all(np.isfinite(again) & (again > 0))
 
 
 def test_a_window_longer_than_the_run_is_refused(pure_run, tmp_path, capsys):

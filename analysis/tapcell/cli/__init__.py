@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 
 from ..errors import TapcellError
@@ -31,20 +33,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _finite_or_null(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(v) for v in value]
+    return value
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[2:] if argv is None else argv[1:])
     try:
-        result = args.func(args)
-    except USER_ERRORS as err:
-        # One line and exit code 2, never a traceback.
-        print(f"tapcell {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    if getattr(args, "json", False):
-        print(json.dumps(result, indent=1))
-    else:
-        getattr(args, "printer", print_plain)(result)
+        try:
+            result = args.func(args)
+        except BrokenPipeError:
+            raise
+        except USER_ERRORS as err:
+            # One line and exit code 2, never a traceback.
+            print(f"tapcell {args.command}: error: {err}", file=sys.stderr)
+            return 2
+        if getattr(args, "json", False):
+            # strict JSON: a value the model could not give (NaN) is null
+            print(json.dumps(_finite_or_null(result), indent=1, allow_nan=False))
+        else:
+            getattr(args, "printer", print_plain)(result)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader went away (`tapcell ... | head`): what it read stands.  Python's own
+        # flush at exit would raise again into a closed pipe: stdout goes to /dev/null.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     return 0
 
 

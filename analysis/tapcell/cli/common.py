@@ -7,6 +7,7 @@ import argparse
 
 import numpy as np
 
+from ..dem.runner import check_deck_variable
 from ..theory.model import check_delta
 
 
@@ -65,6 +66,11 @@ def check_model_args(args, M_min: int = 1) -> None:
     require(args.M >= M_min, f"--M must be an integer >= {M_min}, got {args.M}"
             if M_min > 1 else f"--M must be a positive integer, got {args.M}")
     require(args.L > 0, f"--L must be > 0, got {args.L}")
+    # the cells the model holds: rows of at least 4 grains (as the decks' length), and
+    # at least one of them
+    require(args.L >= 4, f"--L must be >= 4 (grains per row, d_p), got {args.L:g}")
+    require(args.M >= args.L, f"--M must be at least --L ({args.L:g}): the cell holds at "
+            f"least one row, got {args.M}")
 
 
 def dem_parent() -> argparse.ArgumentParser:
@@ -79,12 +85,18 @@ def dem_parent() -> argparse.ArgumentParser:
 
 
 def deck_variables(pairs, reserved) -> dict:
-    """--var NAME VALUE pairs as deck variables; the reserved ones the command sets."""
+    """--var NAME VALUE pairs as deck variables; the reserved ones the command sets,
+    and a value LIGGGHTS would misread (runner.check_deck_variable) is refused."""
     out = {}
     for name, value in pairs or []:
         if name in reserved:
             raise UsageError(f"--var {name}: set by the command itself")
-        out[name] = value
+        if name in out:
+            raise UsageError(f"--var {name}: given twice")
+        try:
+            out[name] = check_deck_variable(name, value)
+        except ValueError as err:
+            raise UsageError(f"--var {name}: {err}") from None
     return out
 
 

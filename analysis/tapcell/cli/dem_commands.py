@@ -7,6 +7,7 @@ import json
 import os
 import shlex
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -14,10 +15,11 @@ import numpy as np
 
 from ..dem.carry import pack, unpack
 from ..dem.classify import CellWalls, classify_state
-from ..dem.dump import dump_box_bounds, read_jammed_states
+from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..dem.runfolder import taps_done
-from ..dem.runner import REPO, RunError, cell_from_name, run_cell
+from ..dem.runner import REPO, RunBusy, RunError, RunKilled, cell_from_name, run_cell
 from ..dem.taptable import read_tap_table, summarize_taps
+from ..errors import TapcellError
 from ..files import write_text_atomic
 from ..pipeline.coupling_experiment import CouplingExperiment
 from ..pipeline.coupling_report import height_comparison, write_outputs
@@ -29,6 +31,13 @@ from .common import (UsageError, deck_variables, dem_parent, finite_float, json_
 
 # Deck variables the commands set themselves.
 CELL_VARIABLES = ("taps", "out", "resume", "delta", "delta1", "delta2")
+
+
+def progress(command: str, args):
+    """Progress lines of a long command: on stdout, or on stderr when stdout is the
+    command's JSON (--json), so that the JSON stays whole."""
+    stream = sys.stderr if getattr(args, "json", False) else sys.stdout
+    return lambda m: print(f"{command}: {m}", file=stream, flush=True)
 
 
 def cmd_dem(args) -> dict:
@@ -52,9 +61,13 @@ def cmd_dem(args) -> dict:
     try:
         status["action"] = run_cell(cell, folder, args.taps, protocol, args.ranks,
                                     args.lmp, args.mpirun,
-                                    echo=lambda m: print(f"dem: {m}", flush=True),
+                                    echo=progress("dem", args),
                                     decks=args.decks)
         status["status"] = "ok"
+    except (RunBusy, RunKilled) as err:
+        # another process's run, or one that was killed: no status (the workflow runs
+        # the job again, and a killed run resumes), never one that says it is done
+        raise UsageError(str(err)) from None
     except (RunError, OSError) as err:
         status["status"] = "failed"
         status["error"] = str(err)
@@ -62,7 +75,10 @@ def cmd_dem(args) -> dict:
         status["log"] = str(screen)
         status["log_tail"] = (screen.read_text(errors="replace").splitlines()[-20:]
                               if screen.exists() else [])
-    status["taps_done"] = taps_done(folder)
+    try:
+        status["taps_done"] = taps_done(folder)
+    except TapcellError:
+        status["taps_done"] = None      # a damaged table: its error says so
     status["seconds"] = time.time() - start
     if args.status:
         write_text_atomic(args.status, json.dumps(status, indent=1))
@@ -77,7 +93,7 @@ def cmd_experiment(args) -> dict:
                              delta1=args.delta1, delta2=args.delta2, window=args.window,
                              ranks=args.ranks, protocol=protocol, model=args.model,
                              lmp=args.lmp, mpirun=args.mpirun, decks=args.decks,
-                             echo=lambda m: print(f"experiment: {m}", flush=True))
+                             echo=progress("experiment", args))
     require(not (args.analyse_only and (args.dem_only or args.cell)),
             "--analyse-only excludes --dem-only and --cell")
     exp.run(dem=not args.analyse_only, analyse=not (args.dem_only or args.cell),
@@ -110,15 +126,64 @@ def cmd_carry(args) -> dict:
                       else (args.carry, args.dir))
     require(Path(source).is_dir(),
             f"{'--dir' if args.action == 'pack' else '--carry'}: no folder {source}")
-    done = (pack if args.action == "pack" else unpack)(source, target,
-                                                       echo=lambda m: print(m, flush=True))
+    stream = sys.stderr if args.json else sys.stdout
+    echo = lambda m: print(m, file=stream, flush=True)      # noqa: E731
+    require(not (args.unrecorded and args.action == "pack"),
+            "--unrecorded is for unpack (pack always writes the carry's record)")
+    if args.action == "pack":
+        done = pack(source, target, echo=echo)
+    else:
+        done = unpack(source, target, echo=echo, unrecorded=args.unrecorded)
     return {"action": args.action, "taps": done}
+
+
+IMPACT_MATERIAL = ("dp", "youngs", "poisson", "restitution", "friction", "density")
+
+
+def cmd_impact(args) -> dict:
+    """Impacts at the decks' contact settings (tapcell.dem.impact): one row per target,
+    speed and angle."""
+    from ..dem.impact import run_impact
+    material = {}
+    for name, value in args.var or []:
+        require(name in IMPACT_MATERIAL, f"--var {name}: the impact deck's material "
+                f"variables are {', '.join(IMPACT_MATERIAL)}")
+        try:
+            material[name] = float(value)
+        except ValueError:
+            raise UsageError(f"--var {name}: not a number: {value!r}") from None
+    rows = []
+    for target in args.target:
+        for speed in args.speed:
+            for angle in args.angle:
+                folder = Path(args.dir) / f"{target}_v{speed:g}_a{angle:g}_dt{args.dt:g}"
+                rows.append(run_impact(folder, target, speed, angle, args.dt, lmp=args.lmp,
+                                       decks=args.decks, **material))
+    return {"dt": args.dt, "material": material, "impacts": rows}
+
+
+def print_impacts(result: dict) -> None:
+    print(f"impacts at dt = {result['dt']:g} s "
+          f"({', '.join(f'{k} {v:g}' for k, v in result['material'].items()) or 'the deck defaults'})")
+    print("target  speed  angle  steps  t_c/t_Hertz  overlap/d_p  e_n     v't/v_t  r w/v_t")
+    for r in result["impacts"]:
+        print(f"{r['target']:6} {r['speed']:6.3f} {r['angle']:6.1f} {r['contact_steps']:6d} "
+              f"{r['contact_time'] / r['hertz_time']:11.3f} {r['max_overlap']:12.4f} "
+              f"{r['normal_restitution']:7.4f} {r['tangential_ratio']:8.4f} "
+              f"{r['spin_ratio']:8.4f}")
 
 
 def cmd_classify(args) -> dict:
     bounds = dump_box_bounds(args.dump)
     require(bool(bounds), f"{args.dump} has no dump frames")
     require(args.dp > 0, f"--dp must be > 0, got {args.dp}")
+    radii = first_frame_radii(args.dump)
+    if len(radii):
+        # --dp in the dump's own units: 0.002 against a dump in d_p would find no contacts
+        diameter = 2.0 * float(np.median(radii))
+        require(abs(diameter - args.dp) <= 0.01 * diameter,
+                f"--dp {args.dp:g} is not the diameter of the dump's grains ({diameter:g}, "
+                "from its radius column): give --dp in the dump's units")
     yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
     require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
     walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
@@ -228,12 +293,31 @@ def add_parsers(sub) -> None:
                         "to spread the cells over cores or machines")
     p.set_defaults(func=cmd_experiment)
 
+    p = sub.add_parser("impact", parents=[json_],
+                       help="impacts of a grain on the wall or on a grain at the decks' "
+                            "contact settings: restitution, rebound, spin, contact steps")
+    p.add_argument("--target", nargs="+", choices=["wall", "grain"], default=["wall", "grain"])
+    p.add_argument("--speed", nargs="+", type=finite_float, default=[0.1, 0.34],
+                   help="impact speeds, m/s (0.1 0.34; the decks' lift gives 0.343)")
+    p.add_argument("--angle", nargs="+", type=finite_float, default=[0, 30, 45, 60],
+                   help="angles from the contact normal, degrees (0 30 45 60)")
+    p.add_argument("--dt", type=finite_float, default=2e-5, help="timestep, s (2e-5)")
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="material: dp, youngs, poisson, restitution, friction, density")
+    p.add_argument("--dir", default="out/impact", help="folder of the impact runs")
+    p.add_argument("--lmp", default="lmp")
+    p.add_argument("--decks", default=None, help="folder of impact.in (default: inputs/)")
+    p.set_defaults(func=cmd_impact, printer=print_impacts)
+
     p = sub.add_parser("carry", parents=[json_],
                        help="pack stopped DEM runs into a folder small enough to commit "
                             "(restart, table, row counts), or unpack one to resume")
     p.add_argument("action", choices=["pack", "unpack"])
     p.add_argument("--dir", required=True, help="the folder of the runs (one per cell)")
     p.add_argument("--carry", required=True, help="the carry folder")
+    p.add_argument("--unrecorded", action="store_true",
+                   help="unpack a carry that has no record.json (packed without one), "
+                        "checked as far as it can be")
     p.set_defaults(func=cmd_carry)
 
     p = sub.add_parser("report", parents=[json_],

@@ -135,8 +135,11 @@ def _fit_table(args) -> dict:
     taps, values = table["tap"], table[args.column]
     tapped = taps > 0
     taps, values = taps[tapped], values[tapped]
+    require(args.window <= len(taps), f"--window {args.window} is longer than the run: "
+            f"{args.table} has {len(taps)} taps")
     windows = []
-    for start in range(0, len(taps), args.window):
+    # whole windows only: a last one of fewer taps would be a mean over another length
+    for start in range(0, len(taps) - args.window + 1, args.window):
         chunk = slice(start, start + args.window)
         mean = float(values[chunk].mean())
         entry = {"first_tap": int(taps[chunk][0]), "last_tap": int(taps[chunk][-1]),
@@ -147,7 +150,7 @@ def _fit_table(args) -> dict:
             entry["error"] = str(err)
         windows.append(entry)
     return {"table": args.table, "column": args.column, "model": args.model,
-            "windows": windows}
+            "windows": windows, "taps_left_out": int(len(taps) % args.window)}
 
 
 def cmd_calibrate(args) -> dict:

@@ -19,18 +19,26 @@ Nothing is half written: a run's carry is written whole into a folder beside the
 and only then takes its place, and unpacking writes the run's taps.txt (what says a run
 folder has taps) last, each file complete before it takes its name.  A full disk or a
 kill while packing leaves the carry as it was.
+
+Nothing is taken on trust: each run's carry has its own record (``record.json``: the
+taps, each file's size and SHA-256, and the size and CRC-32 of the restart file inside
+the xz), and unpacking checks every file of every run against it, the xz to its end and
+the table tap by tap, before it writes anything.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import lzma
 import shutil
 import zlib
 from pathlib import Path
 
 from ..errors import TapcellError
-from ..files import finish_replacing, replace_folder, write_file_atomic
-from .runfolder import ROWS, tap_series, taps_done, write_rows
+from ..files import (DEM_LOCK, RUN_LOCK, finish_replacing, lock_holder, replace_folder,
+                     write_file_atomic, write_text_atomic)
+from .runfolder import ROWS, RunFolderError, read_rows, tap_series, taps_done, write_rows
 
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
@@ -38,6 +46,12 @@ COPIED = ("taps.txt", "cell.txt")
 # run folder may hold (the timestep study's largest overlaps): carried when they are there.
 RESTART_RECORD = RESTART + ".check"
 OPTIONAL = (RESTART_RECORD, "overlap_max.txt")
+# The carry's own record of a run: what it holds, checked before anything is unpacked.
+RECORD = "record.json"
+# What unpack writes into a run folder; anything else there (a dump, a log) is another
+# run's, which the resumed run would append to.
+UNPACKED = (RESTART, ROWS, *COPIED, *OPTIONAL)
+LOCKS = (RUN_LOCK, DEM_LOCK)
 
 
 class CarryError(TapcellError):
@@ -83,6 +97,89 @@ def restart_damage(run: Path) -> str:
     return ""
 
 
+def _digest(path: Path) -> dict:
+    sha, size = hashlib.sha256(), 0
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            sha.update(block)
+            size += len(block)
+    return {"bytes": size, "sha256": sha.hexdigest()}
+
+
+def _restart_measure(stream) -> dict:
+    crc, size = 0, 0
+    for block in iter(lambda: stream.read(1 << 20), b""):
+        crc = zlib.crc32(block, crc)
+        size += len(block)
+    return {"bytes": size, "crc32": f"{crc:08x}"}
+
+
+def write_record(run_carry: Path, taps: int) -> None:
+    """run_carry/record.json: the taps, each file's size and SHA-256, and the restart
+    file's size and CRC-32 as the xz holds it."""
+    run_carry = Path(run_carry)
+    files = {p.name: _digest(p) for p in sorted(run_carry.iterdir())
+             if p.is_file() and p.name != RECORD and not p.name.startswith(".")}
+    with lzma.open(run_carry / (RESTART + ".xz"), "rb") as packed:
+        restart = _restart_measure(packed)
+    record = {"taps": int(taps), "files": files, "restart": restart}
+    write_text_atomic(run_carry / RECORD, json.dumps(record, indent=1) + "\n")
+
+
+def check_carried_run(run: Path, unrecorded: bool = False) -> int:
+    """The taps of a run's carry, after every check that reading it allows: its
+    record, each file's size and SHA-256, the whole xz and the restart inside it, the
+    table tap by tap and the rows; CarryError naming what is wrong.  unrecorded: a
+    carry without a record is checked as far as it can be."""
+    run = Path(run)
+    for name in (*COPIED, ROWS, RESTART + ".xz"):
+        if not (run / name).exists():
+            raise CarryError(f"{run}: no {name}")
+    record = None
+    if (run / RECORD).exists():
+        try:
+            record = json.loads((run / RECORD).read_text())
+            files, restart, taps = record["files"], record["restart"], int(record["taps"])
+        except (ValueError, KeyError, TypeError) as err:
+            raise CarryError(f"{run / RECORD} is not a carry record ({err})") from None
+        extra = sorted({p.name for p in run.iterdir() if p.is_file() and p.name != RECORD
+                        and not p.name.startswith(".")} - set(files))
+        if extra:
+            raise CarryError(f"{run}: {extra[0]} is not in the carry's record")
+        for name, expected in files.items():
+            if not (run / name).is_file():
+                raise CarryError(f"{run}: {name} is in the carry's record but missing")
+            if _digest(run / name) != expected:
+                raise CarryError(f"{run / name} differs from the carry's record (size or "
+                                 "SHA-256): the carry was changed or damaged")
+    elif not unrecorded:
+        raise CarryError(f"{run}: no {RECORD} (a carry packed without one cannot be "
+                         "checked: --unrecorded to unpack it as far as it can be checked)")
+    try:
+        with lzma.open(run / (RESTART + ".xz"), "rb") as packed:
+            inside = _restart_measure(packed)
+    except (lzma.LZMAError, EOFError, OSError) as err:
+        raise CarryError(f"{run / (RESTART + '.xz')} is damaged ({err})") from None
+    if record is not None and inside != restart:
+        raise CarryError(f"{run / (RESTART + '.xz')} holds another restart file than the "
+                         "carry's record")
+    check = run / RESTART_RECORD
+    if check.exists():
+        words = check.read_text().split()
+        if (len(words) != 7 or words[:2] != ["restart", "bytes"]
+                or int(words[2]) != inside["bytes"] or words[4] != inside["crc32"]):
+            raise CarryError(f"{run / (RESTART + '.xz')}: the restart inside differs from "
+                             f"fix tap's record of it ({check})")
+    try:
+        done = taps_done(run)
+        read_rows(run / ROWS)
+    except RunFolderError as err:
+        raise CarryError(f"{run}: {err}") from None
+    if record is not None and done != taps:
+        raise CarryError(f"{run}: taps.txt ends at tap {done}, the carry's record at {taps}")
+    return done
+
+
 def _copy(source: Path, target: Path) -> None:
     with open(source, "rb") as src:
         write_file_atomic(target, lambda out: shutil.copyfileobj(src, out))
@@ -109,12 +206,20 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
     if carry.is_dir():
         finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
     for run in runs:        # every run is checked before any carry is written
+        for lock in (RUN_LOCK, DEM_LOCK):
+            holder = lock_holder(run / lock)
+            if holder:
+                raise CarryError(f"{run} is still running ({holder}): stop it first, "
+                                 "nothing was packed")
         if not (run / RESTART).exists():
             raise CarryError(f"{run}: no {RESTART}, nothing to resume from")
         damage = restart_damage(run)
         if damage:
             raise CarryError(f"{damage}: not packed (resume the run from its "
                              f"{RESTART}.previous first)")
+        if not (run / RESTART_RECORD).exists():
+            echo(f"carry: WARNING: {run / RESTART} has no record ({RESTART_RECORD}) to "
+                 "check it against: packed unchecked")
         _check_replaceable(run, carry / run.name)
     for run in runs:
         taps = taps_done(run)
@@ -129,6 +234,7 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
                 _copy(run / name, staged / name)
             write_rows(staged / ROWS, series.row_tap, series.columns)
             _compress(run / RESTART, staged / (RESTART + ".xz"))
+            write_record(staged, taps)
             replace_folder(staged, target)
         finally:
             if staged.exists():
@@ -138,19 +244,27 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
     return done
 
 
-def unpack(carry: Path, folder: Path, echo=print) -> dict:
-    """Every run of carry into folder/<run>, ready to resume; refuses to touch a run
-    folder that already has a table (it may hold more than the carry)."""
+def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False) -> dict:
+    """Every run of carry into folder/<run>, ready to resume; every run of the carry is
+    checked (check_carried_run) before any is written, and a run folder that holds
+    anything of another run (a table, a dump, a log) is not touched."""
     folder = Path(folder)
     done = {}
     finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
     runs = _runs(carry)
-    for run in runs:        # every file of every run is there before any run is written
-        for name in (*COPIED, ROWS, RESTART + ".xz"):
-            if not (run / name).exists():
-                raise CarryError(f"{run}: no {name}")
-        if (folder / run.name / "taps.txt").exists():
-            raise CarryError(f"{folder / run.name} already has a taps.txt: not overwritten")
+    for run in runs:        # every run is checked before any run is written
+        check_carried_run(run, unrecorded=unrecorded)
+        target = folder / run.name
+        if (target / "taps.txt").exists():
+            raise CarryError(f"{target} already has a taps.txt: not overwritten")
+        if target.is_dir():
+            # files a half-done unpack left are its own; anything else is another run's
+            foreign = sorted(p.name for p in target.iterdir() if p.name not in UNPACKED
+                             and p.name not in LOCKS and not p.name.endswith(".partial"))
+            if foreign:
+                raise CarryError(f"{target} holds {foreign[0]} of another run (a resumed run "
+                                 "would go on writing into it): move it away, nothing was "
+                                 "unpacked")
     for run in runs:
         target = folder / run.name
         target.mkdir(parents=True, exist_ok=True)

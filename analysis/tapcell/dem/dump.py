@@ -42,6 +42,29 @@ def dump_box_bounds(path):
     return bounds
 
 
+def first_frame_radii(path) -> np.ndarray:
+    """The radius column of the dump's first frame, read from its text (empty if the
+    dump has no radius column or its first frame is cut short)."""
+    with open(path) as handle:
+        count = None
+        for line in handle:
+            if line.startswith("ITEM: NUMBER OF ATOMS"):
+                count = int(next(handle).split()[0])
+            elif line.startswith("ITEM: ATOMS"):
+                names = line.split()[2:]
+                if "radius" not in names or count is None:
+                    return np.array([])
+                k = names.index("radius")
+                values = []
+                for _ in range(count):
+                    words = next(handle, "").split()
+                    if len(words) != len(names):
+                        return np.array([])
+                    values.append(float(words[k]))
+                return np.array(values)
+    return np.array([])
+
+
 def dump_columns(path) -> list[str]:
     """Column names of the dump's first frame."""
     with open(path) as handle:
@@ -56,8 +79,16 @@ def open_dump(path, extra_columns=("radius",)):
     import MDAnalysis as mda
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")   # masses are not in a dump
-        universe = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                                additional_columns=list(extra_columns))
+        try:
+            universe = mda.Universe(str(path), format="LAMMPSDUMP",
+                                    topology_format="LAMMPSDUMP",
+                                    additional_columns=list(extra_columns))
+        except (IndexError, KeyError, ValueError) as err:
+            # MDAnalysis reads the topology from the first frame and fails on one cut
+            # short with an IndexError of its own
+            raise ValueError(f"{path}: its first frame is incomplete or not a LAMMPS dump "
+                             f"frame (a run stopped while writing it?): no jammed state to "
+                             f"read ({type(err).__name__}: {err})") from None
     with open(path) as handle:
         headers = sum(1 for line in handle if line.startswith("ITEM: TIMESTEP"))
     if headers > len(universe.trajectory):
@@ -79,6 +110,10 @@ def read_jammed_states(path) -> list[JammedState]:
     bounds = dump_box_bounds(path)
     states = []
     for frame, ts in enumerate(universe.trajectory):
+        if states and int(ts.data["step"]) <= states[-1].step:
+            warnings.warn(f"{path}: frame {frame} (step {int(ts.data['step'])}) does not "
+                          f"follow step {states[-1].step}: a repeated or spliced dump (two "
+                          "runs wrote into it?)", DumpWarning, stacklevel=2)
         lo, hi = bounds[frame][:, 0], bounds[frame][:, 1]
         velocities = (np.column_stack([ts.data["vx"], ts.data["vy"], ts.data["vz"]])
                       if has_v else np.zeros((len(ts.positions), 3)))

@@ -68,14 +68,17 @@ def table_statistics(table: dict, stripes: int) -> dict:
 
 
 def taps_done(folder: Path) -> int:
-    """Taps in the run's table (tap 0, the settled filling, not counted)."""
+    """The last tap in the run's table (0: none, or the settled filling only).  A table
+    that does not parse, or has a tap twice or a gap, raises RunFolderError: it is
+    a damaged run, never one to start again."""
     path = Path(folder) / "taps.txt"
     if not path.exists():
         return 0
     try:
         table = read_tap_table(path)
-    except TapTableError:
-        return 0
+    except (TapTableError, OSError) as err:
+        raise RunFolderError(f"{err}; repair it or move the run folder away "
+                             "(nothing was changed)") from None
     return int(table["tap"].max()) if len(table["tap"]) else 0
 
 

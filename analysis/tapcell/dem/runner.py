@@ -4,15 +4,19 @@ where it stopped."""
 
 from __future__ import annotations
 
+import contextlib
+import math
 import os
+import re
 import shlex
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import TapcellError
+from ..files import DEM_LOCK, FolderBusy, hold_lock
 from ..theory.model import check_delta
-from .runfolder import taps_done
+from .runfolder import RunFolderError, taps_done
 
 REPO = Path(__file__).resolve().parents[3]
 # The decks of the checkout this package is installed from; `--decks` (and the
@@ -22,6 +26,15 @@ DECKS = REPO / "inputs"
 
 class RunError(TapcellError):
     """A DEM run cannot be started or ended before its taps were done."""
+
+
+class RunBusy(RunError):
+    """Another process runs in the run folder: nothing of this run was written."""
+
+
+class RunKilled(RunError):
+    """The DEM run was ended by a signal (a kill, the scheduler, Ctrl-C): not a result,
+    failed or not; it resumes from its restart file."""
 
 
 @dataclass
@@ -55,6 +68,31 @@ def coupling_cells(delta1: float, delta2: float) -> list[Cell]:
                  {"delta1": delta1, "delta2": delta2}, "coupled")]
 
 
+# LIGGGHTS substitutes a deck variable into its input lines as text and splits them at
+# white space, so a value with a space would add words to the deck's commands (an `out`
+# of "DIR overwrite 1" hands check_cell a second keyword pair).  A value is one word of
+# these characters; names are identifiers.
+DECK_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+DECK_VALUE = re.compile(r"[A-Za-z0-9_.+\-/:=,@%~]+\Z")
+
+
+def check_deck_variable(name, value) -> str:
+    """A deck variable's value as the command line passes it (one word); ValueError
+    naming the variable if LIGGGHTS could misread it."""
+    if not isinstance(name, str) or not DECK_NAME.match(name):
+        raise ValueError(f"deck variable name {name!r} is not an identifier")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str, os.PathLike)):
+        raise ValueError(f"deck variable '{name}' must be a number or a word, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"deck variable '{name}' must be finite, got {value}")
+    text = str(value)
+    if not DECK_VALUE.match(text):
+        raise ValueError(f"deck variable '{name}' must be one word of letters, digits and "
+                         f"_ . + - / : = , @ % ~ (LIGGGHTS splits its lines at spaces), "
+                         f"got {text!r}")
+    return text
+
+
 def deck_defaults(deck: Path) -> dict:
     """A deck's `variable NAME index VALUE` lines: the values a run gets unless its
     command line (-var NAME ...) says otherwise, as text."""
@@ -75,11 +113,14 @@ def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
     command = [mpirun, flag, str(ranks)] if ranks > 1 else []
     # -log none: the deck logs into its out folder; without it every run would also
     # write log.liggghts into the working directory, side-by-side runs into one file.
-    command += [lmp, "-log", "none", "-in", str(Path(decks) / cell.deck),
-                "-var", "taps", str(taps),
-                "-var", "out", str(folder), "-var", "resume", "1" if resume else "0"]
-    for name, value in {**cell.variables, **protocol}.items():
-        command += ["-var", name, str(value)]
+    command += [lmp, "-log", "none", "-in", str(Path(decks) / cell.deck)]
+    variables = {"taps": taps, "out": folder, "resume": 1 if resume else 0,
+                 **cell.variables, **protocol}
+    for name, value in variables.items():
+        try:
+            command += ["-var", name, check_deck_variable(name, value)]
+        except ValueError as err:
+            raise RunError(f"{cell.name}: {err}") from None
     return command
 
 
@@ -94,36 +135,134 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
         lmp = str(Path(lmp).absolute())
     if not (decks / cell.deck).is_file():
         raise RunError(f"{cell.name}: no deck {decks / cell.deck} (--decks)")
-    done = taps_done(folder)
+    # a value LIGGGHTS would misread is refused before anything is written
+    dem_command(cell, folder, taps, protocol, ranks, False, lmp, mpirun, decks)
+    folder.mkdir(parents=True, exist_ok=True)
+    try:    # held for the run: a second tapcell dem here stops at once
+        lock = hold_lock(folder / DEM_LOCK, f"tapcell dem, pid {os.getpid()}")
+    except FolderBusy as err:
+        raise RunBusy(f"{cell.name}: {err}: nothing was written") from None
+    try:
+        return _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks)
+    finally:
+        lock.close()
+
+
+def _plan(cell: Cell, folder: Path, taps: int, protocol: dict):
+    """(done, resume, protocol) of the run in folder, or None when its taps are done."""
+    done = _taps_done(cell, folder)
     if done >= taps:
-        echo(f"{cell.name}: {done} taps there already")
-        return "skipped"
+        return None
     resume = done > 0 and (folder / "tap.restart").exists()
     if done > 0 and not resume:
         raise RunError(f"{cell.name}: {folder} has {done} taps but no tap.restart to "
                               "continue from; move the folder away to start again")
-    # A folder with the settled filling only (a run stopped before its first restart)
-    # starts again: the deck is told that replacing it is meant.
+    # A folder whose whole table is the settled filling (a run stopped before its first
+    # restart) starts again: the deck is told that replacing it is meant.  Nothing else
+    # is ever overwritten: a table that does not parse stopped at _taps_done.
     if not resume and (folder / "taps.txt").exists():
         protocol = {**protocol, "overwrite": 1}
-    command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun, decks)
-    folder.mkdir(parents=True, exist_ok=True)
-    echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "
-         f"{taps} taps on {ranks} rank(s)")
+    return done, resume, protocol
+
+
+def check_run(cell: Cell, folder: Path, taps: int, protocol: dict, lmp: str = "lmp",
+              decks: Path | None = None) -> None:
+    """What run_cell would start, checked by the deck's check_cell alone (the deck's
+    check_only 1: it stops after its checks, in a second): a bad variable, a folder
+    another run holds, a resume that does not match, before hours of other runs.
+    RunError with the deck's ERROR line."""
+    folder = Path(folder).absolute()
+    decks = Path(decks if decks is not None else DECKS).absolute()
+    if not (decks / cell.deck).is_file():
+        raise RunError(f"{cell.name}: no deck {decks / cell.deck} (--decks)")
+    plan = _plan(cell, folder, taps, protocol)
+    if plan is None:
+        return
+    done, resume, protocol = plan
+    command = dem_command(cell, folder, taps, {**protocol, "check_only": 1}, 1, resume,
+                          lmp, "mpirun", decks)
+    proc = subprocess.run(command, capture_output=True, text=True, errors="replace",
+                          stdin=subprocess.DEVNULL, env=_mpi_env())
+    if proc.returncode != 0:
+        lines = (proc.stdout + proc.stderr).splitlines()
+        error = next((l for l in lines if l.startswith("ERROR")), lines[-1] if lines else "")
+        raise RunError(f"{cell.name}: {error}")
+
+
+def _mpi_env() -> dict:
     env = dict(os.environ)
     if hasattr(os, "getuid") and os.getuid() == 0:
         env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    return env
+
+
+def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks) -> str:
+    plan = _plan(cell, folder, taps, protocol)
+    if plan is None:
+        echo(f"{cell.name}: {_taps_done(cell, folder)} taps there already")
+        return "skipped"
+    done, resume, protocol = plan
+    command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun, decks)
+    echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "
+         f"{taps} taps on {ranks} rank(s)")
+    env = _mpi_env()
     with open(folder / "screen.txt", "a") as screen:
         screen.write(f"# {shlex.join(command)}\n")
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                    text=True, env=env)
-        for line in process.stdout:
-            screen.write(line)
-            screen.flush()
-            if line.startswith("fix tap: tap") or line.startswith("ERROR"):
-                echo(f"{cell.name}: {line.rstrip()}")
-        code = process.wait()
-    if code != 0 or taps_done(folder) < taps:
+        with _stopping_with(process) as stopped:
+            for line in process.stdout:
+                screen.write(line)
+                screen.flush()
+                if line.startswith(("fix tap: tap", "ERROR", "WARNING")):
+                    echo(f"{cell.name}: {line.rstrip()}")
+            code = process.wait()
+    done = _taps_done(cell, folder)
+    if stopped:
+        raise RunKilled(f"{cell.name}: stopped by signal {stopped[0]} after {done} of {taps} "
+                        "taps; it resumes from its restart file")
+    if code < 0:
+        raise RunKilled(f"{cell.name}: the DEM run was killed (signal {-code}) after {done} "
+                        f"of {taps} taps; it resumes from its restart file")
+    if code != 0 or done < taps:
         raise RunError(f"{cell.name}: the DEM run ended with code {code} after "
-                              f"{taps_done(folder)} of {taps} taps; see {folder / 'screen.txt'}")
+                       f"{done} of {taps} taps; see {folder / 'screen.txt'}")
     return "resumed" if resume else "ran"
+
+
+@contextlib.contextmanager
+def _stopping_with(process):
+    """While lmp runs: a SIGTERM or SIGINT to this process stops lmp too (by its own
+    process id), instead of leaving it running as an orphan that goes on writing its
+    folder.  Yields the list that gets the signal's number."""
+    import signal
+    import threading
+    stopped = []
+    if threading.current_thread() is not threading.main_thread():
+        yield stopped
+        return
+
+    def stop(signum, frame):
+        stopped.append(signum)
+        if process.poll() is None:
+            process.terminate()
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield stopped
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if stopped and process.poll() is None:
+            try:
+                process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+def _taps_done(cell: Cell, folder: Path) -> int:
+    try:
+        return taps_done(folder)
+    except RunFolderError as err:
+        raise RunError(f"{cell.name}: {err}") from None

@@ -40,7 +40,26 @@ def read_tap_table(path) -> dict[str, np.ndarray]:
     if names is None:
         raise TapTableError(f"{path}: no header line")
     data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    check_tap_sequence(data[:, 0], path)
     return {name: data[:, k] for k, name in enumerate(names)}
+
+
+def check_tap_sequence(taps: np.ndarray, path) -> None:
+    """A run's table has every tap once, in order, from its first (0, the settled
+    filling, or the tap after the restart a branched run started from) to its last:
+    a repeated, missing or non-integer tap is a damaged table (two runs written into
+    one folder, an edited or spliced file)."""
+    if not len(taps):
+        return
+    if not np.all(np.isfinite(taps)) or np.any(taps != np.round(taps)) or taps[0] < 0:
+        raise TapTableError(f"{path}: the tap column holds values that are not taps")
+    steps = np.diff(taps)
+    bad = np.flatnonzero(steps != 1)
+    if len(bad):
+        k = bad[0]
+        what = "repeated" if steps[k] <= 0 else "missing"
+        raise TapTableError(f"{path}: taps {what} after tap {int(taps[k])} (next row: tap "
+                            f"{int(taps[k + 1])}); the table is damaged")
 
 
 def summarize_taps(table: dict[str, np.ndarray]) -> dict:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.runfolder import tap_series
-from ..dem.runner import coupling_cells, run_cell
+from ..dem.runner import check_run, coupling_cells, run_cell
 from ..dem.windows import measure, triangle_statistics, window_rows
 from ..results import HasResults, Results
 from ..theory.joint_ensemble import COUPLINGS, joint_prediction
@@ -126,9 +126,13 @@ class CouplingExperiment(HasResults):
             if name not in names:
                 raise ValueError(f"unknown cell '{name}' (the cells: {', '.join(names)})")
         if dem:
-            for cell in self.cells:
-                if only and cell.name not in only:
-                    continue
+            chosen = [c for c in self.cells if not only or c.name in only]
+            # every deck checked before any run starts: a bad variable of the coupled
+            # deck is named now, not after hours of the pure runs
+            for cell in chosen:
+                check_run(cell, self.folder / cell.name, self.taps[-1], protocol, self.lmp,
+                          self.decks)
+            for cell in chosen:
                 actions[cell.name] = run_cell(cell, self.folder / cell.name, self.taps[-1],
                                               protocol, self.ranks, self.lmp, self.mpirun,
                                               self.echo, self.decks)

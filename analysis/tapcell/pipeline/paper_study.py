@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import RunFolderError, table_statistics, tap_series, taps_done
-from ..dem.runner import DECKS, deck_defaults
+from ..dem.runfolder import (RunFolderError, read_cell, table_statistics, tap_series,
+                             taps_done)
+from ..dem.runner import DECKS, cell_from_name, deck_defaults
 from ..dem.taptable import read_tap_table
 from ..dem.windows import triangle_window, window_rows
 from ..files import save_figure, write_text_atomic
@@ -51,6 +52,39 @@ def run_record(folder: Path, cell: str, seed: int, windows, window: int) -> dict
         return None
     status.update(taps_done=done, in_progress=done < max(int(S) for S in windows))
     return statistics_record(cell, seed, status, folder, reached, window)
+
+
+def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str]]:
+    """(missing, wrong): the config's runs (cell, seed) that have no run folder under
+    out/runs, and those whose cell.txt holds another cell, seed, grains or deck value
+    than the config asks; each a line naming the run."""
+    missing, wrong = [], []
+    deck = {**(config.get("deck") or {})}
+    for cell, seed in sorted(runs):
+        folder = Path(out) / "runs" / cell / f"seed{seed}"
+        if not (folder / "taps.txt").exists():
+            missing.append(f"{cell} seed {seed}: no run in {folder}")
+            continue
+        try:
+            held = read_cell(folder)
+        except (OSError, ValueError) as err:
+            wrong.append(f"{cell} seed {seed}: {err}")
+            continue
+        asked = {"cell": cell_from_name(cell).kind, **cell_from_name(cell).variables,
+                 "seed": seed, **deck}
+        for key, value in asked.items():
+            have = held.get(key)
+            same = (have == value if isinstance(value, str) or isinstance(have, str)
+                    else have is not None and math.isclose(float(have), float(value)))
+            if not same:
+                wrong.append(f"{cell} seed {seed}: {key} {have} in {folder / 'cell.txt'}, "
+                             f"{value} in the config")
+        # whole rows of `length` grains: the deck rounds the config's grains
+        length = float(held.get("length", 69))
+        if round(int(config["grains"]) / length) != round(float(held.get("ngrains", -1)) / length):
+            wrong.append(f"{cell} seed {seed}: ngrains {held.get('ngrains')} in "
+                         f"{folder / 'cell.txt'}, grains {config['grains']} in the config")
+    return missing, wrong
 
 
 def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:

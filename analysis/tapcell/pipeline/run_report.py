@@ -6,8 +6,9 @@ rho_i against <A_i> measured and calculated with the fitted X (paper Fig. 4; for
 coupled cell per half, measured only: the joint ensemble is not part of the
 report yet), the group fractions in the horizontal stripes with their relative
 difference to the whole cell (SM Fig. S3), and a snapshot of the last jammed state
-in two shades (SM Fig. S2).  The per-tap compactivities are kept in RUN_DIR/report/
-fits.json, keyed by tap and measured rho_a, so a re-made report fits only new taps.
+in two shades (SM Fig. S2).  The per-tap compactivities are kept in the report's own
+fits.json (OUT/fits.json), keyed by tap and measured rho_a, so a re-made report fits
+only new taps; the run folders are only read.
 """
 
 from __future__ import annotations
@@ -27,22 +28,31 @@ from ..theory.configurations import GROUPS
 
 
 
-def fitted_compactivities(run: Path, delta: float, taps, rho_a, model="paper") -> np.ndarray:
-    """X per tap (NaN where the model cannot reach rho_a), cached in report/fits.json."""
+def fitted_compactivities(cache_path: Path, delta: float, taps, rho_a,
+                          model="paper") -> np.ndarray:
+    """X per tap (NaN where the model cannot reach rho_a), cached in cache_path (the
+    report's own folder: a report reads its runs, never writes into them).  A cached
+    value that is not a positive finite number or null is fitted again."""
     from ..theory.edwards import FitError, fit_compactivity
-    cache_path = run / "report" / "fits.json"
-    cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
+    cache_path = Path(cache_path)
+    try:
+        cache = json.loads(cache_path.read_text()) if cache_path.exists() else {}
+    except ValueError:          # a damaged cache is rebuilt
+        cache = {}
+    if not isinstance(cache, dict):
+        cache = {}
     values = []
     for tap, target in zip(taps, rho_a):
         key = f"{model} {delta} {int(tap)} {target:.10g}"
-        if key not in cache:
+        held = cache.get(key, "missing")
+        if not (held is None or (isinstance(held, float) and math.isfinite(held) and held > 0)):
             try:
                 cache[key] = fit_compactivity(delta, float(target), model=model)
             except FitError:
                 cache[key] = None
         values.append(np.nan if cache[key] is None else cache[key])
     cache_path.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(cache_path, json.dumps(cache, indent=0))
+    write_text_atomic(cache_path, json.dumps(cache, indent=0, allow_nan=False))
     return np.array(values, dtype=float)
 
 
@@ -147,8 +157,8 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
         panels = []
         if cell["cell"] == "pure":
             delta = cell["delta"]
-            X_taps = fitted_compactivities(run, delta, taps[tapped], stats["rho"][tapped, 0],
-                                           model)
+            X_taps = fitted_compactivities(Path(out) / "fits.json", delta, taps[tapped],
+                                           stats["rho"][tapped, 0], model)
             X = np.full(len(taps), np.nan)
             X[tapped] = X_taps
             try:

@@ -91,6 +91,13 @@ def calibrate(triples: np.ndarray, M: int = 6000, L: float = 69, start=None) -> 
     """Least-squares (s, lambda) for the triples; returns the fit and its residuals.
 
     Without a start, the best point of a coarse (s, lambda) grid starts the fit."""
+    triples = np.asarray(triples, dtype=float)
+    distinct = len({tuple(row[:3]) for row in triples})
+    if distinct < 2:
+        # two parameters: fewer data than that fit anything exactly, and say nothing
+        raise ValueError(f"calibrate fits 2 parameters (s, lambda) and needs at least 2 "
+                         f"distinct 'delta X rho_a' triples, got {distinct}")
+
     def residuals(params):
         return model_rho_a(triples, params[0], params[1], M, L) - triples[:, 2]
 

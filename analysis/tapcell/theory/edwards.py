@@ -9,7 +9,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .configurations import GROUPS
-from .model import (AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume,
+from .model import (AREA_COEFFICIENTS, LogWeight, area_gap, check_delta, convention, free_volume,
                     mean_areas, minimal_areas)
 from .partition import exact_sum, fast_sum
 from ..results import HasResults, Results
@@ -112,6 +112,9 @@ class FitError(ValueError):
     """The measured order parameter is outside the model's range."""
 
 
+HALVING_CAP = 200    # steps of fit_compactivity's halving (log X) before it gives up
+
+
 def order_parameter_range(delta: float, **kwargs) -> tuple[float, float]:
     """rho_a at X -> infinity (the smallest the model gives) and the largest, 1."""
     return rho_a(delta, X_INFINITE, **kwargs), 1.0
@@ -168,7 +171,9 @@ def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None 
         return float(math.exp(brentq(lambda t: rho_a(delta, math.exp(t), **kwargs)
                                      - target_rho_a, math.log(lo), math.log(hi),
                                      xtol=1e-12, rtol=1e-10)))
-    while True:
+    # rho_a falls with X: halving in log X narrows the bracket to a factor 1 + 1e-15
+    # long before HALVING_CAP steps, unless the bracket is wrong or tolerance cannot be met
+    for _ in range(HALVING_CAP):
         mid = math.sqrt(lo * hi)
         value = rho_a(delta, mid, **kwargs)
         if abs(value - target_rho_a) <= tolerance:
@@ -177,6 +182,9 @@ def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None 
             lo = mid
         else:
             hi = mid
+    raise FitError(f"the halving fit of rho_a = {target_rho_a} at delta = {delta} did not "
+                   f"come within {tolerance} in {HALVING_CAP} steps (X between {lo:.6g} "
+                   f"and {hi:.6g})")
 
 
 def rho_dict(rho) -> dict:
@@ -193,8 +201,7 @@ def grand_canonical(delta: float, X: float, M: int = 6000, L: float = 69, model=
     check_delta(delta)
     conv = convention(model)
     if rows is None:
-        from .model import area_equilateral, area_isosceles
-        gap = area_equilateral() - area_isosceles(delta)
+        gap = area_gap(delta)
         n_max = int(math.floor(L / (1.0 - 12.0 * gap / math.sqrt(3.0)) - 1e-9))
         rows = np.arange(max(1, int(math.ceil(L / 2))), n_max + 1)
     rows = np.asarray(rows, dtype=float)

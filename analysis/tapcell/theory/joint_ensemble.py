@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .model import (AREA_COEFFICIENTS, LogWeight, area_equilateral, area_isosceles,
+from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
 from .partition import exact_sum, fast_sum
@@ -36,11 +36,6 @@ COUPLINGS = ("independent", "equal-height", "equal-c")
 
 #: visible share of the free volume: V_g = V_f / (1 + sqrt3/2) (paper, "Edwards volume ensemble")
 VISIBLE_SHARE = 1.0 / (1.0 + math.sqrt(3.0) / 2.0)
-
-
-def area_gap(delta: float) -> float:
-    """A1 - A2 at delta."""
-    return area_equilateral() - area_isosceles(delta)
 
 
 def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIENTS):

@@ -135,7 +135,9 @@ def _table(delta: float, starts: int, seed: int) -> tuple:
     path = cache_folder() / f"minimal_areas_{delta!r}_{starts}_{seed}.json"
     try:
         values = json.loads(path.read_text())["areas"]
-        if len(values) == 13 and all(isinstance(v, float) for v in values):
+        # an area is a positive finite number: anything else in the cache is recomputed
+        if len(values) == 13 and all(isinstance(v, float) and math.isfinite(v) and v > 0
+                                     for v in values):
             return tuple(values)
     except (OSError, ValueError, KeyError, TypeError):
         pass
@@ -159,10 +161,9 @@ def group_area_coefficients(delta: float, **kwargs) -> np.ndarray:
     the mean over its configurations weighted by their ring multiplicities, written
     as A_i = c_i A2 + (6 - c_i) A1 so that the Edwards model can use it."""
     from .configurations import CONFIG_OF_CODE, GROUP_OF_CONFIG
-    from .model import area_equilateral, area_isosceles
+    from .model import area_equilateral, area_gap
     table = minimal_area_table(delta, **kwargs)
     per_code = table[CONFIG_OF_CODE - 1]
     groups = GROUP_OF_CONFIG[CONFIG_OF_CODE] - 1
     group_area = np.bincount(groups, weights=per_code, minlength=5) / np.bincount(groups, minlength=5)
-    a1, a2 = area_equilateral(), area_isosceles(delta)
-    return (6.0 * a1 - group_area) / (a1 - a2)
+    return (6.0 * area_equilateral() - group_area) / area_gap(delta)

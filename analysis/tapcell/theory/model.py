@@ -49,6 +49,13 @@ def area_equilateral() -> float:
     return math.sqrt(3.0) / 12.0
 
 
+def area_gap(delta: float) -> float:
+    """A1 - A2 = (sqrt3 - sqrt(3 - 4 delta^2))/12, the area a grain gains by crossing to
+    the other wall, as delta^2 / (3 (sqrt3 + sqrt(3 - 4 delta^2))): the difference of
+    the two areas cancels to nothing for delta below about 1e-8, this form never."""
+    return delta * delta / (3.0 * (math.sqrt(3.0) + math.sqrt(3.0 - 4.0 * delta * delta)))
+
+
 def area_isosceles(delta: float) -> float:
     """A2 = sqrt(3 - 4 delta^2)/12: one grain of the triangle on the other wall."""
     return math.sqrt(3.0 - 4.0 * delta * delta) / 12.0
@@ -64,7 +71,7 @@ def minimal_areas(delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
 
 def free_volume(n, delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
     """V_f = (1 + delta)(A1 - A2) sum_i n_i c_i of compositions n (..., 5)."""
-    gap = area_equilateral() - area_isosceles(delta)
+    gap = area_gap(delta)
     return (1.0 + delta) * gap * (np.asarray(n, dtype=float) @ np.asarray(coefficients, float))
 
 
@@ -160,7 +167,7 @@ class LogWeight:
             raise ValueError(f"row_length must be > 0, got {row_length}")
         self.N = N
         self.G = float(N) if conv.gs_exponent == "L" else conv.gs_value(self.M, self.L)
-        self.vf_per_c = (1.0 + self.delta) * (area_equilateral() - area_isosceles(self.delta))
+        self.vf_per_c = (1.0 + self.delta) * area_gap(self.delta)
         self.c_offset = (math.sqrt(3.0) / 2.0 * (1.0 + self.delta) * self.M
                          * (self.L / N - 1.0) / self.vf_per_c)
         self.linear = (-conv.pair_power * conv.row_sum_power * np.log(row_sums)

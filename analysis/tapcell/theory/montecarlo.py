@@ -27,7 +27,7 @@ import numpy as np
 
 from ..files import save_figure
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
-from .model import AREA_COEFFICIENTS, area_equilateral, area_isosceles, minimal_areas
+from .model import AREA_COEFFICIENTS, area_equilateral, area_gap, minimal_areas
 
 try:
     from numba import njit
@@ -82,7 +82,7 @@ def area_units(delta: float, per_configuration=None) -> tuple[np.ndarray, float]
     """Each ring code's minimal area as an integer number of quanta above 6 A1, and
     the quantum (d_p^2): exact for the paper's group areas A_i = 6 A1 - c_i (A1 - A2)
     (a tenth of A1 - A2; c_i in tenths), 1e-9 (A1 - A2) for per-configuration areas."""
-    unit = area_equilateral() - area_isosceles(delta)
+    unit = area_gap(delta)
     if per_configuration is None:
         tenths = np.rint(10 * AREA_COEFFICIENTS).astype(np.int64)
         if not np.allclose(tenths, 10 * AREA_COEFFICIENTS, rtol=0, atol=1e-9):
@@ -229,7 +229,7 @@ class SpinModel:
         self.delta = float(delta)
         self.area_code = area_of_code(delta, per_configuration)
         self.units, self.quantum = area_units(delta, per_configuration)
-        self.unit = area_equilateral() - area_isosceles(delta)   # A1 - A2
+        self.unit = area_gap(delta)   # A1 - A2
         accepts_ties(0.0, rule_at_zero)                           # checks the option
         self.rule_at_zero = rule_at_zero
         rng = np.random.default_rng(seed)

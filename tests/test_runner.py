@@ -1,0 +1,246 @@
+"""The Python run-folder guards of dem/runner.py, without lmp: a stand-in executable
+records its command line and writes the table a finished run would have, so that
+every branch of run_cell (start, resume, skip, the settled filling, the refusals) is
+seen in the command it would run, or in the command it never runs."""
+
+import json
+import stat
+import sys
+
+import pytest
+
+from tapcell.cli import main
+from tapcell.dem.runner import RunError, cell_from_name, run_cell
+
+HEADER = "tap step time jammed steps height top ke_trans ke_rot wall"
+STAND_IN = f"""#!{sys.executable}
+# a stand-in lmp: records its arguments, then writes the rows of taps up to 'taps'
+import sys
+from pathlib import Path
+args = sys.argv[1:]
+var = {{args[i + 1]: args[i + 2] for i in range(len(args) - 2) if args[i] == "-var"}}
+out = Path(var["out"])
+with open(Path(__file__).parent / "calls.txt", "a") as calls:
+    calls.write(" ".join(args) + "\\n")
+table = out / "taps.txt"
+rows = [l for l in table.read_text().splitlines()[1:]] if table.exists() else []
+done = int(rows[-1].split()[0]) if rows and var["resume"] == "1" else -1
+lines = ["{HEADER}"] + (rows if done >= 0 else [])
+for tap in range(done + 1, int(var["taps"]) + 1):
+    lines.append(f"{{tap}} {{100 * tap}} 0 1 10 70 71 0 0 1")
+out.mkdir(parents=True, exist_ok=True)
+table.write_text("\\n".join(lines) + "\\n")
+(out / "tap.restart").write_text("restart")
+"""
+
+
+@pytest.fixture
+def stand_in(tmp_path):
+    exe = tmp_path / "bin" / "lmp"
+    exe.parent.mkdir()
+    exe.write_text(STAND_IN)
+    exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
+    decks = tmp_path / "decks"
+    decks.mkdir()
+    (decks / "tap_pure.in").write_text("# stand-in deck\n")
+    calls = exe.parent / "calls.txt"
+
+    def run(folder, taps=3, protocol=None):
+        return run_cell(cell_from_name("pure_0.3"), folder, taps, protocol or {},
+                        lmp=str(exe), decks=decks, echo=lambda m: None)
+
+    def commands():
+        return [line.split() for line in calls.read_text().splitlines()] \
+            if calls.exists() else []
+    return run, commands
+
+
+def variables(command):
+    return {command[i + 1]: command[i + 2] for i, w in enumerate(command) if w == "-var"}
+
+
+def write_table(folder, taps, restart=True, last=None):
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = [HEADER] + [f"{t} {100 * t} 0 1 10 70 71 0 0 1" for t in taps]
+    if last is not None:
+        rows.append(last)
+    (folder / "taps.txt").write_text("\n".join(rows) + "\n")
+    if restart:
+        (folder / "tap.restart").write_text("restart")
+
+
+def snapshot(folder):
+    # the run's files; the lock files (.dem.lock, .run.lock) hold no data
+    return {p.name: p.read_bytes() for p in folder.iterdir() if not p.name.endswith(".lock")}
+
+
+def test_a_fresh_run_starts_without_overwrite(stand_in, tmp_path):
+    run, commands = stand_in
+    assert run(tmp_path / "run") == "ran"
+    (command,) = commands()
+    v = variables(command)
+    assert v["resume"] == "0" and "overwrite" not in v and v["taps"] == "3"
+
+
+def test_a_run_with_taps_and_its_restart_resumes(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2])
+    assert run(tmp_path / "run", taps=5) == "resumed"
+    v = variables(commands()[0])
+    assert v["resume"] == "1" and "overwrite" not in v
+
+
+def test_a_finished_run_is_skipped(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2, 3])
+    assert run(tmp_path / "run") == "skipped" and commands() == []
+
+
+def test_only_the_settled_filling_is_started_again(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0], restart=False)
+    assert run(tmp_path / "run") == "ran"
+    v = variables(commands()[0])
+    assert v["resume"] == "0" and v["overwrite"] == "1"
+
+
+def test_taps_without_a_restart_are_refused(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2], restart=False)
+    before = snapshot(tmp_path / "run")
+    with pytest.raises(RunError, match="has 2 taps but no tap.restart"):
+        run(tmp_path / "run")
+    assert commands() == [] and snapshot(tmp_path / "run") == before
+
+
+@pytest.mark.parametrize("taps, last, message", [
+    ([0, 1, 2], "3 300 0 1", "4 values, header has 10"),            # a row cut short
+    ([0, 1, 2], "3 300 0 1 10 70 71 0 0 x", "not a number"),
+    ([0, 1, 2, 2], None, "taps repeated after tap 2"),               # two runs in one
+    ([0, 1, 3], None, "taps missing after tap 1"),
+])
+def test_a_damaged_table_is_never_started_again(stand_in, tmp_path, taps, last, message):
+    # A table that did not parse counted as 0 taps: the run was overwritten.
+    run, commands = stand_in
+    write_table(tmp_path / "run", taps, last=last)
+    before = snapshot(tmp_path / "run")
+    with pytest.raises(RunError, match=message):
+        run(tmp_path / "run")
+    assert commands() == [] and snapshot(tmp_path / "run") == before
+
+
+def test_a_value_that_would_add_words_to_the_deck_is_refused(stand_in, tmp_path):
+    run, commands = stand_in
+    with pytest.raises(RunError, match="deck variable 'out' must be one word"):
+        run(tmp_path / "a run")
+    with pytest.raises(RunError, match="deck variable 'friction' must be one word"):
+        run(tmp_path / "run", protocol={"friction": "0.1 overwrite 1"})
+    assert commands() == []
+
+
+def test_tapcell_dem_records_a_damaged_table_as_failed(tmp_path, capsys):
+    folder = tmp_path / "run"
+    write_table(folder, [0, 1, 2], last="3 300 0")
+    status = tmp_path / "status.json"
+    code = main(["dem", "--cell", "pure_0.3", "--dir", str(folder), "--taps", "5",
+                 "--status", str(status), "--lmp", "/nonexistent/lmp"])
+    assert code == 0
+    record = json.loads(status.read_text())
+    assert record["status"] == "failed" and "3 values, header has 10" in record["error"]
+    assert record["taps_done"] is None
+
+
+@pytest.mark.parametrize("pair, message", [
+    (["friction", "0.1 overwrite 1"], "--var friction: deck variable 'friction' must be one word"),
+    (["out;id", "1"], "is not an identifier"),
+])
+def test_tapcell_dem_refuses_a_deck_value_with_a_space(tmp_path, capsys, pair, message):
+    code = main(["dem", "--cell", "pure_0.3", "--dir", str(tmp_path / "r"), "--taps", "1",
+                 "--var", *pair])
+    assert code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_second_tapcell_dem_on_a_running_folder_stops_at_once(stand_in, tmp_path, capsys):
+    from tapcell.files import DEM_LOCK, hold_lock
+    run, commands = stand_in
+    folder = tmp_path / "run"
+    folder.mkdir()
+    status = tmp_path / "status.json"
+    with hold_lock(folder / DEM_LOCK, "tapcell dem, pid 4242"):
+        with pytest.raises(RunError, match=r"in use by another run \(tapcell dem, pid 4242\)"):
+            run(folder)
+        code = main(["dem", "--cell", "pure_0.3", "--dir", str(folder), "--taps", "1",
+                     "--status", str(status)])
+        assert code == 2 and "pid 4242" in capsys.readouterr().err
+    assert commands() == [] and not status.exists()
+    assert run(folder) == "ran"          # the lock went with its holder
+
+
+def test_tapcell_dem_json_is_json_alone(stand_in, tmp_path, capsys):
+    exe = tmp_path / "bin" / "lmp"
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    code = main(["dem", "--cell", "pure_0.3", "--dir", str(tmp_path / "r"), "--taps", "2",
+                 "--lmp", str(exe), "--decks", str(tmp_path / "decks"), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0 and json.loads(out)["status"] == "ok"
+    assert "dem: pure_0.3: starting" in err
+
+
+def test_a_killed_run_writes_no_status_and_resumes(stand_in, tmp_path, capsys):
+    # killed first, lmp's end was recorded as a finished ("failed") status: the workflow
+    # took the job as done and never resumed it
+    run, commands = stand_in
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(STAND_IN.replace('(out / "tap.restart").write_text("restart")',
+                                    '(out / "tap.restart").write_text("restart")\n'
+                                    'import os, signal\n'
+                                    'if int(var["taps"]) > 2 and var["resume"] == "0":\n'
+                                    '    os.kill(os.getpid(), signal.SIGKILL)'))
+    folder, status = tmp_path / "run", tmp_path / "status.json"
+    argv = ["dem", "--cell", "pure_0.3", "--dir", str(folder), "--taps", "4",
+            "--lmp", str(exe), "--decks", str(tmp_path / "decks"), "--status", str(status)]
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    assert main(argv) == 2
+    assert "was killed (signal 9) after 4 of 4 taps" in capsys.readouterr().err
+    assert not status.exists()
+    assert main(argv) == 0 and json.loads(status.read_text())["status"] == "ok"
+
+
+def test_a_stopped_tapcell_dem_stops_its_lmp_and_writes_no_status(tmp_path):
+    # SIGTERM to tapcell dem ended it and left lmp running as an orphan
+    import os
+    import signal
+    import subprocess
+    import time
+    exe = tmp_path / "lmp"
+    exe.write_text(f"#!{sys.executable}\nimport os, time\n"
+                   f"open({str(tmp_path / 'lmp.pid')!r}, 'w').write(str(os.getpid()))\n"
+                   "time.sleep(600)\n")
+    exe.chmod(0o755)
+    (tmp_path / "decks").mkdir()
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    status = tmp_path / "status.json"
+    tapcell = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from tapcell.cli import main; sys.exit(main())",
+         "dem", "--cell", "pure_0.3", "--dir", str(tmp_path / "run"), "--taps", "2",
+         "--lmp", str(exe), "--decks", str(tmp_path / "decks"), "--status", str(status)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not (tmp_path / "lmp.pid").exists() and time.time() < deadline:
+        time.sleep(0.1)
+    lmp_pid = int((tmp_path / "lmp.pid").read_text())
+    tapcell.send_signal(signal.SIGTERM)
+    _, err = tapcell.communicate(timeout=60)
+    assert tapcell.returncode == 2 and "stopped by signal 15" in err, err
+    assert not status.exists()
+    deadline = time.time() + 10
+    while time.time() < deadline:
+        try:
+            os.kill(lmp_pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(lmp_pid, signal.SIGKILL)
+        pytest.fail("lmp went on after tapcell dem was stopped")
