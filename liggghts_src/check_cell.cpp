@@ -135,9 +135,16 @@ std::string folder_problem(const CellRequest &request, std::string &warning)
       return "resume 1, but neither " + out + " nor " + source +
              " has a cell.txt: there is no run to continue";
     const std::string differences = cell_mismatch(text, request, !own);
-    if (!differences.empty())
+    if (!differences.empty()) {
+      // a cell.txt of a check_cell that recorded less (no physics) says "nothing"
+      const std::string unrecorded =
+          differences.find("nothing in the run") == std::string::npos
+              ? ""
+              : ": where its cell.txt records nothing, add 'NAME VALUE' to " + source +
+                    "/cell.txt if the run was made at that value";
       return "cannot resume the run in " + source + " with other cell variables (" +
-             differences + "); nothing was written";
+             differences + ")" + unrecorded + "; nothing was written";
+    }
     const std::string damaged = restart_problem(request.value("restart_from"));
     if (!damaged.empty()) return damaged + "; nothing was written";
     warning = restart_unchecked(request.value("restart_from"));

@@ -203,3 +203,18 @@ def test_an_experiment_checks_every_deck_before_any_run(repo, tmp_path):
     with pytest.raises(RunError, match="'delta1' must be smaller than delta2"):
         exp.run()
     assert not list((tmp_path / "exp").rglob("taps.txt"))
+
+
+def test_a_cell_txt_that_records_no_physics_says_how_to_go_on(lmp, repo, tmp_path):
+    out = tmp_path / "run"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"out": out, "ngrains": 276, "taps": 1, "restart_every": 1}
+    assert lmp(deck, small)[0] == 0
+    words = (out / "cell.txt").read_text().split()
+    older = " ".join(words[:words.index("dt")])          # as check_cell wrote it before
+    (out / "cell.txt").write_text(older + "\n")
+    code, output = lmp(deck, {**small, "taps": 2, "resume": 1})
+    assert code != 0 and "dt nothing in the run, 2e-5 asked" in output, output[-2000:]
+    assert f"add 'NAME VALUE' to {out}/cell.txt if the run was made at that value" in output
+    (out / "cell.txt").write_text(" ".join(words) + "\n")
+    assert lmp(deck, {**small, "taps": 2, "resume": 1})[0] == 0
