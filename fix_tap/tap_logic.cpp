@@ -142,13 +142,15 @@ ContactTimes contact_times(double diameter, double density, double youngs, doubl
   const double mass = density * pi / 6.0 * diameter * diameter * diameter;
   const double shear = youngs / (2.0 * (1.0 + poisson));
   const double plane = youngs / (1.0 - poisson * poisson);  // E / (1 - nu^2)
+  // Two bodies of this material, grain and grain or grain and the decks' walls (which
+  // LIGGGHTS gives the grains' material, wall/gran ... type 1): E* = E / (2 (1 - nu^2)).
   auto hertz = [&](double m, double r, double e) {
     return 2.87 * std::pow(m * m / (r * e * e * impact_speed), 0.2);
   };
   ContactTimes times;
   times.rayleigh = pi * radius * std::sqrt(density / shear) / (0.1631 * poisson + 0.8766);
   times.hertz_pair = hertz(0.5 * mass, 0.5 * radius, 0.5 * plane);
-  times.hertz_wall = hertz(mass, radius, plane);
+  times.hertz_wall = hertz(mass, radius, 0.5 * plane);
   return times;
 }
 

@@ -73,8 +73,10 @@ double energy_in_mgd(double energy_per_grain, double mass, double gravity, doubl
 // The timescales that bound the timestep of a Hertz contact model (s): the Rayleigh
 // time pi R sqrt(rho/G) / (0.1631 nu + 0.8766) with G = E / (2 (1 + nu)), and the
 // Hertz contact time 2.87 (m*^2 / (R* E*^2 v))^(1/5) of an impact at speed v, for two
-// grains (m* = m/2, R* = R/2, E* = E / (2 (1 - nu^2))) and for a grain on a wall of
-// the same material (m* = m, R* = R, E* = E / (1 - nu^2)).
+// grains (m* = m/2, R* = R/2, E* = E / (2 (1 - nu^2))) and for a grain on a flat wall of
+// the same material, as LIGGGHTS mixes a wall's moduli with the grain's (m* = m, R* = R,
+// E* = E / (2 (1 - nu^2))); the measured contacts of inputs/impact.in last 1.06-1.10
+// times these (the damping).
 struct ContactTimes {
   double rayleigh;
   double hertz_pair;

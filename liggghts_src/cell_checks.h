@@ -41,7 +41,7 @@ std::string cell_line(const CellRequest &request);
 // The largest dt check_cell takes, as fractions of the Rayleigh time and of the Hertz
 // contact time of an impact at the lift speed sqrt(2 g energy d_p) (tap_logic's
 // contact_times): beyond them the explicit integrator is not stable enough to trust,
-// whatever the study.  The decks' 2e-5 s is 15.9 % and 7.3 % of them.
+// whatever the study.  The decks' 2e-5 s is 15.9 % and 6.3 % of them.
 constexpr double kMaxDtOverRayleigh = 0.4;
 constexpr double kMaxDtOverHertz = 0.2;
 

@@ -360,8 +360,10 @@ TEST(ContactTimes, TheCellsGrains)
   EXPECT_NEAR(t.rayleigh, 1.259e-4, 1e-7);
   // Hertz, two grains: m* = m/2 = 5.236e-6 kg, R* = 0.5 mm, E* = 3.135e6 Pa.
   EXPECT_NEAR(t.hertz_pair, 3.163e-4, 1e-7);
-  // A wall doubles m* and R* and E*: the time scales as (4 / (2 * 4))^(1/5).
-  EXPECT_NEAR(t.hertz_wall / t.hertz_pair, std::pow(0.5, 0.2), 1e-12);
+  // A flat wall of the grains' material doubles m* and R*, E* stays: (4 / 2)^(1/5).
+  EXPECT_NEAR(t.hertz_wall / t.hertz_pair, std::pow(2.0, 0.2), 1e-12);
+  // 2.87 (m^2 / (R E*^2 v))^(1/5) = 2.87 (1.0966e-10 / (1e-3 * 9.827e12 * 0.3431))^(1/5)
+  EXPECT_NEAR(t.hertz_wall, 3.633e-4, 1e-7);
   // Faster impacts are shorter: t ~ v^(-1/5).
   const tapcell::ContactTimes fast = tapcell::contact_times(0.002, 2500, 5e6, 0.45, 32 * speed);
   EXPECT_NEAR(fast.hertz_pair / t.hertz_pair, 0.5, 1e-12);

@@ -179,13 +179,16 @@ def test_the_timestep_margin_is_reported(lmp, tmp_path):
                                       + 'print "margin $(f_t[9]) $(f_t[10])"\n')
     code, output = lmp(tmp_path / "deck.in", cwd=tmp_path, timeout=300)
     assert code == 0, output[-2000:]
-    # The deck's grains (2 mm, 2500 kg/m^3, E 5e6 Pa, nu 0.45): T_R = 1.2592e-4 s, and the
-    # grain-on-wall Hertz time of an impact at 0.3431 m/s, 2.754e-4 s, is the shorter.
-    assert ("timestep 6e-06 s = 4.76 % of the Rayleigh time 0.0001259 s, 2.18 % of the "
+    # The deck's grains (2 mm, 2500 kg/m^3, E 5e6 Pa, nu 0.45, m = 1.0472e-5 kg):
+    # T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766) = 1.2592e-4 s (G = 1.7241e6 Pa); the
+    # grain-pair Hertz time of an impact at 0.3431 m/s, 2.87 ((m/2)^2 / ((R/2) E*^2 v))^(1/5)
+    # with E* = E / (2 (1 - nu^2)) = 3.1348e6 Pa, is 3.163e-4 s, the shorter (the wall's,
+    # m* = m and R* = R, is 2^(1/5) times longer).
+    assert ("timestep 6e-06 s = 4.76 % of the Rayleigh time 0.0001259 s, 1.90 % of the "
             "Hertz contact time") in output
     words = next(l for l in output.splitlines() if l.startswith("margin ")).split()
     assert abs(float(words[1]) - 6e-6 / 1.2592e-4) < 1e-5
-    assert abs(float(words[2]) - 6e-6 / 2.7537e-4) < 1e-5
+    assert abs(float(words[2]) - 6e-6 / 3.163e-4) < 1e-5
 
 
 def test_without_material_properties_the_margin_is_a_warning(lmp, tmp_path):
