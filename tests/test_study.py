@@ -234,3 +234,37 @@ def test_every_config_value_is_checked_before_any_job(change, message):
     validate_config(config)
     with pytest.raises(ValueError, match=re.escape(message)):
         validate_config({**config, **change})
+
+
+def test_where_a_study_stands(tmp_path):
+    from tapcell.pipeline.study import study_progress
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1,
+              "pure": [0.2, 0.3], "taps": 10, "windows": [10],
+              "seeds": [15485863, 32452843]}
+    header = "tap step time jammed steps height top ke_trans ke_rot wall"
+
+    def table(cell, seed, walls):
+        folder = tmp_path / "runs" / cell / f"seed{seed}"
+        folder.mkdir(parents=True)
+        rows = [header, "0 0 0 1 10 70 71 0 0 5"]
+        rows += [f"{t} {100 * t} 0 1 10 70 71 0 0 {w}" for t, w in enumerate(walls, 1)]
+        (folder / "taps.txt").write_text("\n".join(rows) + "\n")
+        return folder
+    table("pure_0.2", 15485863, [100, 2, 4])              # the last 10 taps: 2 and 4 and 100
+    table("pure_0.2", 32452843, [6] * 10)                 # done
+    damaged = table("pure_0.3", 15485863, [3, 3])
+    (damaged / "taps.txt").write_text((damaged / "taps.txt").read_text() + "3 300 0\n")
+    p = study_progress(tmp_path, config, cores=2)         # pure_0.3 seed 32452843 not begun
+    by = {(r["cell"], r["seed"]): r for r in p["runs"]}
+    going = by["pure_0.2", 15485863]
+    assert going["done"] == 3 and going["seconds_per_tap"] == pytest.approx(106 / 3)
+    assert going["seconds_left"] == pytest.approx(7 * 106 / 3)
+    assert by["pure_0.2", 32452843]["seconds_left"] == 0
+    # not begun: the median cost of its kind's runs that have one
+    assert by["pure_0.3", 32452843]["seconds_left"] == pytest.approx(
+        10 * np.median([106 / 3, 6.0]))
+    assert by["pure_0.3", 15485863]["problem"] and p["damaged"] == ["pure_0.3/seed15485863"]
+    assert p["core_seconds_left"] == pytest.approx(7 * 106 / 3 + 10 * np.median([106 / 3, 6.0]))
+    # one run per core: the longest run (247 s) outlasts half of all (227 s)
+    assert p["hours_left"] == pytest.approx(max(p["core_seconds_left"] / 2, 7 * 106 / 3) / 3600)
+    assert p["taps_done"] == 13 and p["taps_target"] == 40

@@ -239,6 +239,39 @@ def cmd_taps(args) -> dict:
     return result
 
 
+def cmd_progress(args) -> dict:
+    """Where a study stands (tapcell.pipeline.study.study_progress)."""
+    import yaml
+    from ..pipeline.study import study_progress, validate_config
+    require(args.cores >= 1, f"--cores must be >= 1, got {args.cores}")
+    try:
+        config = yaml.safe_load(Path(args.config).read_text())
+        validate_config(config)
+    except yaml.YAMLError as err:
+        raise UsageError(f"--config {args.config}: {err}") from None
+    except ValueError as err:
+        raise UsageError(f"--config {args.config}: {err}") from None
+    out = Path(args.study_dir or config["out"])
+    return study_progress(out, config, cores=args.cores)
+
+
+def print_progress(result: dict) -> None:
+    print("run                              done / target   s per tap   hours left")
+    for r in result["runs"]:
+        name = f"{r['cell']}/seed{r['seed']}"
+        if r["problem"]:
+            print(f"{name:32} damaged: {r['problem']}")
+            continue
+        cost = "-" if r["seconds_per_tap"] is None else f"{r['seconds_per_tap']:.1f}"
+        left = "-" if r["seconds_left"] is None else f"{r['seconds_left'] / 3600:.2f}"
+        print(f"{name:32} {r['done']:5d} / {r['target']:<6d} {cost:>11} {left:>12}")
+    print(f"taps: {result['taps_done']} of {result['taps_target']}; left: "
+          f"{result['core_seconds_left'] / 3600:.1f} core-hours, about "
+          f"{result['hours_left']:.1f} h on {result['cores']} cores"
+          + (f" ({result['runs_without_cost']} runs of unknown cost not counted)"
+             if result["runs_without_cost"] else ""))
+
+
 def cmd_report(args) -> dict:
     for run in args.runs:
         for name in ("cell.txt", "taps.txt"):
@@ -345,6 +378,14 @@ def add_parsers(sub) -> None:
     p.add_argument("--frame", type=int, default=-1, help="frame for --plot-state (-1: last)")
     p.add_argument("--plot-rho", help="PNG of rho_i against tap")
     p.set_defaults(func=cmd_classify, printer=print_classify)
+
+    p = sub.add_parser("progress", parents=[json_],
+                       help="where a study stands: taps done per run, the last taps' "
+                            "cost, the time left")
+    p.add_argument("--config", required=True, help="the study's config (workflow/config/*.yaml)")
+    p.add_argument("--cores", type=int, default=2, help="cores the runs share (2)")
+    p.add_argument("--study-dir", help="the workflow's out folder (default: the config's out)")
+    p.set_defaults(func=cmd_progress, printer=print_progress)
 
     p = sub.add_parser("taps", parents=[json_],
                        help="summarise a per-tap table written by fix tap")

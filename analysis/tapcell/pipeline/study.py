@@ -481,3 +481,55 @@ def plot_study(path, config: dict, agg: dict, pred: dict) -> None:
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def study_progress(out: Path, config: dict, cores: int = 2, last: int = 10) -> dict:
+    """Where a study stands: per run (cell, seed) its taps done of its target and the
+    mean wall-clock seconds of its last `last` taps (the table's `wall` column); the
+    taps left, their cost (a run not started, or one whose table has no timing, costs
+    the median of the runs of its kind that have one) and the time left on `cores`
+    cores, one run per core.  A damaged table is reported as such, not counted."""
+    from ..dem.runfolder import RunFolderError
+    from ..dem.taptable import TapTableError, read_tap_table
+    taps, _ = study_runs(config)
+    rows = []
+    for (cell, seed), target in sorted(taps.items()):
+        folder = Path(out) / "runs" / cell / f"seed{seed}"
+        row = {"cell": cell, "seed": seed, "target": target, "done": 0,
+               "seconds_per_tap": None, "problem": None}
+        if (folder / "taps.txt").exists():
+            try:
+                table = read_tap_table(folder / "taps.txt")
+            except (TapTableError, RunFolderError, OSError) as err:
+                row["problem"] = str(err)
+                rows.append(row)
+                continue
+            tapped = table["tap"] > 0
+            row["done"] = int(table["tap"].max()) if len(table["tap"]) else 0
+            wall = table["wall"][tapped][-last:] if "wall" in table else []
+            if len(wall):
+                row["seconds_per_tap"] = float(np.mean(wall))
+        rows.append(row)
+    for kind in ("pure", "coupled"):
+        known = [r["seconds_per_tap"] for r in rows
+                 if r["cell"].startswith(kind) and r["seconds_per_tap"] is not None]
+        typical = float(np.median(known)) if known else None
+        for r in rows:
+            if r["cell"].startswith(kind):
+                r["cost_per_tap"] = r["seconds_per_tap"] if r["seconds_per_tap"] is not None \
+                    else typical
+    for r in rows:
+        r["left"] = max(0, r["target"] - r["done"]) if r["problem"] is None else None
+        r["seconds_left"] = (r["left"] * r["cost_per_tap"]
+                             if r["left"] is not None and r["cost_per_tap"] is not None
+                             else None)
+    unknown = [r for r in rows if r["left"] and r["seconds_left"] is None]
+    total = sum(r["seconds_left"] or 0.0 for r in rows)
+    return {"runs": rows, "taps_done": sum(r["done"] for r in rows),
+            "taps_target": sum(r["target"] for r in rows),
+            "core_seconds_left": total, "cores": cores,
+            # one run per core: the longest run bounds the wall time from below
+            "hours_left": max(total / cores,
+                              max((r["seconds_left"] or 0.0) for r in rows)) / 3600.0,
+            "runs_without_cost": len(unknown),
+            "damaged": [f"{r['cell']}/seed{r['seed']}" for r in rows if r["problem"]]}
