@@ -107,7 +107,7 @@ def test_regenerating_keeps_the_hand_written_notes(experiment, tmp_path):
 
 
 def test_a_window_analysed_earlier_stays_in_the_json(experiment, tmp_path):
-    """Windows analysed in separate invocations (as across sittings, when a carried run
+    """Windows analysed in separate invocations (as when a carried run
     has lost the dump frames of its earlier windows) end up in one JSON; a JSON of
     other runs is replaced, not merged."""
     folder, _ = experiment
