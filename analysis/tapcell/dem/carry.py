@@ -81,19 +81,28 @@ def _check_replaceable(run: Path, target: Path) -> None:
         raise CarryError(f"{target} holds {carried} taps, {run} only {now}: not replaced")
 
 
+def read_restart_record(path: Path) -> dict | None:
+    """fix tap's record 'restart bytes N crc32 HEX tap T' as {bytes, crc32, tap}; None
+    if the line is not such a record."""
+    words = Path(path).read_text().split()
+    if len(words) != 7 or words[:2] != ["restart", "bytes"] or not words[2].isdigit():
+        return None
+    return {"bytes": int(words[2]), "crc32": words[4], "tap": words[6]}
+
+
 def restart_damage(run: Path) -> str:
     """'' if run's restart file matches fix tap's record of it (or has none), else what
     differs."""
     record = Path(run) / RESTART_RECORD
     if not record.exists():
         return ""
-    words = record.read_text().split()
-    if len(words) != 7 or words[:2] != ["restart", "bytes"]:
+    held = read_restart_record(record)
+    if held is None:
         return f"{record} is not a restart record"
     data = (Path(run) / RESTART).read_bytes()
-    if len(data) != int(words[2]) or f"{zlib.crc32(data):08x}" != words[4]:
+    if len(data) != held["bytes"] or f"{zlib.crc32(data):08x}" != held["crc32"]:
         return (f"{Path(run) / RESTART} is damaged: {len(data)} bytes, but fix tap wrote "
-                f"{words[2]} after tap {words[6]}")
+                f"{held['bytes']} after tap {held['tap']}")
     return ""
 
 
@@ -165,9 +174,8 @@ def check_carried_run(run: Path, unrecorded: bool = False) -> int:
                          "carry's record")
     check = run / RESTART_RECORD
     if check.exists():
-        words = check.read_text().split()
-        if (len(words) != 7 or words[:2] != ["restart", "bytes"]
-                or int(words[2]) != inside["bytes"] or words[4] != inside["crc32"]):
+        held = read_restart_record(check)
+        if held is None or (held["bytes"], held["crc32"]) != (inside["bytes"], inside["crc32"]):
             raise CarryError(f"{run / (RESTART + '.xz')}: the restart inside differs from "
                              f"fix tap's record of it ({check})")
     try:
