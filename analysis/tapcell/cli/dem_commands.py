@@ -247,9 +247,7 @@ def cmd_progress(args) -> dict:
     try:
         config = yaml.safe_load(Path(args.config).read_text())
         validate_config(config)
-    except yaml.YAMLError as err:
-        raise UsageError(f"--config {args.config}: {err}") from None
-    except ValueError as err:
+    except (yaml.YAMLError, ValueError) as err:
         raise UsageError(f"--config {args.config}: {err}") from None
     out = Path(args.study_dir or config["out"])
     return study_progress(out, config, cores=args.cores)
