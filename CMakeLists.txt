@@ -22,23 +22,30 @@ add_library(tapcell_core STATIC
   compute_config/config_geometry.cpp
   compute_config/config_settings.cpp
   liggghts_src/style_arguments.cpp
-  liggghts_src/cell_checks.cpp
   liggghts_src/restart_record.cpp
-  liggghts_src/stepped_wall.cpp)
-target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src)
+  lmp_driver/cell_checks.cpp
+  lmp_driver/stepped_wall.cpp)
+target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src lmp_driver)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The build's floors, each including only from the floors below it:
+#   liggghts_src/    helpers the styles use: arguments, restart records, private access
+#                    and rank-0 errors;
+#   fix_tap/, compute_config/   the styles, each a glue file and its logic;
+#   lmp_driver/      the lmp executable: main, the style table, and the commands
+#                    check_cell (cell_checks) and stepwall (stepped_wall), each
+#                    command_X.cpp the LIGGGHTS command of its logic file.
 add_executable(lmp
-  liggghts_src/main.cpp
-  liggghts_src/tapcell_styles.cpp
+  lmp_driver/main.cpp
+  lmp_driver/tapcell_styles.cpp
+  lmp_driver/command_check_cell.cpp
+  lmp_driver/command_stepwall.cpp
   liggghts_src/private_access.cpp
-  liggghts_src/check_cell.cpp
-  liggghts_src/stepwall.cpp
   liggghts_src/rank_zero_error.cpp
   fix_tap/fix_tap.cpp
   compute_config/compute_configgroups.cpp)
-target_include_directories(lmp PRIVATE liggghts_src ${LIGGGHTS_INCLUDE_DIR})
+target_include_directories(lmp PRIVATE lmp_driver liggghts_src ${LIGGGHTS_INCLUDE_DIR})
 # Never define SUPERQUADRIC_ACTIVE_FLAG or NONSPHERICAL_ACTIVE_FLAG: the Debian
 # library was built without them and they change class layouts.
 target_link_libraries(lmp PRIVATE tapcell_core ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)

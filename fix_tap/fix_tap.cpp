@@ -8,10 +8,7 @@
 #include <mpi.h>
 #include <stdio.h>
 #include <string.h>
-
-#include <sys/stat.h>
-#include <unistd.h>
-#include <sys/statvfs.h>
+#include <unistd.h>   // truncate
 
 #include <fstream>
 #include <sstream>
@@ -38,23 +35,6 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-
-// Free bytes of the file system that holds `path` (a file or the folder it would be
-// in); a negative value when that cannot be asked.
-double available_bytes(const std::string &path)
-{
-  const size_t slash = path.rfind('/');
-  const std::string folder = slash == std::string::npos ? "." : path.substr(0, slash + 1);
-  struct statvfs info;
-  if (statvfs(folder.c_str(), &info) != 0) return -1.0;
-  return static_cast<double>(info.f_bavail) * static_cast<double>(info.f_frsize);
-}
-
-double file_size(const std::string &path)
-{
-  struct stat info;
-  return stat(path.c_str(), &info) == 0 ? static_cast<double>(info.st_size) : -1.0;
-}
 
 enum VectorEntry {
   TAPS_DONE, PHASE, STEPS_IN_TAP, KE_TRANS, KE_ROT, HEIGHT, TOP, LAST_RECORDED,
@@ -473,7 +453,7 @@ void FixTap::record(bool jammed)
   }
   // The dump's own writes go unchecked in LIGGGHTS: a file system with no byte left has
   // cut one of this tap's writes short.  End the run while the restart is intact.
-  if (comm->me == 0 && !settings_.file.empty() && available_bytes(settings_.file) == 0.0) {
+  if (comm->me == 0 && !settings_.file.empty() && tapcell::available_bytes(settings_.file) == 0.0) {
     std::string message = "Fix tap: the disk of " + settings_.file + " is full after tap " +
                           std::to_string(tap) + "; the run ends, its last restart file is kept";
     error->one(FLERR, message.c_str());
@@ -577,12 +557,10 @@ void FixTap::keep_dump_frames_up_to(bigint step)
 
 void FixTap::write_restart_file(long tap)
 {
-  std::string name = settings_.restart_file;
-  const size_t star = name.find('*');
-  if (star != std::string::npos) name.replace(star, 1, std::to_string(tap));
-  // Written beside and renamed over the old file (atomic on POSIX): a run killed
+  const std::string name = tapcell::restart_file_name(settings_.restart_file, tap);
+  // Written beside and renamed over the old file (restart_record.h): a run killed
   // while writing keeps the previous restart instead of a truncated one.
-  const std::string partial = name + ".partial";
+  const std::string partial = tapcell::partial_path(name);
   // Grains are wrapped into the periodic box only when neighbour lists are rebuilt, so
   // between rebuilds one can sit just outside it, and read_restart then fails with "Did
   // not assign all atoms correctly".  The file gets wrapped positions; the run keeps its
@@ -594,20 +572,15 @@ void FixTap::write_restart_file(long tap)
     for (int k = 0; k < 3; ++k) unwrapped[3 * i + k] = atom->x[i][k];
     domain->remap(atom->x[i], atom->image[i]);
   }
-  // LIGGGHTS' WriteRestart does not check its writes: make sure the file fits before,
-  // and that nothing was cut short after, or keep the previous restart file.
-  const std::string previous_copy = tapcell::previous_path(name);
-  if (comm->me == 0 && !previous_copy.empty()) {     // its room is needed now
-    remove(previous_copy.c_str());
-    remove(tapcell::record_path(previous_copy).c_str());
-  }
-  const double previous = file_size(name);
+  if (comm->me == 0) tapcell::make_room_for(name);
+  const double previous = tapcell::file_bytes(name);
   // Without a previous file, about 400 bytes per grain (measured: 360 at 276 grains).
   const double needed = previous > 0.0 ? previous : 400.0 * static_cast<double>(atom->natoms);
   const std::string kept = previous > 0.0 ? "the previous restart " + name + " is kept"
                                           : "no restart file was written yet";
   int room = 1;
-  if (comm->me == 0) room = tapcell::disk_has_room(available_bytes(name), needed) ? 1 : 0;
+  if (comm->me == 0)
+    room = tapcell::disk_has_room(tapcell::available_bytes(name), needed) ? 1 : 0;
   MPI_Bcast(&room, 1, MPI_INT, 0, world);
   if (!room)
     error->all(FLERR, ("Fix tap: no room for restart file " + name + " (no space left on " +
@@ -617,27 +590,7 @@ void FixTap::write_restart_file(long tap)
   path.push_back('\0');
   writer.write(&path[0]);
   int whole = 1;
-  if (comm->me == 0) {
-    const double written = file_size(partial);
-    whole = written > 0.0 && available_bytes(partial) != 0.0 &&
-            (previous <= 0.0 || written >= 0.5 * previous) ? 1 : 0;
-    // Its size and CRC-32 beside it, for check_cell to test before a resume reads it.
-    tapcell::RestartRecord record;
-    record.tap = tap;
-    if (whole) whole = tapcell::measure_file(partial, record) && record.bytes == written;
-    if (whole) {
-      FILE *out = fopen(tapcell::record_path(partial).c_str(), "w");
-      whole = out != NULL;
-      if (out) {
-        whole = fprintf(out, "%s\n", tapcell::record_line(record).c_str()) > 0;
-        whole = (fclose(out) == 0) && whole;
-      }
-    }
-    if (!whole) {
-      remove(partial.c_str());
-      remove(tapcell::record_path(partial).c_str());
-    }
-  }
+  if (comm->me == 0) whole = tapcell::seal_partial(name, tap, previous) ? 1 : 0;
   MPI_Bcast(&whole, 1, MPI_INT, 0, world);
   if (!whole)
     error->all(FLERR, ("Fix tap: writing restart file " + partial + " failed (no space " +
@@ -646,16 +599,8 @@ void FixTap::write_restart_file(long tap)
     for (int k = 0; k < 3; ++k) atom->x[i][k] = unwrapped[3 * i + k];
     atom->image[i] = image[i];
   }
-  if (comm->me == 0) {
-    // The old file stays as NAME.previous (a hard link: no copy, no extra write), in
-    // case the new one is damaged later; where links are not possible there is none.
-    if (!previous_copy.empty() && previous > 0.0 &&
-        link(name.c_str(), previous_copy.c_str()) == 0)
-      link(tapcell::record_path(name).c_str(), tapcell::record_path(previous_copy).c_str());
-    if (rename(partial.c_str(), name.c_str()) != 0)
-      error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
-    rename(tapcell::record_path(partial).c_str(), tapcell::record_path(name).c_str());
-  }
+  if (comm->me == 0 && !tapcell::install_restart(name, previous))
+    error->one(FLERR, ("fix tap: cannot rename restart file " + partial + " to " + name).c_str());
   MPI_Barrier(world);   // the file is in place before any rank goes on
   if (comm->me == 0 && screen) fprintf(screen, "fix tap: wrote restart %s\n", name.c_str());
 }

@@ -3,6 +3,9 @@
 #include "restart_record.h"
 
 #include <stdio.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <sstream>
@@ -160,6 +163,82 @@ std::string restart_problem(const std::string &restart_file)
     problem += "; no intact previous restart file is there";
   }
   return problem;
+}
+
+std::string restart_file_name(const std::string &pattern, long tap)
+{
+  std::string name = pattern;
+  const size_t star = name.find('*');
+  if (star != std::string::npos) name.replace(star, 1, std::to_string(tap));
+  return name;
+}
+
+std::string partial_path(const std::string &restart_file)
+{
+  return restart_file + ".partial";
+}
+
+double file_bytes(const std::string &path)
+{
+  struct stat info;
+  return stat(path.c_str(), &info) == 0 ? static_cast<double>(info.st_size) : -1.0;
+}
+
+double available_bytes(const std::string &path)
+{
+  const size_t slash = path.rfind('/');
+  const std::string folder = slash == std::string::npos ? "." : path.substr(0, slash + 1);
+  struct statvfs info;
+  if (statvfs(folder.c_str(), &info) != 0) return -1.0;
+  return static_cast<double>(info.f_bavail) * static_cast<double>(info.f_frsize);
+}
+
+void make_room_for(const std::string &restart_file)
+{
+  const std::string previous = previous_path(restart_file);
+  if (previous.empty()) return;
+  remove(previous.c_str());
+  remove(record_path(previous).c_str());
+}
+
+bool seal_partial(const std::string &restart_file, long tap, double previous_bytes)
+{
+  const std::string partial = partial_path(restart_file);
+  const double written = file_bytes(partial);
+  // LIGGGHTS' WriteRestart does not check its writes: a file cut short by a full disk
+  // is smaller than the one before it, or leaves no room behind it.
+  bool whole = written > 0.0 && available_bytes(partial) != 0.0 &&
+               (previous_bytes <= 0.0 || written >= 0.5 * previous_bytes);
+  RestartRecord record;
+  record.tap = tap;
+  if (whole) whole = measure_file(partial, record) && record.bytes == written;
+  if (whole) {
+    FILE *out = fopen(record_path(partial).c_str(), "w");
+    whole = out != NULL;
+    if (out) {
+      whole = fprintf(out, "%s\n", record_line(record).c_str()) > 0;
+      whole = (fclose(out) == 0) && whole;
+    }
+  }
+  if (!whole) {
+    remove(partial.c_str());
+    remove(record_path(partial).c_str());
+  }
+  return whole;
+}
+
+bool install_restart(const std::string &restart_file, double previous_bytes)
+{
+  const std::string partial = partial_path(restart_file);
+  const std::string previous = previous_path(restart_file);
+  // The old file stays as NAME.previous (a hard link: no copy, no extra write), in case
+  // the new one is damaged later; where links are not possible there is none.
+  if (!previous.empty() && previous_bytes > 0.0 &&
+      link(restart_file.c_str(), previous.c_str()) == 0)
+    link(record_path(restart_file).c_str(), record_path(previous).c_str());
+  if (rename(partial.c_str(), restart_file.c_str()) != 0) return false;
+  rename(record_path(partial).c_str(), record_path(restart_file).c_str());
+  return true;
 }
 
 }  // namespace tapcell

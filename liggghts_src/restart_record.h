@@ -47,6 +47,27 @@ std::string restart_problem(const std::string &restart_file);
 // that is there but unreadable is a restart_problem.
 std::string restart_unchecked(const std::string &restart_file);
 
+// Writing a restart file NAME so that a kill or a full disk never leaves a damaged one
+// in its place (rank 0's file steps; plain POSIX, no LIGGGHTS):
+//   1. make_room_for(NAME): NAME.previous and its record go, their room is needed now;
+//   2. LIGGGHTS writes partial_path(NAME);
+//   3. seal_partial(NAME, tap, bytes of the NAME before): the partial file is whole and
+//      gets its record beside it, or both are removed (false);
+//   4. install_restart(NAME, bytes before): the old NAME stays as NAME.previous (a hard
+//      link), the partial file and its record are renamed over NAME (false if not).
+std::string restart_file_name(const std::string &pattern, long tap);   // '*' -> tap
+std::string partial_path(const std::string &restart_file);
+// Size of a file in bytes, -1 if it is not there.
+double file_bytes(const std::string &path);
+// Free bytes of the file system that holds path (a file or the folder it would be in);
+// negative when that cannot be asked.
+double available_bytes(const std::string &path);
+void make_room_for(const std::string &restart_file);
+// Whole: not empty, the file system not full after it, at least half the size of the
+// restart before it (previous_bytes <= 0: none), and its record written.
+bool seal_partial(const std::string &restart_file, long tap, double previous_bytes);
+bool install_restart(const std::string &restart_file, double previous_bytes);
+
 }  // namespace tapcell
 
 #endif

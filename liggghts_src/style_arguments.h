@@ -9,6 +9,10 @@
 
 namespace tapcell {
 
+// The thin-cell regime: a width W = (1 + delta) d_p with 0 < delta < kDeltaMax keeps
+// the grains in one layer (the paper; tapcell.theory.model.DELTA_MAX in Python).
+constexpr double kDeltaMax = 0.45;
+
 // A bad argument of a style; the message names it.
 class ArgumentError : public std::runtime_error {
  public:

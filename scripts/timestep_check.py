@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.dem.runfolder import tap_series
+from tapcell.dem.runfolder import RunFolder, Window
 from tapcell.dem.windows import measure, window_rows
 
 GROUPS = "abcde"
@@ -36,8 +36,9 @@ def main() -> None:
                         default=[Path("docs/results/coupling.json"),
                                  Path("docs/results/coupling_R2.json")])
     args = parser.parse_args()
-    this = measure(args.run, args.S, args.window)
-    rows = window_rows(tap_series(args.run, args.S), args.S, args.window)
+    run, window = RunFolder(args.run), Window(args.S, args.window)
+    this = measure(run, window)
+    rows = window_rows(run.series(args.S), window)
     screen = (args.run / "screen.txt").read_text()
     dt = next((w.split()[3] for w in screen.splitlines() if w.startswith("fix tap: dt ")), "?")
     from tapcell.dem.taptable import read_tap_table

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.dem.runfolder import read_cell, tap_series
+from tapcell.dem.runfolder import RunFolder, Window, read_cell
 from tapcell.dem.windows import measure, window_rows
 
 REFERENCE_DT = 6e-6
@@ -41,11 +41,11 @@ def write_series(path: Path, runs, end: int) -> None:
     without the runs' dumps)."""
     columns, names = [], []
     for folder in runs:
-        series = tap_series(folder, end)
+        series = RunFolder(folder).series(end)
         label = f"dt{run_dt(folder):g}_seed{int(read_cell(folder)['seed'])}"
         columns += [series.rho_a["cell"], series.row_grains["cell"]]
         names += [f"rho_a[{label}]", f"rows[{label}]"]
-    lines = ["# Per tap: rho_a and grains per lattice row (tapcell.dem.runfolder.tap_series)",
+    lines = ["# Per tap: rho_a and grains per lattice row (tapcell.dem.runfolder.RunFolder.series)",
              "# of the runs " + " ".join(map(str, runs)),
              "tap " + " ".join(names)]
     lines += [f"{t} " + " ".join(f"{c[t]:.6f}" for c in columns) for t in range(end + 1)]
@@ -67,9 +67,9 @@ def main() -> None:
         write_series(args.series, args.runs, args.S)
     rows = []      # (name, dt, seed, rho_a, err, height, grains, first tap over 69.25)
     for folder in args.runs:
-        m = measure(folder, args.S, args.window)
-        series = tap_series(folder, args.S)
-        grains = window_rows(series, args.S, args.window).grains["cell"]
+        run, window = RunFolder(folder), Window(args.S, args.window)
+        m = measure(run, window)
+        grains = window_rows(run.series(args.S), window).grains["cell"]
         over = series.row_tap[series.row_grains["cell"] > SEVENTIETH]
         rows.append((str(folder), run_dt(folder), int(read_cell(folder)["seed"]),
                      float(m.rho[0]), float(m.rho_err[0]), m.height, grains,

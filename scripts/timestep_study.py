@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tapcell.dem.runfolder import table_statistics, tap_series
-from tapcell.dem.runner import Cell, run_cell
+from tapcell.dem.runfolder import RunFolder, table_statistics
+from tapcell.dem.cell import Cell
+from tapcell.dem.runner import run_cell
 from tapcell.dem.taptable import read_tap_table
 from tapcell.files import save_figure
 
@@ -43,15 +44,16 @@ def run_folder(root: Path, dt: float, seed: int) -> Path:
     return root / f"dt{dt:g}_seed{seed}"
 
 
-def protocol(dt: float, seed: int, measure_overlaps: bool) -> dict:
-    variables = {"dt": dt, "seed": seed, "restart_every": 1}   # a stop loses one tap
+def protocol(dt: float, seed: int, grains: int, measure_overlaps: bool) -> dict:
+    variables = {"dt": dt, "seed": seed, "ngrains": grains,
+                 "restart_every": 1}                          # a stop loses one tap
     if measure_overlaps:
         variables["overlap_every"] = max(1, round(OVERLAP_SAMPLE / dt))
     return variables
 
 
 def run_all(args) -> None:
-    cell = Cell("pure_0.3", "tap_pure.in", {"delta": 0.3, "ngrains": args.grains}, "pure")
+    cell = Cell.pure(0.3)
     jobs = []
     for k, seed in enumerate(args.seeds):          # whole seeds first: a stopped study
         for dt in args.dts:                          # still compares every dt
@@ -62,9 +64,9 @@ def run_all(args) -> None:
         folder = run_folder(args.dir, dt, seed)
         name = f"dt {dt:g} seed {seed}"
         update_overlap_max(folder)       # before a resumed part overwrites overlap.txt
-        return run_cell(Cell(name, cell.deck, cell.variables, cell.kind), folder, args.taps,
-                        protocol(dt, seed, overlaps), ranks=1,
-                        echo=lambda line: print(line, flush=True), decks=args.decks)
+        return run_cell(cell, folder, args.taps, protocol(dt, seed, args.grains, overlaps),
+                        ranks=1, echo=lambda line: print(f"{name}: {line}", flush=True),
+                        decks=args.decks)
 
     with ThreadPoolExecutor(args.jobs) as pool:
         for result in pool.map(one, jobs):
@@ -112,7 +114,7 @@ def run_statistics(folder: Path, taps: int, window: int) -> dict:
     height[tap.astype(int)] = table["height"]
     last = (tap > taps - window) & (tap <= taps)
     # Grains per lattice row (69 at N = L): a row that takes a 70th grain is another state.
-    series = tap_series(folder, taps)
+    series = RunFolder(folder).series(taps)
     rows = series.row_grains["cell"][(series.row_tap > taps - window) & (series.row_tap <= taps)]
     return {"rho_a": rho_a.tolist(), "height": height.tolist(),
             "grains_per_row": float(np.mean(rows)),

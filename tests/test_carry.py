@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from tapcell.dem.carry import pack, unpack
-from tapcell.dem.runfolder import (COUPLED_STATE, HEAD, PER_RANGE, PER_STRIPE, RunFolderError, coupled_state, merge_rows,
-                                   read_rows, tap_series, taps_done, window_frames, write_rows)
+from tapcell.dem.runfolder import (COUPLED_STATE, HEAD, PER_RANGE, PER_STRIPE, RunFolder, RunFolderError, Window, coupled_state, merge_rows,
+                                   read_rows, taps_done, write_rows)
 from tapcell.dem.windows import triangle_statistics, triangle_window
 
 DP, L = 0.002, 23 * 0.002     # m: the tiny coupled cell's grain and length
@@ -109,12 +109,12 @@ def test_triangle_statistics_from_rows_alone(tmp_path):
     counts = [[0, 0, 0, 0, 0], [6, 2, 2, 0, 0], [3, 1, 0, 0, 0], [0, 0, 0, 0, 0]]
     tops = [[9.0, 9.5], [9.1, 9.4], [9.3, 9.6], [9.2, 9.2]]
     folder = _carried_coupled_folder(tmp_path / "run", counts, tops)
-    window = triangle_statistics(folder, 2, 2)        # taps 1 and 2
+    window = triangle_statistics(folder, Window(2, 2))        # taps 1 and 2
     np.testing.assert_allclose(window.rho, [(0.6 + 0.75) / 2, (0.2 + 0.25) / 2, 0.1, 0, 0])
     assert window.grains == 7.0 and window.half_grains == {"1": 138.0, "2": 138.0}
     assert window.top["1"] == pytest.approx(9.2) and window.top["2"] == pytest.approx(9.5)
     # a tap without triangle grains is left out of the mean, not counted as zeros
-    np.testing.assert_allclose(triangle_statistics(folder, 3, 2).rho, [0.75, 0.25, 0, 0, 0])
+    np.testing.assert_allclose(triangle_statistics(folder, Window(3, 2)).rho, [0.75, 0.25, 0, 0, 0])
 
 
 def test_an_older_carry_without_triangle_counts_says_so(tmp_path):
@@ -123,7 +123,7 @@ def test_an_older_carry_without_triangle_counts_says_so(tmp_path):
     write_rows(folder / "rows.txt", taps, {k: v for k, v in columns.items()
                                           if not k.startswith("tri_")})
     with pytest.raises(RunFolderError, match="neither a dump frame nor triangle counts"):
-        triangle_statistics(folder, 2, 2)
+        triangle_statistics(folder, Window(2, 2))
 
 
 def _write_compute_table(folder, taps):
@@ -140,21 +140,21 @@ def test_a_tap_series_windows_the_triangles_as_triangle_statistics_does(tmp_path
     tops = [[9.0, 9.5], [9.1, 9.4], [9.3, 9.6], [9.2, 9.2], [9.0, 9.9]]
     folder = _carried_coupled_folder(tmp_path / "run", counts, tops)
     _write_compute_table(folder, 4)
-    series = tap_series(folder, 4)        # the whole run read once, windowed twice
+    series = RunFolder(folder).series(4)        # the whole run read once, windowed twice
     for end, length in ((2, 2), (4, 2), (4, 4)):
-        one, other = triangle_window(series.row_tap, series.columns, end, length), \
-            triangle_statistics(folder, end, length)
+        one, other = triangle_window(series.row_tap, series.columns, Window(end, length)), \
+            triangle_statistics(folder, Window(end, length))
         np.testing.assert_array_equal(one.rho, other.rho)
         assert (one.top, one.half_grains, one.grains) == \
             (other.top, other.half_grains, other.grains)
-    assert triangle_window(series.row_tap, series.columns, 4, 2).top["2"] == \
+    assert triangle_window(series.row_tap, series.columns, Window(4, 2)).top["2"] == \
         pytest.approx((9.2 + 9.9) / 2)
     # the paper study's per-run extras take them from that one read
     from tapcell.pipeline.paper_study import run_extras
     extras = run_extras(folder, [2, 4, 9], 2)
     assert set(extras) == {"2", "4"}            # S = 9 not reached
-    assert extras["4"]["triangle_rho"] == triangle_statistics(folder, 4, 2).rho.tolist()
-    assert extras["2"]["top"] == triangle_statistics(folder, 2, 2).top
+    assert extras["4"]["triangle_rho"] == triangle_statistics(folder, Window(4, 2)).rho.tolist()
+    assert extras["2"]["top"] == triangle_statistics(folder, Window(2, 2)).top
 
 
 def _packable_run(folder, taps):
@@ -170,12 +170,12 @@ def test_a_carried_run_stopped_before_its_first_new_tap_packs_from_its_rows(tmp_
     (tmp_path / "runs").mkdir()
     run = _packable_run(tmp_path / "runs" / "seed1", 3)
     (run / "jammed.dump").write_text("")
-    series = tap_series(run, 3)
+    series = RunFolder(run).series(3)
     assert list(series.row_tap) == [0, 1, 2, 3]
     assert pack(tmp_path / "runs", tmp_path / "carry", echo=lambda m: None) == {"seed1": 3}
     assert read_rows(tmp_path / "carry" / "seed1" / "rows.txt")[1]["1"].tolist() == [11.5] * 4
     with pytest.raises(RunFolderError, match="jammed.dump is empty"):
-        window_frames(run, 3, 2)        # what needs the dump's frames says so
+        RunFolder(run).frames(Window(3, 2))        # what needs the dump's frames says so
 
 
 def _files(folder):

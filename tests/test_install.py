@@ -102,7 +102,8 @@ def test_a_bad_decks_folder_is_named(tmp_path):
 def copy_of_the_checkout(target: Path) -> Path:
     """Another checkout of the project (the parts the workflow reads), with an lmp
     that is up to date so that the workflow does not build it again."""
-    for name in ("workflow", "inputs", "liggghts_src", "fix_tap", "compute_config"):
+    for name in ("workflow", "inputs", "liggghts_src", "fix_tap", "compute_config",
+                 "lmp_driver"):
         shutil.copytree(REPO / name, target / name)
     shutil.copy2(REPO / "CMakeLists.txt", target)
     (target / "build").mkdir()

@@ -82,3 +82,34 @@ def test_the_command_line_does_not_load_mdanalysis():
             "assert not late, late; "
             "import tapcell; tapcell.ConfigGroupAnalysis; assert 'MDAnalysis' in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# The C++ build's floors (CMakeLists.txt): each folder includes only from its own floor
+# or the ones below; the two styles do not include each other.
+CPP_FLOORS = {"liggghts_src": 0, "fix_tap": 1, "compute_config": 1, "lmp_driver": 2}
+
+
+def cpp_includes() -> list:
+    """(including file, its folder, included project header's folder) of every
+    #include "..." of a project header in the C++ sources."""
+    repo = PACKAGE.parents[1]
+    home = {p.name: p.parent.name for d in CPP_FLOORS for p in (repo / d).glob("*.h")}
+    found = []
+    for folder in CPP_FLOORS:
+        for path in sorted((repo / folder).glob("*.[ch]*")):
+            for line in path.read_text().splitlines():
+                words = line.split()
+                if len(words) >= 2 and words[0] == "#include" and words[1].startswith('"'):
+                    header = words[1].strip('"')
+                    if header in home:
+                        found.append((path.name, folder, home[header]))
+    return found
+
+
+def test_cpp_includes_go_downwards_only():
+    includes = cpp_includes()
+    assert len(includes) > 20                 # the scan sees the project's includes
+    upward = [(f, a, b) for f, a, b in includes
+              if CPP_FLOORS[b] > CPP_FLOORS[a] or (CPP_FLOORS[b] == CPP_FLOORS[a] and a != b)]
+    assert upward == []
+    assert ("tapcell_styles.cpp", "lmp_driver", "fix_tap") in includes

@@ -10,7 +10,8 @@ import sys
 import pytest
 
 from tapcell.cli import main
-from tapcell.dem.runner import RunError, cell_from_name, run_cell
+from tapcell.dem.cell import Cell
+from tapcell.dem.runner import RunError, run_cell
 
 HEADER = "tap step time jammed steps height top ke_trans ke_rot wall"
 STAND_IN = f"""#!{sys.executable}
@@ -46,7 +47,7 @@ def stand_in(tmp_path):
     calls = exe.parent / "calls.txt"
 
     def run(folder, taps=3, protocol=None):
-        return run_cell(cell_from_name("pure_0.3"), folder, taps, protocol or {},
+        return run_cell(Cell.parse("pure_0.3"), folder, taps, protocol or {},
                         lmp=str(exe), decks=decks, echo=lambda m: None)
 
     def commands():

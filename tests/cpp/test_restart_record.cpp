@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -155,4 +156,90 @@ TEST_F(RestartFiles, AnUnreadableRecordIsAProblemARecordedFileNoWarning)
   EXPECT_NE(problem.find("is unreadable"), std::string::npos) << problem;
   EXPECT_NE(problem.find("delete the record to resume from it unchecked"), std::string::npos);
   EXPECT_EQ(tapcell::restart_unchecked(file_), "");
+}
+
+// The file steps of writing a restart (make_room_for, seal_partial, install_restart), as
+// fix tap takes them around LIGGGHTS' WriteRestart.
+
+namespace {
+
+std::string contents(const std::string &path)
+{
+  std::ifstream in(path.c_str(), std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+bool exists(const std::string &path) { return access(path.c_str(), F_OK) == 0; }
+
+}  // namespace
+
+TEST(RestartFileName, TheStarBecomesTheTap)
+{
+  EXPECT_EQ(tapcell::restart_file_name("out/tap.restart", 12), "out/tap.restart");
+  EXPECT_EQ(tapcell::restart_file_name("out/tap.*.restart", 12), "out/tap.12.restart");
+  EXPECT_EQ(tapcell::partial_path("out/tap.restart"), "out/tap.restart.partial");
+}
+
+TEST_F(RestartFiles, AWholePartialFileIsSealedWithItsRecordAndInstalled)
+{
+  write_restart(file_, std::string(4000, 'o'), 7);            // the restart before
+  tapcell::make_room_for(file_);
+  std::ofstream(tapcell::partial_path(file_).c_str(), std::ios::binary)
+      << std::string(4100, 'n');                               // what LIGGGHTS wrote
+  ASSERT_TRUE(tapcell::seal_partial(file_, 8, 4000.0));
+  RestartRecord sealed, measured;
+  std::ifstream record(tapcell::record_path(tapcell::partial_path(file_)).c_str());
+  std::string line;
+  ASSERT_TRUE(std::getline(record, line) && tapcell::parse_record_line(line, sealed));
+  ASSERT_TRUE(tapcell::measure_file(tapcell::partial_path(file_), measured));
+  EXPECT_EQ(sealed.tap, 8);
+  EXPECT_EQ(sealed.bytes, 4100);
+  EXPECT_EQ(sealed.crc32, measured.crc32);
+
+  ASSERT_TRUE(tapcell::install_restart(file_, 4000.0));
+  EXPECT_EQ(contents(file_), std::string(4100, 'n'));
+  EXPECT_FALSE(exists(tapcell::partial_path(file_)));
+  EXPECT_EQ(tapcell::restart_problem(file_), "");
+  // the restart before stays, with its own record, as the previous one
+  const std::string previous = tapcell::previous_path(file_);
+  EXPECT_EQ(contents(previous), std::string(4000, 'o'));
+  EXPECT_EQ(tapcell::restart_problem(previous), "");
+  // the next write first makes room: the previous copy and its record go
+  tapcell::make_room_for(file_);
+  EXPECT_FALSE(exists(previous));
+  EXPECT_FALSE(exists(tapcell::record_path(previous)));
+  EXPECT_TRUE(exists(file_));
+}
+
+TEST_F(RestartFiles, APartialFileCutShortOrEmptyIsRemovedAndTheOldOneKept)
+{
+  write_restart(file_, std::string(4000, 'o'), 7);
+  const std::string partial = tapcell::partial_path(file_);
+  std::ofstream(partial.c_str(), std::ios::binary) << std::string(1999, 'n');  // < half
+  EXPECT_FALSE(tapcell::seal_partial(file_, 8, 4000.0));
+  EXPECT_FALSE(exists(partial));
+  EXPECT_FALSE(exists(tapcell::record_path(partial)));
+  std::ofstream(partial.c_str(), std::ios::binary) << "";
+  EXPECT_FALSE(tapcell::seal_partial(file_, 8, 4000.0));
+  EXPECT_FALSE(exists(partial));
+  EXPECT_FALSE(tapcell::seal_partial(file_, 8, 4000.0));      // none written at all
+  EXPECT_EQ(contents(file_), std::string(4000, 'o'));
+  EXPECT_EQ(tapcell::restart_problem(file_), "");
+  // the first restart of a run has none before it to compare with
+  std::ofstream(partial.c_str(), std::ios::binary) << "x";
+  EXPECT_TRUE(tapcell::seal_partial(file_, 0, -1.0));
+}
+
+TEST_F(RestartFiles, InstallWithoutASealedFileFailsAndNumberedFilesAreNamedByTheirTap)
+{
+  EXPECT_FALSE(tapcell::install_restart(file_, -1.0));
+  const std::string numbered = folder_ + "/tap.*.restart";
+  const std::string name = tapcell::restart_file_name(numbered, 3);
+  std::ofstream(tapcell::partial_path(name).c_str(), std::ios::binary) << "restart 3";
+  ASSERT_TRUE(tapcell::seal_partial(name, 3, -1.0));
+  ASSERT_TRUE(tapcell::install_restart(name, -1.0));
+  EXPECT_EQ(tapcell::restart_problem(name), "");
+  EXPECT_EQ(tapcell::file_bytes(name), 9.0);
+  EXPECT_EQ(tapcell::file_bytes(folder_ + "/none"), -1.0);
+  EXPECT_GT(tapcell::available_bytes(name), 0.0);
 }

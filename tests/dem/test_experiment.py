@@ -10,7 +10,7 @@ import pytest
 from tapcell.cli import main
 from tapcell.dem.halves import LAYER, in_triangles, top_height
 from tapcell.dem.runfolder import taps_done
-from tapcell.dem.runner import coupling_cells
+from tapcell.dem.cell import coupling_cells
 from tapcell.pipeline.coupling_experiment import CouplingExperiment
 from tapcell.pipeline.coupling_report import NOTES_HEADING
 from tapcell.dem.taptable import read_tap_table
@@ -124,6 +124,20 @@ def test_a_window_analysed_earlier_stays_in_the_json(experiment, tmp_path):
     assert list(json.loads((out / "coupling.json").read_text())["windows"]) == ["3"]
 
 
+def test_without_out_the_tables_go_into_the_experiment_folder(experiment, tmp_path,
+                                                                monkeypatch):
+    """The default --out is DIR/results: an experiment run from the repository root
+    never replaces the committed docs/results unless told to."""
+    folder, _ = experiment
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "docs" / "results").mkdir(parents=True)
+    assert main(["experiment", "--dir", str(folder), "--taps", "3", "--analyse-only"]
+                + TINY) == 0
+    written = json.loads((folder / "results" / "coupling.json").read_text())
+    assert "--analyse-only" in written["command"] and "--out" not in written["command"]
+    assert list((tmp_path / "docs" / "results").iterdir()) == []
+
+
 def test_half_statistics_match_the_per_atom_groups(experiment):
     """The narrow half's rho from the compute's x-range columns (what measure()
     averages) equals the count of the compute's per-atom groups in the dump."""
@@ -155,7 +169,7 @@ def test_half_statistics_match_the_per_atom_groups(experiment):
 def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_path):
     """Pack the three runs (3 taps), unpack them where no dump is, resume them to 5
     taps and analyse taps 4..5: the series keeps the first taps' row counts."""
-    from tapcell.dem.runfolder import tap_series
+    from tapcell.dem.runfolder import RunFolder
     folder, _ = experiment
     carry, again = tmp_path / "carry", tmp_path / "again"
     assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
@@ -164,19 +178,20 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
         assert files == ["cell.txt", "record.json", "rows.txt", "tap.restart.check",
                          "tap.restart.xz", "taps.txt"]
     assert main(["carry", "unpack", "--dir", str(again), "--carry", str(carry)]) == 0
-    before = {c.name: tap_series(folder / c.name, 3) for c in coupling_cells(0.2, 0.3)}
+    before = {c.name: RunFolder(folder / c.name).series(3) for c in coupling_cells(0.2, 0.3)}
     for name, series in before.items():
         assert not (again / name / "jammed.dump").exists()
-        carried = tap_series(again / name, 3)          # row counts from rows.txt alone
+        carried = RunFolder(again / name).series(3)          # row counts from rows.txt alone
         for part, grains in series.row_grains.items():
             np.testing.assert_allclose(carried.row_grains[part], grains, atol=1e-6)
         if series.top is not None:                    # and the coupled halves' tops
             for half, tops in series.top.items():
                 np.testing.assert_allclose(carried.top[half], tops, atol=1e-6)
     # the narrow half's triangles, tops and half grains from rows.txt alone, as from the dump
+    from tapcell.dem.runfolder import Window
     from tapcell.dem.windows import triangle_statistics
     coupled = "coupled_0.2_0.3"
-    dumped, carried = (triangle_statistics(f / coupled, 3, 2) for f in (folder, again))
+    dumped, carried = (triangle_statistics(f / coupled, Window(3, 2)) for f in (folder, again))
     np.testing.assert_array_equal(carried.rho, dumped.rho)
     assert carried.half_grains == dumped.half_grains and carried.grains == dumped.grains
     for half in ("1", "2"):
@@ -186,8 +201,8 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
                 + TINY) == 0
     # a window across the carry point: tap 3 from rows.txt, tap 4 from the new dump (this
     # cell is too low for grains in the triangles; tests/test_carry.py has counts)
-    across = triangle_statistics(again / coupled, 4, 2)
-    per_tap = [triangle_statistics(f / coupled, tap, 1) for f, tap in ((folder, 3), (again, 4))]
+    across = triangle_statistics(again / coupled, Window(4, 2))
+    per_tap = [triangle_statistics(f / coupled, Window(tap, 1)) for f, tap in ((folder, 3), (again, 4))]
     for half in ("1", "2"):
         assert across.top[half] == pytest.approx(np.mean([t.top[half] for t in per_tap]))
         assert across.half_grains[half] == np.mean([t.half_grains[half] for t in per_tap])
@@ -272,14 +287,15 @@ def test_the_series_tops_are_what_the_window_averages(experiment):
 def test_a_run_logs_into_its_folder_only(lmp, repo, tmp_path):
     """Runs side by side must not share a log.liggghts in the working directory (the
     repository root): the run's log is in its folder."""
-    from tapcell.dem.runner import cell_from_name, run_cell
+    from tapcell.dem.cell import Cell
+    from tapcell.dem.runner import run_cell
 
     def stray():
         path = repo / "log.liggghts"
         return path.stat().st_mtime_ns if path.exists() else None
     before = stray()
     folder = tmp_path / "pure_0.3"
-    assert run_cell(cell_from_name("pure_0.3"), folder, 1,
+    assert run_cell(Cell.parse("pure_0.3"), folder, 1,
                     {"ngrains": 138, "restart_every": 0},
                     lmp=os.environ.get("TAPCELL_LMP", "lmp"), echo=lambda _: None) == "ran"
     assert stray() == before

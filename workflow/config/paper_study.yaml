@@ -9,7 +9,7 @@
 # (docs/benchmarks/bench_tap_measured_dt.txt: 1.44 core-s per tap per 1000 grains on 1
 # rank, 8.6 s per tap of 6003 grains; the coupled cell 1.28 times that): 5 000 x 8.6 s +
 # 2 100 x 11.1 s = 66 000 core-s, about 18 core-hours, 9 h on 2 cores.  Measured in the
-# study itself (2-core VM, two 1-rank runs side by side and nothing else, Dec 2026): 14.4 s
+# study itself (2-core x86 VM, two 1-rank runs side by side and nothing else): 14.4 s
 # per pure tap and 18.4 s per coupled tap of each run, so 5 000 x 14.4 s + 2 100 x 18.4 s
 # = 111 000 core-s, about 31 core-hours, 15 h of the two cores (two runs on two cores run
 # slower each than one run alone: the benchmark's 8.6 s is a lone run's).

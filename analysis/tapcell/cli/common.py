@@ -7,6 +7,7 @@ import argparse
 
 import numpy as np
 
+from ..defaults import GRAINS, LENGTH
 from ..dem.runner import check_deck_variable
 from ..theory.model import check_delta
 
@@ -50,8 +51,8 @@ def model_parent(M_help: str = "number of grains (6000)") -> argparse.ArgumentPa
     parent = argparse.ArgumentParser(add_help=False)
     parent.add_argument("--model", default="paper", choices=["paper", "text"],
                         help="model conventions (default: paper, calibrated; text: literal)")
-    parent.add_argument("--M", type=int, default=6000, help=M_help)
-    parent.add_argument("--L", type=finite_float, default=69.0, help="cell length in d_p (69)")
+    parent.add_argument("--M", type=int, default=GRAINS, help=M_help)
+    parent.add_argument("--L", type=finite_float, default=float(LENGTH), help="cell length in d_p (69)")
     return parent
 
 

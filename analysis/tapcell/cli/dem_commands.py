@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import GRAINS
 from ..dem.carry import pack, unpack
 from ..dem.classify import CellWalls, classify_state
 from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..dem.runfolder import taps_done
-from ..dem.runner import REPO, RunBusy, RunError, RunKilled, cell_from_name, run_cell
+from ..dem.cell import Cell
+from ..dem.runner import REPO, RunBusy, RunError, RunKilled, run_cell
 from ..dem.taptable import read_tap_table, summarize_taps
 from ..errors import TapcellError
 from ..files import write_text_atomic
@@ -43,7 +45,7 @@ def progress(command: str, args):
 def cmd_dem(args) -> dict:
     """One DEM run, started, resumed or skipped (the workflow's rule dem)."""
     try:
-        cell = cell_from_name(args.cell)
+        cell = Cell.parse(args.cell)
     except ValueError as err:
         raise UsageError(f"--cell: {err}") from None
     require(args.taps >= 1, f"--taps must be >= 1, got {args.taps}")
@@ -100,6 +102,8 @@ def cmd_experiment(args) -> dict:
             only=args.cell)
     if not exp.results.windows:
         return {"dem": exp.results.actions, "dem_seconds": exp.results.dem_seconds}
+    if args.out is None:      # never the committed docs/results unless asked for
+        args.out = str(Path(args.dir) / "results")
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
     files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
@@ -290,7 +294,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--cell", required=True, help="pure_DELTA or coupled_DELTA1_DELTA2")
     p.add_argument("--dir", required=True, help="the run's folder")
     p.add_argument("--taps", type=int, required=True, help="taps S")
-    p.add_argument("--grains", type=int, default=6000)
+    p.add_argument("--grains", type=int, default=GRAINS)
     p.add_argument("--seed", type=int, help="prime > 10000 (the realisation)")
     p.add_argument("--ranks", type=int, default=1)
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
@@ -304,7 +308,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--dir", required=True, help="folder of the DEM runs (one per cell)")
     p.add_argument("--taps", type=int, nargs="+", default=[100],
                    help="windows end at these S; the runs go to the largest (100)")
-    p.add_argument("--grains", type=int, default=6000, help="grains per cell (6000)")
+    p.add_argument("--grains", type=int, default=GRAINS, help="grains per cell (6000)")
     p.add_argument("--delta1", type=finite_float, default=0.2, help="narrow half (0.2)")
     p.add_argument("--delta2", type=finite_float, default=0.3, help="wide half (0.3)")
     p.add_argument("--window", type=int, default=10, help="taps averaged per window (10)")
@@ -312,7 +316,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
                    help="a further deck variable, e.g. --var energy 3 (repeat)")
     p.add_argument("--model", default="paper", choices=["paper", "text"])
-    p.add_argument("--out", default="docs/results", help="folder for tables and figures")
+    p.add_argument("--out", default=None, help="folder for tables and figures (DIR/results; "
+                   "the committed results only when named: --out docs/results)")
     p.add_argument("--prefix", default="coupling", help="file name prefix (coupling)")
     p.add_argument("--analyse-only", action="store_true", help="no DEM: analyse the runs there")
     p.add_argument("--compare-with", metavar="JSON",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..defaults import GRAINS, LENGTH, SEED
 from ..dem.taptable import read_tap_table
 from ..theory.calibrate import calibrate, read_triples, write_preset
 from ..theory.configurations import CONFIGURATIONS, GROUPS
@@ -292,8 +293,8 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("calibrate", parents=[json_],
                        help="fit s and lambda to (delta, X, rho_a) triples")
     p.add_argument("data", help="file of 'delta X rho_a [S]' rows")
-    p.add_argument("--M", type=int, default=6000)
-    p.add_argument("--L", type=finite_float, default=69.0)
+    p.add_argument("--M", type=int, default=GRAINS)
+    p.add_argument("--L", type=finite_float, default=float(LENGTH))
     p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
     p.set_defaults(func=cmd_calibrate)
 
@@ -305,7 +306,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--dA-range", action="store_true")
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--size", type=int, default=120, help="lattice of size x size grains")
-    p.add_argument("--seed", type=int, default=15485863)
+    p.add_argument("--seed", type=int, default=SEED)
     p.add_argument("--areas", choices=["computed", "paper"], default="computed",
                    help="minimal areas per configuration (tapcell areas; the paper's "
                         "Methods; default), or the paper's five group areas")
@@ -325,5 +326,5 @@ def add_parsers(sub) -> None:
                        help="minimal Voronoi area of each configuration at delta")
     p.add_argument("--delta", type=finite_float, required=True)
     p.add_argument("--starts", type=int, default=30, help="random starts per configuration")
-    p.add_argument("--seed", type=int, default=15485863)
+    p.add_argument("--seed", type=int, default=SEED)
     p.set_defaults(func=cmd_areas, printer=print_areas)

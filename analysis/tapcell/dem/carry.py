@@ -38,7 +38,7 @@ from pathlib import Path
 from ..errors import TapcellError
 from ..files import (DEM_LOCK, RUN_LOCK, finish_replacing, lock_holder, replace_folder,
                      write_file_atomic, write_text_atomic)
-from .runfolder import ROWS, RunFolderError, read_rows, tap_series, taps_done, write_rows
+from .runfolder import ROWS, RunFolder, RunFolderError, read_rows, taps_done, write_rows
 
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
@@ -230,8 +230,9 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
                  "check it against: packed unchecked")
         _check_replaceable(run, carry / run.name)
     for run in runs:
-        taps = taps_done(run)
-        series = tap_series(run, taps)
+        folder = RunFolder(run)
+        taps = folder.taps_done
+        series = folder.series(taps)
         target = carry / run.name
         staged = carry / f".{run.name}.packing"
         if staged.exists():             # left by a pack that was killed

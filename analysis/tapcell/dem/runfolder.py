@@ -2,10 +2,15 @@
 carry brings it back (rows.txt): the cell, the compute's columns per tap, the taps done,
 and the per-tap series of rho_a, grains per lattice row and, for the coupled cell, what
 else is read off a jammed state: the halves' tops and grains and the narrow half's
-30-degree triangle counts."""
+30-degree triangle counts.
+
+`RunFolder` reads each file once and keeps it; `Window` is the one rule for which taps
+an average takes (the last `length` taps up to S)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -22,13 +27,66 @@ ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 HALF_GRAINS = {"1": "grains1", "2": "grains2"}            # ... and of their grains
 TRIANGLES = tuple(f"tri_{g}" for g in "abcde")   # the narrow half's triangles, per group
-# Columns a carry made before they were carried lacks (NaN for its taps).
+# Columns that a rows.txt may lack (NaN for its taps): the coupled state beyond the rows.
 LATER_COLUMNS = (*TOPS.values(), *HALF_GRAINS.values(), *TRIANGLES)
 HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
+STRIPES = 9                                # ... and its stripes, as the decks set them
 
 
 class RunFolderError(TapcellError):
     """A run folder's files do not hold what is asked of them."""
+
+
+@dataclass(frozen=True)
+class Window:
+    """Taps end-length+1..end: the last `length` jammed states up to tap `end` (S), the
+    one rule every average over taps uses.  Tap 0 is the settled filling.
+
+    >>> w = Window(100, 10)
+    >>> w.first, w.key
+    (91, '100')
+    """
+
+    end: int
+    length: int
+
+    def __post_init__(self):
+        for name in ("end", "length"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value:
+                raise ValueError(f"window {name} must be a whole number of taps, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        if self.length < 1 or self.first < 0:
+            raise ValueError(f"a window of {self.length} taps ending at tap {self.end} "
+                             "needs 1 <= length <= end + 1")
+
+    @classmethod
+    def upto(cls, end: int) -> "Window":
+        """Every tap from the settled filling (0) to end."""
+        return cls(end, int(end) + 1)
+
+    @property
+    def first(self) -> int:
+        return self.end - self.length + 1
+
+    @property
+    def key(self) -> str:
+        """The window's name at the JSON edge: its last tap as text."""
+        return str(self.end)
+
+    def __str__(self) -> str:
+        return f"taps {self.first}..{self.end}"
+
+    def contains(self, taps) -> np.ndarray:
+        taps = np.asarray(taps)
+        return (taps >= self.first) & (taps <= self.end)
+
+    def mask(self, taps) -> np.ndarray:
+        """contains(taps), raising RunFolderError unless every tap of the window is there."""
+        rows = self.contains(taps)
+        if rows.sum() < self.length:
+            raise RunFolderError(f"{self} are not all in the table")
+        return rows
 
 
 def read_cell(run: Path) -> dict:
@@ -71,15 +129,7 @@ def taps_done(folder: Path) -> int:
     """The last tap in the run's table (0: none, or the settled filling only).  A table
     that does not parse, or has a tap twice or a gap, raises RunFolderError: it is
     a damaged run, never one to start again."""
-    path = Path(folder) / "taps.txt"
-    if not path.exists():
-        return 0
-    try:
-        table = read_tap_table(path)
-    except (TapTableError, OSError) as err:
-        raise RunFolderError(f"{err}; repair it or move the run folder away "
-                             "(nothing was changed)") from None
-    return int(table["tap"].max()) if len(table["tap"]) else 0
+    return RunFolder(folder).taps_done
 
 
 def write_rows(path: Path, taps, columns: dict) -> None:
@@ -137,46 +187,6 @@ def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=(),
     return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_columns}
 
 
-def window_mask(table_taps: np.ndarray, end: int, length: int) -> np.ndarray:
-    rows = (table_taps > end - length) & (table_taps <= end)
-    if rows.sum() < length:
-        raise RunFolderError(f"taps {end - length + 1}..{end} are not all in the table")
-    return rows
-
-
-def window_frames(folder: Path, end: int, length: int, complete: bool = True):
-    """The cell, and per jammed state of taps end-length+1..end in jammed.dump its tap,
-    positions (m, box origin added) and compute groups; raises if one is missing (unless
-    not complete: a carried run's dump starts at its carry point)."""
-    folder = Path(folder)
-    cell = read_cell(folder)
-    table = read_tap_table(folder / "taps.txt")
-    rows = window_mask(table["tap"].astype(int), end, length)
-    tap_of = dict(zip(table["step"][rows].astype(int), table["tap"][rows].astype(int)))
-    frames, seen = [], set()
-    dump = folder / "jammed.dump"
-    # a carried run has no dump, or an empty one if resumed and stopped before its first
-    # new frame
-    written = dump.exists() and dump.stat().st_size > 0
-    if not complete and not written:
-        return cell, frames
-    if dump.exists() and not written:
-        raise RunFolderError(f"{dump} is empty: no jammed state written yet")
-    universe = open_dump(dump, ["c_cg[2]"])
-    bounds = dump_box_bounds(dump)
-    for frame, ts in enumerate(universe.trajectory):
-        step = int(ts.data["step"])
-        if step not in tap_of or step in seen:    # a resumed run may repeat frames
-            continue
-        seen.add(step)
-        frames.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
-                       np.asarray(ts.data["c_cg[2]"]).astype(int)))
-    if complete and len(frames) < length:
-        raise RunFolderError(f"{folder}/jammed.dump has {len(frames)} of the {length} "
-                              f"jammed states of taps {end - length + 1}..{end}")
-    return cell, frames
-
-
 def row_parts(cell: dict) -> dict:
     """x-ranges (d_p) whose grains per row are counted: the pure cell, or each half."""
     L = cell["length"]
@@ -211,41 +221,133 @@ def frame_columns(cell: dict, frames) -> dict:
     return columns
 
 
-def carried_columns(folder: Path, frames, start: int, end: int) -> tuple:
-    """(taps, columns) of taps start..end: frame_columns of the dump's frames, the
-    carried rows.txt for taps without one (before the carry point)."""
-    folder = Path(folder)
-    cell = read_cell(folder)
-    carried = read_rows(folder / ROWS) if (folder / ROWS).exists() else None
-    try:
-        return merge_rows([tap for tap, _, _ in frames], frame_columns(cell, frames),
-                          carried, end, optional=LATER_COLUMNS, start=start)
-    except RunFolderError as err:
-        raise RunFolderError(f"{folder}: {err}") from None
+class RunFolder:
+    """One run folder, each of its files read once when first asked for: the cell
+    (cell.txt), the per-tap table (taps.txt) and its compute statistics, the carried
+    rows (rows.txt) and the jammed states in jammed.dump.
 
+    >>> run = RunFolder("out/pure_0.3")            # doctest: +SKIP
+    >>> run.taps_done, run.series(run.taps_done).rho_a["cell"][-1]   # doctest: +SKIP
+    """
 
-def tap_series(folder: Path, end: int) -> Results:
-    """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
-    the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
-    whether a window sits on a plateau and in which row state; for the coupled cell
-    also the top of each half per tap (d_p; None for a pure cell), the paper's
-    equal-height premise.  Taps without a dump frame take these from the run's carried
-    rows.txt (tapcell.dem.carry); tops missing there (a carry without them) are NaN.
-    columns: every per-tap column the carry keeps (frame_columns)."""
-    folder = Path(folder)
-    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=9)
-    rows = stats["tap"] <= end
-    cell, frames = window_frames(folder, end, end + 1, complete=False)
-    row_tap, columns = carried_columns(folder, frames, 0, end)
-    row_grains = {key: columns[key] for key in row_parts(cell)}
-    top = None
-    if cell["cell"] == "pure":
-        rho_a = {"cell": stats["rho"][rows, 0]}
-    elif len(stats["range_rho"]) < 2:
-        raise RunFolderError(f"{folder}: the coupled table has no per-half x-ranges")
-    else:
-        rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
-        top = {key: columns[name] for key, name in TOPS.items()}
-    return Results(tap=stats["tap"][rows], rho_a=rho_a, row_tap=row_tap,
-                   row_grains=row_grains, top=top, length=float(cell["length"]),
-                   columns=columns)
+    def __init__(self, path):
+        self.path = Path(path)
+
+    @classmethod
+    def of(cls, run) -> "RunFolder":
+        """run itself if it is a RunFolder, else the RunFolder at that path."""
+        return run if isinstance(run, RunFolder) else cls(run)
+
+    def __repr__(self) -> str:
+        return f"RunFolder({str(self.path)!r})"
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    @cached_property
+    def cell(self) -> dict:
+        return read_cell(self.path)
+
+    @cached_property
+    def table(self) -> dict:
+        return read_tap_table(self.path / "taps.txt")
+
+    @cached_property
+    def stats(self) -> dict:
+        """table_statistics of the table."""
+        return table_statistics(self.table, stripes=STRIPES)
+
+    @property
+    def taps_done(self) -> int:
+        """The last tap in the table (0: the settled filling only, or no table); a
+        damaged table raises RunFolderError (see the module function taps_done)."""
+        if not (self.path / "taps.txt").exists():
+            return 0
+        try:
+            taps = self.table["tap"]
+        except (TapTableError, OSError) as err:
+            raise RunFolderError(f"{err}; repair it or move the run folder away "
+                                 "(nothing was changed)") from None
+        return int(taps.max()) if len(taps) else 0
+
+    @cached_property
+    def carried_rows(self):
+        """(taps, columns) of rows.txt, or None for a run that was never carried."""
+        return read_rows(self.path / ROWS) if (self.path / ROWS).exists() else None
+
+    @cached_property
+    def _dump_frames(self) -> list:
+        """Every jammed state in jammed.dump whose step is a tap of the table, the first
+        of a repeated step (a resumed run may write a frame twice): (tap, positions in m
+        with the box origin added, compute groups)."""
+        taps = self.table["tap"].astype(int)
+        tap_of = dict(zip(self.table["step"].astype(int), taps))
+        dump = self.path / "jammed.dump"
+        frames, seen = [], set()
+        # a carried run has no dump, or an empty one if resumed and stopped before its
+        # first new frame
+        if not dump.exists() or dump.stat().st_size == 0:
+            return frames
+        universe = open_dump(dump, ["c_cg[2]"])
+        bounds = dump_box_bounds(dump)
+        for frame, ts in enumerate(universe.trajectory):
+            step = int(ts.data["step"])
+            if step not in tap_of or step in seen:
+                continue
+            seen.add(step)
+            frames.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
+                           np.asarray(ts.data["c_cg[2]"]).astype(int)))
+        return frames
+
+    def frames(self, window: Window, complete: bool = True) -> list:
+        """The dump's jammed states of the window's taps (see _dump_frames); raises if
+        one is missing, unless not complete (a carried run's dump starts at its carry
+        point)."""
+        window.mask(self.table["tap"].astype(int))
+        dump = self.path / "jammed.dump"
+        if complete and dump.exists() and dump.stat().st_size == 0:
+            raise RunFolderError(f"{dump} is empty: no jammed state written yet")
+        if complete and not dump.exists():
+            raise RunFolderError(f"{dump}: no such file (a carried run keeps its jammed "
+                                 "states in rows.txt, not as frames)")
+        frames = [f for f in self._dump_frames if window.first <= f[0] <= window.end]
+        if complete and len(frames) < window.length:
+            raise RunFolderError(f"{dump} has {len(frames)} of the {window.length} "
+                                 f"jammed states of {window}")
+        return frames
+
+    def columns(self, window: Window) -> tuple:
+        """(taps, columns) of the window's taps: frame_columns of the dump's frames, the
+        carried rows.txt for taps without one (before the carry point)."""
+        frames = self.frames(window, complete=False)
+        try:
+            return merge_rows([tap for tap, _, _ in frames], frame_columns(self.cell, frames),
+                              self.carried_rows, window.end, optional=LATER_COLUMNS,
+                              start=window.first)
+        except RunFolderError as err:
+            raise RunFolderError(f"{self.path}: {err}") from None
+
+    def series(self, end: int) -> Results:
+        """rho_a and grains per row of every tap up to end (tap 0: the settled filling):
+        the pure cell's ('cell'), or each half's of the coupled cell ('1', '2'), to show
+        whether a window sits on a plateau and in which row state; for the coupled cell
+        also the top of each half per tap (d_p; None for a pure cell), the paper's
+        equal-height premise.  Taps without a dump frame take these from the run's
+        carried rows.txt (tapcell.dem.carry); tops missing there (a carry without them)
+        are NaN.  columns: every per-tap column the carry keeps (frame_columns)."""
+        stats, cell = self.stats, self.cell
+        rows = stats["tap"] <= end
+        row_tap, columns = self.columns(Window.upto(end))
+        row_grains = {key: columns[key] for key in row_parts(cell)}
+        top = None
+        if cell["cell"] == "pure":
+            rho_a = {"cell": stats["rho"][rows, 0]}
+        elif len(stats["range_rho"]) < 2:
+            raise RunFolderError(f"{self.path}: the coupled table has no per-half x-ranges")
+        else:
+            rho_a = {key: stats["range_rho"][r][rows, 0] for key, r in (("1", 0), ("2", 1))}
+            top = {key: columns[name] for key, name in TOPS.items()}
+        return Results(tap=stats["tap"][rows], rho_a=rho_a, row_tap=row_tap,
+                       row_grains=row_grains, top=top, length=float(cell["length"]),
+                       columns=columns)
+

@@ -10,12 +10,11 @@ import os
 import re
 import shlex
 import subprocess
-from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import TapcellError
 from ..files import DEM_LOCK, FolderBusy, hold_lock
-from ..theory.model import check_delta
+from .cell import Cell
 from .runfolder import RunFolderError, taps_done
 
 REPO = Path(__file__).resolve().parents[3]
@@ -35,37 +34,6 @@ class RunBusy(RunError):
 class RunKilled(RunError):
     """The DEM run was ended by a signal (a kill, the scheduler, Ctrl-C): not a result,
     failed or not; it resumes from its restart file."""
-
-
-@dataclass
-class Cell:
-    name: str
-    deck: str                   # inputs/<deck>
-    variables: dict             # deck variables that define the cell
-    kind: str                   # pure | coupled
-
-
-def cell_from_name(name: str) -> Cell:
-    """pure_D or coupled_D1_D2 (the names of coupling_cells and of the workflow)."""
-    parts = name.split("_")
-    try:
-        values = [check_delta(float(p)) for p in parts[1:]]
-    except ValueError:
-        values = None
-    if parts[0] == "pure" and values and len(values) == 1:
-        return Cell(name, "tap_pure.in", {"delta": values[0]}, "pure")
-    if parts[0] == "coupled" and values and len(values) == 2:
-        return Cell(name, "tap_coupled.in", {"delta1": values[0], "delta2": values[1]},
-                    "coupled")
-    raise ValueError(f"cell '{name}' is not pure_DELTA or coupled_DELTA1_DELTA2 "
-                     "(0 < delta < 0.45)")
-
-
-def coupling_cells(delta1: float, delta2: float) -> list[Cell]:
-    return [Cell(f"pure_{delta1:g}", "tap_pure.in", {"delta": delta1}, "pure"),
-            Cell(f"pure_{delta2:g}", "tap_pure.in", {"delta": delta2}, "pure"),
-            Cell(f"coupled_{delta1:g}_{delta2:g}", "tap_coupled.in",
-                 {"delta1": delta1, "delta2": delta2}, "coupled")]
 
 
 # LIGGGHTS substitutes a deck variable into its input lines as text and splits them at

@@ -4,7 +4,7 @@ The coupled cell (paper, "Coupling of two jammed subsystems") has width
 (1+delta_mid) d_p for L/4 <= x < 3L/4 and (1+delta_out) d_p elsewhere, periodic in
 x.  The narrow half sits in the middle so that no step is on the periodic boundary.
 The DEM deck's wall mesh is written by lmp's `stepwall` command
-(liggghts_src/stepped_wall.h).
+(lmp_driver/stepped_wall.h).
 """
 
 from __future__ import annotations

@@ -16,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import tap_series
-from ..dem.runner import check_run, coupling_cells, run_cell
+from ..defaults import GRAINS, LENGTH
+from ..dem.runfolder import RunFolder, Window
+from ..dem.cell import coupling_cells
+from ..dem.runner import check_run, run_cell
 from ..dem.windows import measure, triangle_statistics, window_rows
 from ..results import HasResults, Results
 from ..theory.joint_ensemble import COUPLINGS, joint_prediction
@@ -25,7 +27,7 @@ from ..theory.model import check_delta
 
 
 def predict(pure1: Results, pure2: Results, delta1: float, delta2: float,
-            M: int = 6000, L: float = 69, model: str = "paper",
+            M: int = GRAINS, L: float = LENGTH, model: str = "paper",
             couplings=None) -> Results:
     """joint_prediction from two pure cells' window measurements (tapcell.dem.windows)."""
     return joint_prediction(delta1, float(pure1.rho[0]), delta2, float(pure2.rho[0]), M=M,
@@ -71,7 +73,7 @@ class CouplingExperiment(HasResults):
         in d_p), ``prediction`` (joint_prediction: X1, X2, X and rho_i per coupling),
         ``scores`` (rms per coupling), ``best``, ``rows``, ``triangle``.
     series : dict
-        Per cell the per-tap series (tapcell.dem.runfolder.tap_series).
+        Per cell the per-tap series (tapcell.dem.runfolder.RunFolder.series).
 
     Examples
     --------
@@ -82,7 +84,7 @@ class CouplingExperiment(HasResults):
 
     folder: Path
     taps: list
-    grains: int = 6000
+    grains: int = GRAINS
     delta1: float = 0.2
     delta2: float = 0.3
     window: int = 10
@@ -142,14 +144,15 @@ class CouplingExperiment(HasResults):
                                     seconds=time.time() - start)
             return self
         # Per tap, up to the last window: the windows' row counts are read from it.
-        series = {c.name: tap_series(self.folder / c.name, self.taps[-1])
-                  for c in self.cells}
+        runs = {c.name: RunFolder(self.folder / c.name) for c in self.cells}
+        series = {name: run.series(self.taps[-1]) for name, run in runs.items()}
         windows = {}
         for S in self.taps:
             self.echo(f"analysis: taps {S - self.window + 1}..{S}")
-            p1, p2, coupled = (measure(self.folder / c.name, S, self.window) for c in self.cells)
-            triangle = triangle_statistics(self.folder / self.cells[2].name, S, self.window)
-            rows = {name: window_rows(ser, S, self.window) for name, ser in series.items()}
+            window = Window(S, self.window)
+            p1, p2, coupled = (measure(runs[c.name], window) for c in self.cells)
+            triangle = triangle_statistics(runs[self.cells[2].name], window)
+            rows = {name: window_rows(ser, window) for name, ser in series.items()}
             pred = predict(p1, p2, self.delta1, self.delta2, model=self.model)
             scores = {name: score(res, coupled.halves) for name, res in pred.couplings.items()}
             windows[S] = Results(pure={"1": p1, "2": p2}, coupled=coupled, triangle=triangle,

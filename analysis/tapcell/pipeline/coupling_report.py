@@ -116,7 +116,7 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
     (middle): each pure cell (dashed) and the coupled half of the same width (solid);
     and how much higher the coupled cell's wide half stands than its narrow half
     (bottom, the paper's equal-height premise).  The averaged windows shaded; series
-    in the order of coupling_cells (tap_series)."""
+    in the order of coupling_cells (RunFolder.series)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import (RunFolderError, read_cell, table_statistics, tap_series,
-                             taps_done)
-from ..dem.runner import DECKS, cell_from_name, deck_defaults
-from ..dem.taptable import read_tap_table
+from ..defaults import GRAINS, LENGTH, SEED
+from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_done
+from ..dem.cell import Cell
+from ..dem.runner import DECKS, deck_defaults
 from ..dem.windows import triangle_window, window_rows
 from ..files import save_figure, write_text_atomic
 from ..stats import bootstrap_means, mean_and_error, spread
@@ -32,26 +32,27 @@ from .study import aggregate, fit_each, fit_or_nan, predictions, statistics_reco
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
 
-def run_record(folder: Path, cell: str, seed: int, windows, window: int) -> dict | None:
+def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
     """One run's record as the workflow's run_statistics rule writes it (stats.json),
     made here from the run folder where the rule has not run (a carried run, or one
     under way).  A run short of its last window counts at the windows it has reached,
     marked "in_progress"; a window's taps do not change once written.  None for a run
     that has not reached a window."""
-    folder = Path(folder)
+    run = RunFolder.of(run)
+    folder = run.path
     if (folder / "stats.json").exists():
         return {"cell": cell, "seed": seed, **json.loads((folder / "stats.json").read_text())}
     status = {"status": "ok"}
     if (folder / "status.json").exists():
         status.update(json.loads((folder / "status.json").read_text()))
         if status.get("status") != "ok":
-            return statistics_record(cell, seed, status, folder, [], window)
-    done = taps_done(folder)
+            return statistics_record(cell, seed, status, run, [], window)
+    done = run.taps_done
     reached = [S for S in windows if int(S) <= done]
     if not reached:
         return None
     status.update(taps_done=done, in_progress=done < max(int(S) for S in windows))
-    return statistics_record(cell, seed, status, folder, reached, window)
+    return statistics_record(cell, seed, status, run, reached, window)
 
 
 def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str]]:
@@ -70,7 +71,7 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
         except (OSError, ValueError) as err:
             wrong.append(f"{cell} seed {seed}: {err}")
             continue
-        asked = {"cell": cell_from_name(cell).kind, **cell_from_name(cell).variables,
+        asked = {"cell": Cell.parse(cell).kind, **Cell.parse(cell).variables,
                  "seed": seed, **deck}
         for key, value in asked.items():
             have = held.get(key)
@@ -87,38 +88,39 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
     return missing, wrong
 
 
-def run_extras(folder: Path, windows, window: int, stripes: int = 9) -> dict:
+def run_extras(run, windows, window: int) -> dict:
     """What the workflow's run statistics leave out, per window S the run reached:
     grains per lattice row (per part), the stripes' rho_i (pure cells) or the
     triangles' rho_i and the halves' tops (coupled cells)."""
-    folder = Path(folder)
-    done = taps_done(folder)
-    reached = [int(S) for S in windows if int(S) <= done]
+    run = RunFolder.of(run)
+    done = run.taps_done
+    reached = [Window(int(S), window) for S in windows if int(S) <= done]
     out = {}
     if not reached:
         return out
-    series = tap_series(folder, max(reached))
-    stats = table_statistics(read_tap_table(folder / "taps.txt"), stripes=stripes)
-    for S in reached:
-        rows = window_rows(series, S, window)
+    series = run.series(max(w.end for w in reached))
+    stats = run.stats
+    for w in reached:
+        rows = window_rows(series, w)
         entry = {"grains_per_row": rows.grains}
-        in_window = (stats["tap"] > S - window) & (stats["tap"] <= S)
         if "cell" in rows.grains:
-            entry["stripes"] = np.nanmean(stats["stripe_rho"][in_window], axis=0).tolist()
+            entry["stripes"] = np.nanmean(stats["stripe_rho"][w.mask(stats["tap"])],
+                                          axis=0).tolist()
         else:
             try:
-                tri = triangle_window(series.row_tap, series.columns, S, window)
+                tri = triangle_window(series.row_tap, series.columns, w)
                 entry["triangle_rho"] = tri.rho.tolist()
                 entry["top"] = tri.top
-            except RunFolderError:     # carried before rows.txt kept the triangle counts
+            except RunFolderError:     # a rows.txt without the triangle counts (tri_ columns)
                 pass
-        out[str(S)] = entry
+        out[w.key] = entry
     return out
 
 
-def rho_a_series(folder: Path) -> dict:
+def rho_a_series(run) -> dict:
     """Per tap, rho_a of the pure cell ('cell') or of each half ('1', '2')."""
-    series = tap_series(Path(folder), taps_done(Path(folder)))
+    run = RunFolder.of(run)
+    series = run.series(run.taps_done)
     return {"tap": series.tap.tolist(), **{k: v.tolist() for k, v in series.rho_a.items()}}
 
 
@@ -147,7 +149,7 @@ def _spread(rows) -> list:
 
 
 def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
-               model: str = "paper", M: int = 6000, L: float = 69, jobs: int = 1) -> dict:
+               model: str = "paper", M: int = GRAINS, L: float = LENGTH, jobs: int = 1) -> dict:
     """One pure cell at one window: the realisation means (aggregate) with their errors
     and spread, grains per row, X at N = L and at the measured N with bootstrap errors
     over realisations, and the model's rho_i and <A_i> at both."""
@@ -218,7 +220,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     if triangles:
         mean, err = mean_and_error(triangles)
         entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
-        # a run carried before rows.txt kept the triangle counts has none for that window
+        # a run whose rows.txt has no triangle counts has none for that window
         entry["triangle_realisations"] = len(triangles)
         tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
         entry["wide_minus_narrow_top"] = float(np.mean(tops))
@@ -226,7 +228,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
 
 
 def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
-            seed: int = 15485863, model: str = "paper", jobs: int = 1) -> dict:
+            seed: int = SEED, model: str = "paper", jobs: int = 1) -> dict:
     """The study's result from the workflow's folder `out` (runs/CELL/seedP/): runs maps
     (cell, seed) to its windows.  Every run counts at the windows it has reached
     (run_record: the workflow's stats.json, or statistics made from the folder of a run
@@ -236,24 +238,24 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
     # The model's cell: the grains and the length of the DEM's.
     M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
     by_run = {}
+    folders = {key: RunFolder(out / "runs" / key[0] / f"seed{key[1]}") for key in runs}
     for (cell, seed_), windows in sorted(runs.items()):
-        record = run_record(out / "runs" / cell / f"seed{seed_}", cell, seed_, windows,
-                            int(config["window"]))
+        record = run_record(folders[cell, seed_], cell, seed_, windows, int(config["window"]))
         if record is not None:
             by_run[cell, seed_] = record
     records = list(by_run.values())
     agg = aggregate(records)
-    pure = sorted({float(c.split("_")[1]) for c, _ in runs if c.startswith("pure_")})
-    coupled = sorted({tuple(map(float, c.split("_")[1:])) for c, _ in runs
-                      if c.startswith("coupled_")})
+    cells = {Cell.parse(c) for c, _ in runs}
+    pure = sorted(c.deltas[0] for c in cells if c.kind == "pure")
+    coupled = sorted(c.deltas for c in cells if c.kind == "coupled")
     pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
                        model=model, jobs=jobs)
     rng = np.random.default_rng(seed)
     extras, series = {}, {}
     for (cell, seed_), windows in sorted(runs.items()):
-        folder = out / "runs" / cell / f"seed{seed_}"
+        folder = folders[cell, seed_]
         record = by_run.get((cell, seed_), {})
-        if record.get("status") != "ok" or not (folder / "taps.txt").exists():
+        if record.get("status") != "ok" or not (folder.path / "taps.txt").exists():
             continue
         more = run_extras(folder, windows, config["window"])
         for S, entry in more.items():
@@ -279,13 +281,13 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                                    for r in records if r.get("in_progress")}}
     paper = paper_dem_values()       # the paper's own DEM, delta 0.2 and 0.3
     for cell, entry in agg.items():
-        kind, *deltas = cell.split("_")
+        kind, deltas = Cell.parse(cell).kind, Cell.parse(cell).deltas
         for S, window in entry["windows"].items():
             runs_here = [e[S] for e in extras.get(cell, {}).values() if S in e]
             if not runs_here:
                 continue
             if kind == "pure":
-                key = f"{float(deltas[0]):g}"
+                key = Cell.parse(cell).label
                 runs_here = [e for e in runs_here if e.get("rho_a") is not None]
                 entry = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
                                    model=model, M=M, L=L, jobs=jobs)
@@ -293,7 +295,7 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                     entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
                 result["pure"].setdefault(key, {})[S] = entry
             else:
-                key = f"{float(deltas[0]):g}|{float(deltas[1]):g}"
+                key = Cell.parse(cell).label
                 p = pred["coupled"].get(cell, {}).get(S)
                 if p:
                     result["coupled"].setdefault(key, {})[S] = coupled_entry(window, p, runs_here)

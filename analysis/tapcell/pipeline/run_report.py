@@ -19,8 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import read_cell, table_statistics
-from ..dem.taptable import read_tap_table
+from ..dem.runfolder import RunFolder, Window, table_statistics
 from ..files import save_figure, write_text_atomic
 from ..theory.configurations import GROUPS
 
@@ -131,17 +130,16 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# tapcell report", ""]
     summary = {"runs": []}
-    for run in map(Path, runs):
-        cell = read_cell(run)
-        table = read_tap_table(run / "taps.txt")
-        stats = table_statistics(table, stripes)
+    for folder in map(RunFolder, runs):
+        run, cell = folder.path, folder.cell
+        stats = table_statistics(folder.table, stripes)
         name = run.name
         tapped = stats["tap"] > 0
         if window > tapped.sum():
             # The settled filling (tap 0) is no jammed state of tapping: never averaged.
             raise ValueError(f"{run}: --window {window} is more than the {int(tapped.sum())} "
                              "taps in its table (tap 0, the settled filling, is not averaged)")
-        last = slice(len(stats["tap"]) - window, None)
+        last = Window(folder.taps_done, window).mask(stats["tap"])
         taps = stats["tap"]
         rho_mean = stats["rho"][last].mean(axis=0)
         area_mean = stats["area"][last].mean(axis=0)

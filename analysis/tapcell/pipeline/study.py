@@ -14,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import GRAINS, LENGTH, SEED
+from ..dem.cell import Cell
 from ..dem.runner import check_deck_variable
+from ..dem.runfolder import RunFolder, Window
 from ..dem.windows import measure
 from ..errors import TapcellError
 from ..files import save_figure
@@ -163,8 +166,8 @@ def validate_config(cfg: dict) -> None:
 
 
 def cell_names(group: dict) -> list[str]:
-    return ([f"pure_{float(d):g}" for d in group.get("pure", [])]
-            + [f"coupled_{float(a):g}_{float(b):g}" for a, b in group.get("coupled", [])])
+    return ([Cell.pure(d).name for d in group.get("pure", [])]
+            + [Cell.coupled(a, b).name for a, b in group.get("coupled", [])])
 
 
 def study_runs(config: dict) -> tuple[dict, dict]:
@@ -189,9 +192,9 @@ def stage_ends(taps: int, windows) -> list[int]:
 def run_statistics(folder: Path, windows, window: int) -> dict:
     """One run's per-window means: rho, A (d_p^2, NaN where a group is absent) and the
     height; the coupled cell per half.  windows: the taps S that end a window."""
-    out = {}
+    out, run = {}, RunFolder.of(folder)
     for S in windows:
-        m = measure(Path(folder), int(S), int(window))
+        m = measure(run, Window(int(S), int(window)))
         entry = {"height": m.height}
         if m.kind == "pure":
             entry.update(rho=m.rho.tolist(), area=m.area.tolist())
@@ -304,7 +307,7 @@ def once_each(items, compute_all) -> list:
 
 
 def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: int = 50,
-                seed: int = 15485863, M: int = 6000, L: float = 69, model: str = "paper",
+                seed: int = SEED, M: int = GRAINS, L: float = LENGTH, model: str = "paper",
                 couplings=None, jobs: int = 1) -> dict:
     """Per window: X of each pure cell fitted to the realisation mean of rho_a, with a
     bootstrap over realisations; for each coupled cell joint_prediction from the mean
@@ -316,7 +319,7 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
     ok = [r for r in runs if r.get("status") == "ok"]
     rho_a = {}           # delta -> window -> per-realisation rho_a
     for delta in pure:
-        name = f"pure_{delta:g}"
+        name = Cell.pure(delta).name
         per_run = [r["stats"] for r in ok if r["cell"] == name]
         if not per_run:
             continue
@@ -331,10 +334,10 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
             samples.setdefault(delta, {})[S] = (mean, boot)
             X_boot = fit_each(delta, boot, jobs=jobs, M=M, L=L, model=model)
             entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
-        out["pure"][f"pure_{delta:g}"] = entry
+        out["pure"][Cell.pure(delta).name] = entry
 
     for d1, d2 in coupled:
-        name = f"coupled_{d1:g}_{d2:g}"
+        name = Cell.coupled(d1, d2).name
         if d1 not in samples or d2 not in samples:
             out["coupled"][name] = {"error": f"needs the pure cells {d1:g} and {d2:g}"}
             continue

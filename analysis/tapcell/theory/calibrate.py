@@ -12,6 +12,7 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..defaults import GRAINS, LENGTH
 from ..files import write_text_atomic
 from .edwards import EdwardsEnsemble
 from .model import Convention, check_delta
@@ -87,7 +88,7 @@ START_S = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
 START_LAMBDA = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 
 
-def calibrate(triples: np.ndarray, M: int = 6000, L: float = 69, start=None) -> dict:
+def calibrate(triples: np.ndarray, M: int = GRAINS, L: float = LENGTH, start=None) -> dict:
     """Least-squares (s, lambda) for the triples; returns the fit and its residuals.
 
     Without a start, the best point of a coarse (s, lambda) grid starts the fit."""

@@ -8,6 +8,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from ..defaults import GRAINS, LENGTH
 from .configurations import GROUPS
 from .model import (AREA_COEFFICIENTS, LogWeight, area_gap, check_delta, convention, free_volume,
                     mean_areas, minimal_areas)
@@ -60,10 +61,11 @@ class EdwardsEnsemble(HasResults):
     Examples
     --------
     >>> ens = EdwardsEnsemble(delta=0.3).compute(X=0.2)
-    >>> ens.results.rho      # doctest: +SKIP
+    >>> ens.results.rho.shape, round(float(ens.results.rho.sum()), 12)   # rho_a .. rho_e
+    ((5,), 1.0)
     """
 
-    def __init__(self, delta: float, M: int = 6000, L: float = 69, model="paper",
+    def __init__(self, delta: float, M: int = GRAINS, L: float = LENGTH, model="paper",
                  method: str = "fast", areas: str = "paper", row_length: float | None = None):
         self.delta = check_delta(delta)
         if method not in ("fast", "exact"):
@@ -191,7 +193,7 @@ def rho_dict(rho) -> dict:
     return {g: float(v) for g, v in zip(GROUPS, rho)}
 
 
-def grand_canonical(delta: float, X: float, M: int = 6000, L: float = 69, model="paper",
+def grand_canonical(delta: float, X: float, M: int = GRAINS, L: float = LENGTH, model="paper",
                     rows=None) -> Results:
     """<N> = sum_N N Z(N) / sum_N Z(N) (paper, Eq. for <N>) over grains per row N.
 

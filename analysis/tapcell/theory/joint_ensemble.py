@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from ..defaults import GRAINS, LENGTH
 from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
@@ -101,10 +102,11 @@ class CoupledEnsemble(HasResults):
     Examples
     --------
     >>> ens = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(X=0.3)
-    >>> ens.results.halves["1"].rho     # doctest: +SKIP
+    >>> sorted(ens.results.halves), round(float(ens.results.halves["1"].rho.sum()), 12)
+    (['1', '2'], 1.0)
     """
 
-    def __init__(self, delta1: float, delta2: float, M: int = 6000, L: float = 69,
+    def __init__(self, delta1: float, delta2: float, M: int = GRAINS, L: float = LENGTH,
                  model="paper", coupling: str = "equal-height", method: str = "fast"):
         self.deltas = (check_delta(delta1), check_delta(delta2))
         if coupling not in COUPLINGS:
@@ -171,7 +173,7 @@ def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
 
 
 def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
-                     M: int = 6000, L: float = 69, model: str = "paper",
+                     M: int = GRAINS, L: float = LENGTH, model: str = "paper",
                      couplings=None) -> Results:
     """The paper's prediction for the coupled cell from its two pure cells: X fitted to
     each pure cell's rho_a, their mean X, and the joint ensemble at X per coupling.

@@ -24,6 +24,7 @@ from importlib import resources
 
 import numpy as np
 
+from ..defaults import GRAINS, LENGTH
 from .pair_counts import pair_counts
 
 #: c_i of the minimal areas A_i = c_i A2 + (6 - c_i) A1, groups a..e (paper,
@@ -140,7 +141,7 @@ class LogWeight:
     ln n! is scipy's gammaln(n + 1), so the same formula serves the integer sums
     and the continuous forms of the saddle point and the quadrature."""
 
-    def __init__(self, delta, X, M=6000, L=69, model="paper", row_length=None,
+    def __init__(self, delta, X, M=GRAINS, L=LENGTH, model="paper", row_length=None,
                  coefficients=None):
         self.delta = check_delta(delta)
         if not (X > 0 and math.isfinite(X)):

@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from ..defaults import SEED
 from ..files import save_figure
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
 from .model import AREA_COEFFICIENTS, area_equilateral, area_gap, minimal_areas
@@ -217,11 +218,12 @@ class SpinModel:
     Examples
     --------
     >>> model = SpinModel(size=120, delta=0.3, seed=15485863)
-    >>> model.run(dA=0.5, sweeps=50)     # doctest: +SKIP
-    >>> model.order_parameter()          # rho_a   # doctest: +SKIP
+    >>> flips = model.run(dA=0.5, sweeps=50)
+    >>> 0.0 <= model.order_parameter() <= 1.0          # rho_a
+    True
     """
 
-    def __init__(self, size: int = 120, delta: float = 0.3, seed: int = 15485863,
+    def __init__(self, size: int = 120, delta: float = 0.3, seed: int = SEED,
                  sides=None, per_configuration=None, rule_at_zero: str = "strict"):
         self.size = int(size)
         self.table = neighbour_table(self.size)
@@ -319,7 +321,7 @@ def relax(model: SpinModel, dA: float, window: float = 5.0, tolerance: float = 2
 
 
 def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 120,
-                          seed: int = 15485863, per_configuration=None,
+                          seed: int = SEED, per_configuration=None,
                           rule_at_zero: str = "strict", **relax_options) -> dict:
     """rho_a (mean and standard deviation over `runs` independent random starts)
     against the threshold dA (paper's Fig. 5)."""
@@ -342,7 +344,7 @@ def order_parameter_curve(delta: float, thresholds, runs: int = 10, size: int = 
 
 
 def temperature_curve(delta: float, temperatures, runs: int = 10, size: int = 120,
-                      seed: int = 15485863, per_configuration=None, **relax_options) -> dict:
+                      seed: int = SEED, per_configuration=None, **relax_options) -> dict:
     """rho_a (mean and standard deviation over `runs` random starts) against the
     temperature T (units of A1 - A2) of Metropolis flips, stopped as the dA curve."""
     rng = np.random.default_rng(seed)
@@ -362,7 +364,7 @@ def temperature_curve(delta: float, temperatures, runs: int = 10, size: int = 12
             "rho_a_std": stds, "sweeps": sweeps, "runs": runs, "size": size}
 
 
-def flip_statistics(delta: float, size: int = 120, seed: int = 15485863, dA: float = 0.0,
+def flip_statistics(delta: float, size: int = 120, seed: int = SEED, dA: float = 0.0,
                     sweeps: float = 50.0, per_configuration=None) -> dict:
     """Mean area change (units of A1 - A2) of flipping a grain, per group of its
     configuration, in states relaxed at dA (the paper: flipping a group-c grain in its

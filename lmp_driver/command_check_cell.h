@@ -1,4 +1,5 @@
-/* tapcell: the check_cell command, the decks' guard before they write anything.
+/* tapcell: the check_cell command (the LIGGGHTS command of cell_checks.h), the decks'
+   guard before they write anything.
 
    check_cell pure|coupled name value ...   (the deck's cell and run variables)
 
@@ -14,8 +15,8 @@
    or where the folder has none.  The checks are in cell_checks.h; this is the
    LIGGGHTS glue. */
 
-#ifndef TAPCELL_CHECK_CELL_H
-#define TAPCELL_CHECK_CELL_H
+#ifndef TAPCELL_COMMAND_CHECK_CELL_H
+#define TAPCELL_COMMAND_CHECK_CELL_H
 
 namespace LAMMPS_NS {
 class LAMMPS;

@@ -47,10 +47,12 @@ void check_stepped_wall(const SteppedWall &wall)
   for (int k = 0; k < 3; ++k)
     if (!(values[k] > 0.0) || !std::isfinite(values[k]))
       throw ArgumentError(std::string(names[k]) + " must be > 0, got " + text_of(values[k]));
-  if (!(wall.delta_mid > 0.0 && wall.delta_mid < 0.45))
-    throw ArgumentError("delta1 must satisfy 0 < delta1 < 0.45, got " + text_of(wall.delta_mid));
-  if (!(wall.delta_out > 0.0 && wall.delta_out < 0.45))
-    throw ArgumentError("delta2 must satisfy 0 < delta2 < 0.45, got " + text_of(wall.delta_out));
+  if (!(wall.delta_mid > 0.0 && wall.delta_mid < kDeltaMax))
+    throw ArgumentError("delta1 must satisfy 0 < delta1 < " + text_of(kDeltaMax) + ", got " +
+                        text_of(wall.delta_mid));
+  if (!(wall.delta_out > 0.0 && wall.delta_out < kDeltaMax))
+    throw ArgumentError("delta2 must satisfy 0 < delta2 < " + text_of(kDeltaMax) + ", got " +
+                        text_of(wall.delta_out));
   if (!(wall.delta_mid < wall.delta_out))
     throw ArgumentError("delta1 (" + text_of(wall.delta_mid) + ") must be smaller than delta2 (" +
                         text_of(wall.delta_out) + "): the narrow half is the middle one");

@@ -1,6 +1,6 @@
 /* tapcell: the stepwall command (see stepwall.h); the mesh is in stepped_wall.cpp. */
 
-#include "stepwall.h"
+#include "command_stepwall.h"
 
 #include <stdio.h>
 

@@ -125,15 +125,17 @@ bool is_prime(long long n)
 
 void check_cell_values(const CellRequest &request)
 {
-  const std::string width = "a number with 0 < delta < 0.45 (a monolayer)";
+  std::ostringstream limit;
+  limit << kDeltaMax;
+  const std::string width = "a number with 0 < delta < " + limit.str() + " (a monolayer)";
   if (request.kind == "pure") {
     const double delta = number_of(request, "delta", width);
-    require(delta > 0.0 && delta < 0.45, request, "delta", width);
+    require(delta > 0.0 && delta < kDeltaMax, request, "delta", width);
   } else {
     const double delta1 = number_of(request, "delta1", width);
-    require(delta1 > 0.0 && delta1 < 0.45, request, "delta1", width);
+    require(delta1 > 0.0 && delta1 < kDeltaMax, request, "delta1", width);
     const double delta2 = number_of(request, "delta2", width);
-    require(delta2 > 0.0 && delta2 < 0.45, request, "delta2", width);
+    require(delta2 > 0.0 && delta2 < kDeltaMax, request, "delta2", width);
     require(delta1 < delta2, request, "delta1",
             "smaller than delta2 = " + request.value("delta2") + " (the middle half is the narrow one)");
   }

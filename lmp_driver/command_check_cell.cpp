@@ -1,6 +1,6 @@
 /* tapcell: the check_cell command (see check_cell.h). */
 
-#include "check_cell.h"
+#include "command_check_cell.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -7,10 +7,10 @@
 #include "modify.h"
 #include "private_access.h"
 
-#include "check_cell.h"
+#include "command_check_cell.h"
 #include "compute_configgroups.h"
 #include "fix_tap.h"
-#include "stepwall.h"
+#include "command_stepwall.h"
 
 namespace tapcell {
 

@@ -1,4 +1,5 @@
-/* tapcell: the stepwall command, the coupled deck's stepped rear wall.
+/* tapcell: the stepwall command (the LIGGGHTS command of stepped_wall.h), the coupled
+   deck's stepped rear wall.
 
    stepwall length L height H dp D delta1 D1 delta2 D2 file PATH
 
@@ -6,8 +7,8 @@
    steps, lengths in m) to PATH as ASCII STL for fix mesh/surface.  A bad value, or a
    file that cannot be written whole, is an ERROR naming it. */
 
-#ifndef TAPCELL_STEPWALL_H
-#define TAPCELL_STEPWALL_H
+#ifndef TAPCELL_COMMAND_STEPWALL_H
+#define TAPCELL_COMMAND_STEPWALL_H
 
 namespace LAMMPS_NS {
 class LAMMPS;

@@ -1,0 +1,84 @@
+"""The cell of a DEM run, pure (one width) or coupled (a narrow middle half between the
+wide outer parts), and its name: the one place that makes or parses a cell's name.
+
+    >>> Cell.parse("coupled_0.2_0.3").deltas
+    (0.2, 0.3)
+    >>> Cell.pure(0.25).name
+    'pure_0.25'
+    >>> Cell.coupled(0.2, 0.3).label
+    '0.2|0.3'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..theory.model import DELTA_MAX, check_delta
+
+KINDS = {"pure": ("tap_pure.in", ("delta",)),
+         "coupled": ("tap_coupled.in", ("delta1", "delta2"))}
+#: A cell name as the workflow's wildcard matches it (Snakefile wildcard_constraints).
+NAME_PATTERN = r"(pure_[0-9.]+|coupled_[0-9.]+_[0-9.]+)"
+
+
+@dataclass(frozen=True)
+class Cell:
+    """kind: 'pure' or 'coupled'; deltas: (delta,) or (delta1, delta2), the narrow
+    middle half first.  Each 0 < delta < DELTA_MAX."""
+
+    kind: str
+    deltas: tuple
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"cell kind '{self.kind}' is not pure or coupled")
+        deltas = tuple(check_delta(float(d)) for d in self.deltas)
+        if len(deltas) != len(KINDS[self.kind][1]):
+            raise ValueError(f"a {self.kind} cell has {len(KINDS[self.kind][1])} width(s), "
+                             f"got {len(deltas)}")
+        object.__setattr__(self, "deltas", deltas)
+
+    @classmethod
+    def pure(cls, delta: float) -> "Cell":
+        return cls("pure", (delta,))
+
+    @classmethod
+    def coupled(cls, delta1: float, delta2: float) -> "Cell":
+        return cls("coupled", (delta1, delta2))
+
+    @classmethod
+    def parse(cls, name: str) -> "Cell":
+        """pure_D or coupled_D1_D2, the names of the run folders and of the workflow."""
+        kind, *words = str(name).split("_")
+        try:
+            return cls(kind, tuple(float(w) for w in words))
+        except ValueError:
+            raise ValueError(f"cell '{name}' is not pure_DELTA or coupled_DELTA1_DELTA2 "
+                             f"(0 < delta < {DELTA_MAX:g})") from None
+
+    @property
+    def name(self) -> str:
+        return "_".join([self.kind, *(f"{d:g}" for d in self.deltas)])
+
+    @property
+    def label(self) -> str:
+        """The page's short name: '0.3' for a pure cell, '0.2|0.3' for a coupled one."""
+        return "|".join(f"{d:g}" for d in self.deltas)
+
+    @property
+    def deck(self) -> str:
+        """The deck in inputs/ that runs this cell."""
+        return KINDS[self.kind][0]
+
+    @property
+    def variables(self) -> dict:
+        """The deck variables that define the cell: {'delta': ..} or {'delta1', 'delta2'}."""
+        return dict(zip(KINDS[self.kind][1], self.deltas))
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def coupling_cells(delta1: float, delta2: float) -> list[Cell]:
+    """The coupling experiment's three cells: each half's width alone, then coupled."""
+    return [Cell.pure(delta1), Cell.pure(delta2), Cell.coupled(delta1, delta2)]
