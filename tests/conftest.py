@@ -34,6 +34,43 @@ def pytest_collection_modifyitems(config, items):
                 item.add_marker(pytest.mark.skip(reason=NO_LMP))
 
 
+ALLOWED_SKIPS = REPO / "tests" / "skips_allowed.txt"
+
+
+def allowed_skips() -> list[str]:
+    return [line.strip() for line in ALLOWED_SKIPS.read_text().splitlines()
+            if line.strip() and not line.startswith("#")]
+
+
+def unexpected_skips(reports, allowed) -> list[str]:
+    """The skipped tests whose reason starts with none of the allowed ones."""
+    out = []
+    for report in reports:
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        reason = reason.removeprefix("Skipped: ")
+        if not any(reason.startswith(a) for a in allowed):
+            out.append(f"{report.nodeid}: {reason}")
+    return out
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    """In CI (TAPCELL_REQUIRE_LMP=1) a skip that is not on tests/skips_allowed.txt
+    fails the run: a test that quietly stops running is a hole in the suite."""
+    if os.environ.get("TAPCELL_REQUIRE_LMP") != "1":
+        return
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is None:
+        return
+    bad = unexpected_skips(reporter.stats.get("skipped", []), allowed_skips())
+    if bad:
+        reporter.write_line("skips not on tests/skips_allowed.txt (CI fails on them):",
+                            red=True)
+        for line in bad:
+            reporter.write_line(f"  {line}", red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
 def mpi_env() -> dict:
     env = dict(os.environ)
     # Open MPI refuses to run as root without these; CI runs as root.
@@ -52,6 +89,17 @@ def run_lmp(deck, variables=None, ranks=1, cwd=None, timeout=900):
         cmd = ["mpirun", "-np", str(ranks)] + cmd
     proc = subprocess.run(cmd, cwd=cwd, env=mpi_env(), capture_output=True, text=True, errors="replace",
                           timeout=timeout, stdin=subprocess.DEVNULL)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+def snakemake(*args, timeout=1800):
+    """Runs snakemake in the repository (no lock: tests plan into their own folders);
+    returns (exit code, output)."""
+    exe = shutil.which("snakemake")
+    if exe is None:
+        pytest.fail("snakemake is not installed (pip install -e analysis[test])")
+    proc = subprocess.run([exe, "--nolock", *args], cwd=REPO, env=mpi_env(),
+                          capture_output=True, text=True, timeout=timeout)
     return proc.returncode, proc.stdout + proc.stderr
 
 

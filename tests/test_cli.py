@@ -259,3 +259,16 @@ def test_calibrate_needs_as_many_data_as_it_fits_parameters(rows, tmp_path, caps
     data.write_text("\n".join(rows) + "\n")
     assert main(["calibrate", str(data)]) == 2
     assert "needs at least 2 distinct 'delta X rho_a' triples, got 1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--taps", "0"], "taps must be positive"),
+    (["--taps", "5", "--window", "6"], "window"),
+    (["--delta1", "0.3", "--delta2", "0.3"], "must differ"),
+    (["--delta1", "0.6"], "delta"),
+    (["--cell", "pure_0.25", "--dem-only"], "unknown cell"),
+    (["--var", "taps", "4"], "--var taps"),
+])
+def test_bad_experiment_input_is_named(args, message, tmp_path, capsys):
+    assert main(["experiment", "--dir", str(tmp_path), "--lmp", "no-such-lmp"] + args) == 2
+    assert message in capsys.readouterr().err

@@ -114,9 +114,10 @@ def test_paper_preset_is_the_calibration_of_its_data_file():
     fitted = calibrate(triples)
     assert fitted["s"] == pytest.approx(conv.row_sum_power, abs=1e-4)
     assert fitted["lambda"] == pytest.approx(conv.volume_factor, rel=1e-4)
-    # And the preset reproduces the published triples within the paper's fit tolerance.
+    # And the preset reproduces the published triples within the three decimals the
+    # paper gives them to (README's claim; measured: 4.6e-4 at delta 0.2, X 0.0933).
     model = model_rho_a(triples, conv.row_sum_power, conv.volume_factor, 6000, 69)
-    assert np.abs(model - triples[:, 2]).max() < PAPER_FIT_TOLERANCE
+    assert np.abs(model - triples[:, 2]).max() < 5e-4
 
 
 def test_text_reading_misses_the_published_compactivities():

@@ -38,3 +38,118 @@ def test_the_fast_sum_integrates_where_it_should_and_agrees_with_the_exact_sum()
     exact = partition.exact_sum(weight)
     assert fast.ln_z == pytest.approx(exact.ln_z, abs=2e-3)       # measured: 2.3e-4
     np.testing.assert_allclose(fast.mean_n / 70, exact.mean_n / 70, atol=2e-4)  # 4.5e-5
+
+
+# Fast against exact where the quadrature runs, at the sizes where exact is affordable
+# (C(M+4, 4) compositions: 2.3e7 at M = 150, 7.1e7 at M = 200), against an independent
+# sum over integers at M = 600 and 1000, and the window's truncation at M = 6000.
+
+def _fast_with_quadrature(weight, **options):
+    """fast_sum, and the free groups its quadrature integrated (none: not tested)."""
+    from tapcell.theory import partition
+    integrated, real = [], partition._hybrid_sum
+
+    def spy(weight, coords, x_star, A, sigma, discrete, width, step):
+        integrated.append([k for k in range(4) if k not in discrete])
+        return real(weight, coords, x_star, A, sigma, discrete, width, step)
+    partition._hybrid_sum = spy
+    try:
+        return partition.fast_sum(weight, **options), integrated
+    finally:
+        partition._hybrid_sum = real
+
+
+def test_fast_against_exact_at_M150_X1_where_it_integrates_two_groups():
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import exact_sum
+    weight = LogWeight(0.3, 1.0, M=150, L=69)
+    fast, integrated = _fast_with_quadrature(weight)
+    assert integrated and len(integrated[0]) >= 1
+    exact = exact_sum(weight)
+    assert fast.ln_z == pytest.approx(exact.ln_z, abs=2e-4)       # measured 5.6e-5
+    np.testing.assert_allclose(fast.mean_n / 150, exact.mean_n / 150, atol=3e-5)  # 7.2e-6
+
+
+def test_fast_against_exact_at_M200_X03_converges_as_its_window_widens():
+    """At M = 200, X = 0.3 the summand has heavy tails along correlated directions: the
+    default window (5.5 standard deviations) leaves out 0.5 % of Z, 3.8e-4 in rho; a
+    wider window closes the gap, so it is the window, not the quadrature."""
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import exact_sum
+    weight = LogWeight(0.3, 0.3, M=200, L=69)
+    exact = exact_sum(weight)
+    errors = []
+    for width in (5.5, 9.0, 11.0):
+        fast, integrated = _fast_with_quadrature(weight, width=width)
+        # the default window integrates; the wider ones reach n = 0 and sum integers
+        assert width > 5.5 or (integrated and integrated[0])
+        errors.append((abs(fast.ln_z - exact.ln_z),
+                       float(np.abs(fast.mean_n - exact.mean_n).max() / 200)))
+    # measured: (4.8e-3, 3.8e-4), (1.7e-4, 1.9e-5), (1.6e-5, 2.1e-6)
+    assert errors[0][0] < 1e-2 and errors[0][1] < 1e-3
+    assert errors[2][0] < 1e-4 and errors[2][1] < 1e-5
+    assert errors[0] > errors[1] > errors[2]
+
+
+def _integer_sum(weight, width):
+    """ln Z and <n> summed over every composition (integers) within width standard
+    deviations of the peak in each free group: written apart from partition's sums."""
+    import math
+    from tapcell.theory.partition import CompositionCoordinates, saddle_point
+    M = weight.M
+    n_star, hess5 = saddle_point(weight)
+    coords = CompositionCoordinates(M, int(np.argmax(n_star)))
+    sigma = np.sqrt(np.diag(np.linalg.inv(-(coords.P.T @ hess5 @ coords.P))))
+    x = n_star[coords.free]
+    ranges = [np.arange(max(0, math.floor(x[k] - width * sigma[k])),
+                        min(M, math.ceil(x[k] + width * sigma[k])) + 1) for k in range(4)]
+    inner = np.stack(np.meshgrid(*ranges[1:], indexing="ij"), -1).reshape(-1, 3)
+    ln_parts, means = [], []
+    for first in ranges[0]:
+        n = coords.full(np.hstack([np.full((len(inner), 1), first), inner]).astype(float))
+        n = n[n[:, coords.dependent] >= 0]
+        log_w = weight(n)
+        w = np.exp(log_w - log_w.max())
+        ln_parts.append(log_w.max() + math.log(w.sum()))
+        means.append(w @ n / w.sum())
+    ln_parts = np.array(ln_parts)
+    ln_z = ln_parts.max() + math.log(np.exp(ln_parts - ln_parts.max()).sum())
+    return ln_z, np.exp(ln_parts - ln_z) @ np.array(means)
+
+
+@pytest.mark.parametrize("M", [600, 1000])
+def test_fast_against_the_integer_sum_at_M600_and_M1000(M):
+    from tapcell.theory.model import LogWeight
+    weight = LogWeight(0.3, 0.3, M=M, L=69)
+    fast, integrated = _fast_with_quadrature(weight)
+    assert integrated and integrated[0]
+    ln_z, mean = _integer_sum(weight, width=9.0)
+    assert fast.ln_z == pytest.approx(ln_z, abs=5e-5)            # measured 8e-6, 3e-6
+    np.testing.assert_allclose(fast.mean_n / M, mean / M, atol=5e-6)   # 5e-7, 2e-7
+
+
+@pytest.mark.parametrize("X", [0.05, 0.2355, 1.0])
+def test_the_window_is_converged_at_the_papers_M(X):
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import fast_sum
+    weight = LogWeight(0.3, X, M=6000, L=69)
+    default, wide = fast_sum(weight), fast_sum(weight, width=9.0)
+    assert abs(default.ln_z - wide.ln_z) < 1e-5                   # measured <= 7e-7
+    np.testing.assert_allclose(default.mean_n / 6000, wide.mean_n / 6000, atol=1e-7)  # 6e-9
+
+
+def test_grand_canonical_mean_N_is_the_explicit_sum_over_N():
+    """<N> = sum_N N Z(N) / sum_N Z(N), each Z(N) the exact sum of the cell with K = M/N
+    rows of N grains (M = 60, L = 20 d_p)."""
+    from tapcell.theory.edwards import grand_canonical
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import exact_sum
+    rows = [16, 17, 18, 19]
+    for X in (0.3, 5.0):
+        grand = grand_canonical(0.3, X, M=60, L=20, rows=rows)
+        ln_z = np.array([exact_sum(LogWeight(0.3, X, M=60, L=20, row_length=N)).ln_z
+                         for N in rows])
+        np.testing.assert_allclose(grand.ln_z, ln_z, atol=1e-2)      # measured 3.9e-3
+        p = np.exp(ln_z - ln_z.max())
+        assert grand.mean_N == pytest.approx(float(p @ rows / p.sum()), abs=1e-9)
+        assert grand.most_probable_N == rows[int(np.argmax(ln_z))]

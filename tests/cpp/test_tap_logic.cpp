@@ -358,7 +358,12 @@ TEST(ContactTimes, TheCellsGrains)
   EXPECT_NEAR(t.rayleigh, 3.14159265 * 0.001 * std::sqrt(2500 / 1.72413793e6) / 0.950,
               1e-9);
   EXPECT_NEAR(t.rayleigh, 1.259e-4, 1e-7);
-  // Hertz, two grains: m* = m/2 = 5.236e-6 kg, R* = 0.5 mm, E* = 3.135e6 Pa.
+  // Hertz, two grains: m* = m/2 = 5.236e-6 kg, R* = 0.5 mm, E* = E/(2(1-nu^2)) = 3.135e6
+  // Pa, v = sqrt(2 * 3 g d_p) = 0.3431 m/s: t = 2.87 (m*^2 / (R* E*^2 v))^(1/5).
+  const double pi = 3.14159265358979, m_pair = pi / 6 * 8e-9 * 2500 / 2;
+  const double e_star = 5e6 / (2 * (1 - 0.45 * 0.45)), v = std::sqrt(2 * 3 * 9.81 * 0.002);
+  EXPECT_NEAR(t.hertz_pair,
+              2.87 * std::pow(m_pair * m_pair / (0.0005 * e_star * e_star * v), 0.2), 1e-10);
   EXPECT_NEAR(t.hertz_pair, 3.163e-4, 1e-7);
   // A flat wall of the grains' material doubles m* and R*, E* stays: (4 / 2)^(1/5).
   EXPECT_NEAR(t.hertz_wall / t.hertz_pair, std::pow(2.0, 0.2), 1e-12);

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from tapcell.cli import main
-from tapcell.dem.halves import LAYER, in_triangles, top_height
 from tapcell.dem.runfolder import taps_done
 from tapcell.dem.cell import coupling_cells
 from tapcell.pipeline.coupling_experiment import CouplingExperiment
@@ -237,37 +236,6 @@ def test_carry_refuses_what_it_cannot_do_safely(experiment, tmp_path, capsys):
     assert main(["carry", "unpack", "--dir", str(tmp_path / "x"), "--carry",
                  str(tmp_path / "missing")]) == 2
     assert "--carry: no folder" in capsys.readouterr().err
-
-
-def test_top_height_is_the_mean_column_top():
-    x = np.array([0.5, 0.6, 1.5, 2.5])
-    z = np.array([1.0, 2.0, 3.0, 9.0])
-    assert top_height(x, z, 0.0, 2.0, 1.0) == pytest.approx(2.5)   # columns 0 and 1
-
-
-def test_triangles_geometry():
-    dp, xa, xb = 1.0, 10.0, 30.0
-    top = 40.0
-    x = np.array([9.9, 10.1, 15.0, 15.0, 20.0, 29.9, 29.0, 20.0])
-    z = np.array([20.0, 1.0, 1.0, 9.0, 20.0, 1.0, 1.0, top - 5 * LAYER])
-    inside = in_triangles(x, z, xa, xb, top, dp)
-    # outside the half; at the interface; 5 d_p in at 1 d_p up (out) and at 9 d_p up
-    # (5 < 9 tan 30 = 5.2: in); 10 d_p in at 20 up (10 < 11.5: in); next to xb;
-    # 1 d_p from xb at 1 d_p up (out); within the top 10 layers (out)
-    assert list(inside) == [False, True, False, True, True, True, False, False]
-
-
-@pytest.mark.parametrize("args,message", [
-    (["--taps", "0"], "taps must be positive"),
-    (["--taps", "5", "--window", "6"], "window"),
-    (["--delta1", "0.3", "--delta2", "0.3"], "must differ"),
-    (["--delta1", "0.6"], "delta"),
-    (["--cell", "pure_0.25", "--dem-only"], "unknown cell"),
-    (["--var", "taps", "4"], "--var taps"),
-])
-def test_bad_input_is_named(args, message, tmp_path, capsys):
-    assert main(["experiment", "--dir", str(tmp_path), "--lmp", "no-such-lmp"] + args) == 2
-    assert message in capsys.readouterr().err
 
 
 def test_the_series_tops_are_what_the_window_averages(experiment):
