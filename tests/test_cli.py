@@ -272,3 +272,14 @@ def test_calibrate_needs_as_many_data_as_it_fits_parameters(rows, tmp_path, caps
 def test_bad_experiment_input_is_named(args, message, tmp_path, capsys):
     assert main(["experiment", "--dir", str(tmp_path), "--lmp", "no-such-lmp"] + args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_compactivity_error_names_the_options_on_the_command_line(capsys):
+    from tapcell.theory.joint_ensemble import mean_compactivity
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X1", "0.1"]) == 2
+    assert "give --X, or both --X1 and --X2" in capsys.readouterr().err
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X", "0.2", "--X1", "0.1",
+                 "--X2", "0.2"]) == 2
+    assert "give --X, or --X1 and --X2, not both" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"^give X, or both X1 and X2$"):   # in Python
+        mean_compactivity(X1=0.1)

@@ -65,6 +65,9 @@ TEST(CellChecks, EachBadValueIsNamedWithItsRange)
             "got -0.1");
   EXPECT_NE(message_with("delta", "0").find("'delta'"), std::string::npos);
   EXPECT_NE(message_with("delta", "0.6").find("'delta'"), std::string::npos);
+  // the width limit itself is out, just below it in
+  EXPECT_NE(message_with("delta", "0.45").find("'delta'"), std::string::npos);
+  EXPECT_EQ(message_with("delta", "0.4499"), "");
   EXPECT_EQ(message_with("seed", "4"), "deck variable 'seed' must be a prime > 10000, got 4");
   EXPECT_NE(message_with("seed", "-7").find("'seed'"), std::string::npos);
   EXPECT_NE(message_with("seed", "15485864").find("'seed'"), std::string::npos);  // even
@@ -92,6 +95,10 @@ TEST(CellChecks, PrimesAndTheCellLine)
   EXPECT_TRUE(tapcell::is_prime(32452843));
   EXPECT_FALSE(tapcell::is_prime(15485865));
   EXPECT_FALSE(tapcell::is_prime(1));
+  // squares of primes: the trial division reaches the root itself
+  EXPECT_FALSE(tapcell::is_prime(4));
+  EXPECT_FALSE(tapcell::is_prime(10201));      // 101^2
+  EXPECT_TRUE(tapcell::is_prime(10007));
   const CellRequest request = tapcell::parse_cell_request(words(kPure));
   // dt is physics: recorded, so that a resume at another dt is refused.
   EXPECT_EQ(tapcell::cell_line(request),

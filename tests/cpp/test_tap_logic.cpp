@@ -152,6 +152,15 @@ TEST(TapCycle, JamNeedsHoldConsecutiveStepsBelowThreshold)
   EXPECT_FALSE(cycle.finished());
 }
 
+TEST(TapCycle, EnergyAtTheThresholdOrJustAboveIsNotQuiet)
+{
+  // Quiet is KE below the threshold: at it, or twice it, the count starts again.
+  TapCycle cycle(2, 1e-3, 2, 1000, true);
+  for (double ke : {1e-4, 1e-3, 1e-4, 2e-3, 1e-4})
+    EXPECT_EQ(cycle.advance(ke), TapEvent::None) << ke;
+  EXPECT_EQ(cycle.advance(9.99e-4), TapEvent::Record);
+}
+
 TEST(TapCycle, FlightIgnoresTheRestAtTheApex)
 {
   TapCycle cycle(1, 1e-3, 2, 1000, true);

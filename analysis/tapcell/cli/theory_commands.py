@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import GRAINS, LENGTH, SEED
+from ..errors import ParameterError
 from ..dem.taptable import read_tap_table
 from ..theory.calibrate import calibrate, read_triples, write_preset
 from ..theory.configurations import CONFIGURATIONS, GROUPS
@@ -68,9 +69,8 @@ def cmd_coupled(args) -> dict:
         require(value is None or value > 0, f"--{name} must be > 0, got {value}")
     try:
         X = mean_compactivity(args.X, args.X1, args.X2)
-    except ValueError as err:
-        raise UsageError(str(err).replace("give X", "give --X").replace("X1 and X2",
-                                                                         "--X1 and --X2"))
+    except ParameterError as err:
+        raise UsageError(err.named(lambda field: f"--{field}")) from None
     couplings = COUPLINGS if args.coupling == "all" else (args.coupling,)
     results, ensembles = {}, {}
     for coupling in couplings:

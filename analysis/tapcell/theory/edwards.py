@@ -122,17 +122,18 @@ def order_parameter_range(delta: float, **kwargs) -> tuple[float, float]:
     return rho_a(delta, X_INFINITE, **kwargs), 1.0
 
 
-def _bracket(delta, target, kwargs):
-    low_limit, _ = order_parameter_range(delta, **kwargs)
+def _bracket(rho_at, delta, target):
+    """(lo, hi) in X with rho_at(lo) > target > rho_at(hi)."""
+    low_limit = rho_at(X_INFINITE)
     if not (low_limit < target < 1.0):
         raise FitError(f"rho_a = {target} is outside the model's range "
                        f"({low_limit:.4f}, 1) at delta = {delta}")
-    lo, hi = 1e-3, 1.0   # rho_a(lo) > target > rho_a(hi) wanted; lo/hi in X
-    while rho_a(delta, lo, **kwargs) <= target:
+    lo, hi = 1e-3, 1.0
+    while rho_at(lo) <= target:
         lo /= 4.0
         if lo < 1e-12:
             raise FitError(f"no compactivity gives rho_a = {target} at delta = {delta}")
-    while rho_a(delta, hi, **kwargs) >= target:
+    while rho_at(hi) >= target:
         hi *= 4.0
         if hi > X_INFINITE:
             raise FitError(f"no compactivity gives rho_a = {target} at delta = {delta}")
@@ -165,19 +166,21 @@ def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None 
     FitError
         When no X > 0 reaches target_rho_a (a ValueError).
     """
-    check_delta(delta)
+    ensemble = EdwardsEnsemble(delta, **kwargs)    # checks delta; built once for every X
     if not (0.0 < target_rho_a < 1.0):
         raise FitError(f"rho_a must be in (0, 1), got {target_rho_a}")
-    lo, hi = _bracket(delta, target_rho_a, kwargs)
+
+    def rho_at(X):
+        return float(ensemble.compute(X).rho[0])
+    lo, hi = _bracket(rho_at, delta, target_rho_a)
     if tolerance is None:
-        return float(math.exp(brentq(lambda t: rho_a(delta, math.exp(t), **kwargs)
-                                     - target_rho_a, math.log(lo), math.log(hi),
-                                     xtol=1e-12, rtol=1e-10)))
+        return float(math.exp(brentq(lambda t: rho_at(math.exp(t)) - target_rho_a,
+                                     math.log(lo), math.log(hi), xtol=1e-12, rtol=1e-10)))
     # rho_a falls with X: halving in log X narrows the bracket to a factor 1 + 1e-15
     # long before HALVING_CAP steps, unless the bracket is wrong or tolerance cannot be met
     for _ in range(HALVING_CAP):
         mid = math.sqrt(lo * hi)
-        value = rho_a(delta, mid, **kwargs)
+        value = rho_at(mid)
         if abs(value - target_rho_a) <= tolerance:
             return mid
         if value > target_rho_a:

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from ..defaults import GRAINS, LENGTH
+from ..errors import ParameterError
 from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
@@ -65,10 +66,10 @@ def mean_compactivity(X=None, X1=None, X2=None) -> float:
     """X, or the mean of the halves' pure compactivities (the paper's choice)."""
     if X is not None:
         if X1 is not None or X2 is not None:
-            raise ValueError("give X, or X1 and X2, not both")
+            raise ParameterError("give {X}, or {X1} and {X2}, not both", "X", "X1", "X2")
         return float(X)
     if X1 is None or X2 is None:
-        raise ValueError("give X, or both X1 and X2")
+        raise ParameterError("give {X}, or both {X1} and {X2}", "X", "X1", "X2")
     return 0.5 * (float(X1) + float(X2))
 
 

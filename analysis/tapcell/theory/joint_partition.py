@@ -34,7 +34,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from .model import LogWeight
-from .partition import (EXACT_FALLBACK_M, STEP, WIDTH, CompositionCoordinates, compositions_of,
+from .partition import (EXACT_FALLBACK_M, STEP, WIDTH, CompositionCoordinates, compositions,
                         integer_grid, narrow_groups, saddle_point)
 
 BIN_EPSILON = 1e-9       # u exactly on a bin edge (rational c_i) goes to the upper bin
@@ -110,7 +110,7 @@ def exact_histogram(weight: LogWeight, kappa: float, step: float,
     mean_n = np.zeros((count, 5))
     points = 0
     for n_a in range(M + 1):          # one block per n_a keeps memory small
-        rest = compositions_of(M - n_a, 4)
+        rest = compositions(M - n_a, 4)
         n = np.hstack([np.full((len(rest), 1), n_a, dtype=np.int64), rest])
         block = _binned(weight(n), constraint_values(n, weight, kappa), n, step, tau,
                         first, count)

@@ -52,12 +52,24 @@ def _log_sum_and_mean(log_w: np.ndarray, n: np.ndarray, cell: float = 0.0):
 
 @lru_cache(maxsize=64)
 def compositions_of(total: int, parts: int) -> np.ndarray:
-    """All compositions of `total` into `parts` non-negative integers, (K, parts)."""
+    """All compositions of `total` into `parts` non-negative integers, (K, parts), in
+    lexicographic order; cached (the saddle point's start grid, small joint sums)."""
+    return compositions(total, parts)
+
+
+def compositions(total: int, parts: int) -> np.ndarray:
+    """compositions_of, uncached: the exact sums build one block per n_a, hundreds of
+    distinct blocks that a cache would only hold in memory."""
     if parts == 1:
         return np.array([[total]], dtype=np.int64)
+    if parts == 3:        # the inner loop of every exact sum, in one pass of numpy
+        first = np.repeat(np.arange(total + 1), np.arange(total + 1, 0, -1))
+        starts = np.concatenate(([0], np.cumsum(np.arange(total + 1, 0, -1))[:-1]))
+        second = np.arange(len(first)) - starts[first]
+        return np.column_stack([first, second, total - first - second]).astype(np.int64)
     blocks = []
     for first in range(total + 1):
-        rest = compositions_of(total - first, parts - 1)
+        rest = compositions(total - first, parts - 1)
         blocks.append(np.hstack([np.full((len(rest), 1), first, dtype=np.int64), rest]))
     return np.vstack(blocks)
 
@@ -71,7 +83,7 @@ def exact_sum(weight: LogWeight) -> SumResult:
     count = 0
     # One block per n_a keeps memory small: compositions of the rest into 4 groups.
     for n_a in range(M + 1):
-        rest = compositions_of(M - n_a, 4)
+        rest = compositions(M - n_a, 4)
         n = np.hstack([np.full((len(rest), 1), n_a, dtype=np.int64), rest])
         parts.append(_log_sum_and_mean(weight(n), n))
         count += len(n)

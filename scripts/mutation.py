@@ -1,0 +1,160 @@
+#!/usr/bin/env python3
+"""Mutation testing of the Python core with cosmic-ray: every mutant of a module is run
+against that module's tests, in a scratch copy of the checkout (the working tree is
+never touched, so runs and the workflow beside it are safe).
+
+    .venv/bin/python scripts/mutation.py [MODULE ...] [--out out/mutation] [--list]
+
+MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
+without one, every module of MODULES.  Per module it prints and writes to
+OUT/scores.txt `MODULE: mutation score: K killed of M (S survived, T timeouts)`,
+and the surviving mutants' diffs to OUT/MODULE/survivors.txt.  A session is kept in
+OUT/MODULE/session.sqlite: run the command again to go on where a stopped one ended.
+Needs the `mutation` extra (pip install -e 'analysis[mutation]').  Not part of CI: a
+tool to run before a change to the core lands (docs/testing.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+PYTHON = sys.executable
+
+# Each module with the tests that exercise it (fast ones: every mutant runs them).
+MODULES = {
+    "theory/partition.py": ["tests/test_partition.py", "tests/test_edwards.py"],
+    "theory/edwards.py": ["tests/test_edwards.py"],
+    "theory/model.py": ["tests/test_edwards.py", "tests/test_configurations.py",
+                        "tests/test_minimal_areas.py"],
+    "theory/joint_partition.py": ["tests/test_coupled.py"],
+    "theory/joint_ensemble.py": ["tests/test_coupled.py"],
+    "theory/montecarlo.py": ["tests/test_montecarlo.py"],
+    "dem/runfolder.py": ["tests/test_carry.py", "tests/test_run_types.py"],
+    "dem/windows.py": ["tests/test_carry.py", "tests/test_run_types.py"],
+    "dem/cell.py": ["tests/test_run_types.py", "tests/test_docstrings.py"],
+    "dem/runner.py": ["tests/test_runner.py"],
+    "dem/carry.py": ["tests/test_carry.py"],
+    "pipeline/study.py": ["tests/test_study.py", "tests/test_paper_study_page.py"],
+}
+
+# Operators left out: replacing arithmetic by bit and shift operators, or + by ** and %,
+# makes mutants that die at once on floats (TypeError), a cost without a finding.
+EXCLUDED_OPERATORS = [
+    r"core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|RShift|LShift)",
+    r"core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|RShift|LShift)_.*",
+    r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|Pow)",
+]
+
+COPIED = ("analysis", "tests", "inputs", "workflow", "scripts", "pytest.ini")
+
+
+def scratch_copy(target: Path) -> None:
+    """The parts of the checkout the tests read, copied fresh (no .venv, build, out)."""
+    if target.exists():
+        shutil.rmtree(target)
+    target.mkdir(parents=True)
+    for name in COPIED:
+        source = REPO / name
+        if source.is_dir():
+            shutil.copytree(source, target / name,
+                            ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        else:
+            shutil.copy2(source, target / name)
+
+
+def config_text(module: str, tests: list[str], timeout: float) -> str:
+    test_command = (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
+                    f"--timeout {int(timeout)} " + " ".join(tests))
+    excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
+    return (f"[cosmic-ray]\n"
+            f"module-path = \"analysis/tapcell/{module}\"\n"
+            f"timeout = {timeout}\n"
+            f"excluded-modules = []\n"
+            f"test-command = {json.dumps(test_command)}\n\n"
+            f"[cosmic-ray.distributor]\nname = \"local\"\n\n"
+            f"[cosmic-ray.filters.operators-filter]\nexclude-operators = [{excluded}]\n")
+
+
+def run(command: list, cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+
+
+def score(report: str) -> tuple[int, int, int, int]:
+    """(killed, total, survived, timeouts) from cr-report's summary lines."""
+    def number(pattern):
+        match = re.search(pattern, report)
+        return int(match.group(1)) if match else 0
+    total = number(r"total jobs: (\d+)")
+    survived = number(r"surviving mutants: (\d+)")
+    timeouts = len(re.findall(r"test outcome: TestOutcome\.INCOMPETENT|worker outcome: "
+                              r"WorkerOutcome\.TIMEOUT", report))
+    return total - survived, total, survived, timeouts
+
+
+def mutate(module: str, out: Path, timeout: float) -> str:
+    import os
+    work = out / module.replace("/", "_").removesuffix(".py")
+    tree = work / "tree"
+    session = work / "session.sqlite"
+    fresh = not session.exists()
+    if fresh or not tree.exists():
+        scratch_copy(tree)
+    env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
+    config = work / "config.toml"
+    config.write_text(config_text(module, MODULES[module], timeout))
+    bin_dir = Path(PYTHON).parent
+    steps = []
+    if fresh:
+        steps += [[str(bin_dir / "cosmic-ray"), "init", str(config), str(session)],
+                  [str(bin_dir / "cr-filter-operators"), str(session), str(config)]]
+    steps.append([str(bin_dir / "cosmic-ray"), "exec", str(config), str(session)])
+    for step in steps:
+        done = run(step, tree, env)
+        if done.returncode != 0:
+            raise SystemExit(f"mutation: {module}: {' '.join(step[:2])} failed:\n"
+                             f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
+    report = run([str(bin_dir / "cr-report"), str(session)], tree, env).stdout
+    (work / "report.txt").write_text(report)
+    survivors = run([str(bin_dir / "cr-report"), "--show-diff", "--surviving-only",
+                     str(session)], tree, env).stdout
+    (work / "survivors.txt").write_text(survivors)
+    killed, total, survived, timeouts = score(report)
+    return (f"{module}: mutation score: {killed} killed of {total} ({survived} survived, "
+            f"{timeouts} timeouts)")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", help="paths under analysis/tapcell")
+    parser.add_argument("--out", type=Path, default=REPO / "out" / "mutation")
+    parser.add_argument("--timeout", type=float, default=600.0,
+                        help="seconds a mutant's tests may take (a hang is a kill)")
+    parser.add_argument("--list", action="store_true", help="the modules and their tests")
+    args = parser.parse_args()
+    if args.list:
+        for module, tests in MODULES.items():
+            print(f"{module}: {' '.join(tests)}")
+        return 0
+    unknown = [m for m in args.modules if m not in MODULES]
+    if unknown:
+        parser.error(f"not a module of MODULES: {', '.join(unknown)} (--list)")
+    if shutil.which("cosmic-ray", path=str(Path(PYTHON).parent)) is None:
+        parser.error("cosmic-ray is not installed here (pip install -e 'analysis[mutation]')")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for module in args.modules or list(MODULES):
+        line = mutate(module, args.out, args.timeout)
+        print(line, flush=True)
+        with open(args.out / "scores.txt", "a") as scores:
+            scores.write(line + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
