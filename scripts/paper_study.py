@@ -23,8 +23,9 @@ from pathlib import Path
 import yaml
 
 from tapcell.files import write_text_atomic
-from tapcell.pipeline.paper_study import (analyse, study_mismatches, summary_lines,
-                                          write_outputs)
+from tapcell.pipeline.paper_study import PaperStudy
+from tapcell.pipeline.paper_study_analysis import study_mismatches
+from tapcell.pipeline.paper_study_page import summary_lines
 from tapcell.pipeline.study import study_runs, validate_config
 
 REPO = Path(__file__).resolve().parents[1]
@@ -99,15 +100,16 @@ def main() -> None:
         args.out = REPO / "docs/results"
         print(f"paper_study: writing the committed results in {args.out} and README.md's "
               "table (--out DIR to write elsewhere)", flush=True)
-    result = analyse(study_dir, config, windows,
-                     resamples=args.bootstrap or config.get("bootstrap", 200),
-                     model=config.get("model", "paper"), jobs=args.jobs)
+    study = PaperStudy(study_dir, config, windows,
+                       resamples=args.bootstrap or config.get("bootstrap", 200),
+                       model=config.get("model", "paper"), jobs=args.jobs).compute()
+    result = study.results
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
     python = (".venv/bin/python" if Path(sys.prefix).resolve() == (REPO / ".venv").resolve()
               else "python3")
-    files = write_outputs(result, args.out, f"{python} scripts/paper_study.py " +
-                          shlex.join(sys.argv[1:]), commit, prefix=args.prefix)
+    files = study.report(args.out, f"{python} scripts/paper_study.py " +
+                         shlex.join(sys.argv[1:]), commit, prefix=args.prefix)
     # README links to docs/results: its table follows only that page.
     if not args.no_readme and args.out.resolve() == (REPO / "docs/results").resolve():
         update_readme(REPO / "README.md", result)

@@ -150,7 +150,7 @@ def test_a_tap_series_windows_the_triangles_as_triangle_statistics_does(tmp_path
     assert triangle_window(series.row_tap, series.columns, Window(4, 2)).top["2"] == \
         pytest.approx((9.2 + 9.9) / 2)
     # the paper study's per-run extras take them from that one read
-    from tapcell.pipeline.paper_study import run_extras
+    from tapcell.pipeline.paper_study_analysis import run_extras
     extras = run_extras(folder, [2, 4, 9], 2)
     assert set(extras) == {"2", "4"}            # S = 9 not reached
     assert extras["4"]["triangle_rho"] == triangle_statistics(folder, Window(4, 2)).rho.tolist()

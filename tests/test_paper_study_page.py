@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from tapcell.pipeline.paper_study import (_nan_to_null, area_lines, coupled_entry, series_band,
-                                          findings_lines, page_lines, pure_entry, realisation_lines,
-                                          summary_lines)
+from tapcell.pipeline.paper_study_analysis import coupled_entry, pure_entry
+from tapcell.pipeline.paper_study_figures import series_band
+from tapcell.pipeline.paper_study_page import (_nan_to_null, area_lines, findings_lines,
+                                               page_lines, realisation_lines, summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
 

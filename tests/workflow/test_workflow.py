@@ -37,7 +37,8 @@ def test_the_small_study_runs_end_to_end(straight):
 
 def test_the_paper_study_page_from_a_study(straight, tmp_path):
     import yaml
-    from tapcell.pipeline.paper_study import analyse, write_outputs
+    from tapcell.pipeline.paper_study_analysis import analyse
+    from tapcell.pipeline.paper_study_page import write_outputs
     from tapcell.pipeline.study import study_runs
     config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
               "out": str(straight)}
@@ -73,7 +74,8 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     folder at the windows it has reached (the same numbers the workflow made), and the
     page says it has not finished."""
     import yaml
-    from tapcell.pipeline.paper_study import analyse, page_lines, run_record
+    from tapcell.pipeline.paper_study_analysis import analyse, run_record
+    from tapcell.pipeline.paper_study_page import page_lines
     from tapcell.pipeline.study import study_runs
     study = tmp_path / "study"
     shutil.copytree(straight / "runs", study / "runs")

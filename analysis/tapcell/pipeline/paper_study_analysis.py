@@ -1,0 +1,300 @@
+"""The analysis of the paper's DEM study (workflow/config/paper_study.yaml): the
+workflow's aggregate and predictions over realisations, with what they leave out taken
+from the run folders: grains per lattice row, X fitted at the measured grains per row as
+well as at N = L, the narrow half's 30-degree triangles, the stripes, the per-tap
+rho_a over realisations, and which couplings agree with the coupled cells within error.
+
+Plain functions of the workflow's output folder; `analyse` gives the result that
+paper_study_page writes and paper_study_figures draws (tapcell.pipeline.paper_study).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..defaults import GRAINS, LENGTH, SEED
+from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_done
+from ..dem.cell import Cell
+from ..dem.runner import DECKS, deck_defaults
+from ..dem.windows import triangle_window, window_rows
+from ..stats import bootstrap_means, mean_and_error, spread
+from ..theory.calibrate import paper_dem_values
+from ..theory.configurations import GROUPS
+from ..theory.edwards import EdwardsEnsemble, rho_dict
+from .study import aggregate, fit_each, fit_or_nan, predictions, statistics_record
+
+AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
+
+
+def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
+    """One run's record as the workflow's run_statistics rule writes it (stats.json),
+    made here from the run folder where the rule has not run (a carried run, or one
+    under way).  A run short of its last window counts at the windows it has reached,
+    marked "in_progress"; a window's taps do not change once written.  None for a run
+    that has not reached a window."""
+    run = RunFolder.of(run)
+    folder = run.path
+    if (folder / "stats.json").exists():
+        return {"cell": cell, "seed": seed, **json.loads((folder / "stats.json").read_text())}
+    status = {"status": "ok"}
+    if (folder / "status.json").exists():
+        status.update(json.loads((folder / "status.json").read_text()))
+        if status.get("status") != "ok":
+            return statistics_record(cell, seed, status, run, [], window)
+    done = run.taps_done
+    reached = [S for S in windows if int(S) <= done]
+    if not reached:
+        return None
+    status.update(taps_done=done, in_progress=done < max(int(S) for S in windows))
+    return statistics_record(cell, seed, status, run, reached, window)
+
+
+def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str]]:
+    """(missing, wrong): the config's runs (cell, seed) that have no run folder under
+    out/runs, and those whose cell.txt holds another cell, seed, grains or deck value
+    than the config asks; each a line naming the run."""
+    missing, wrong = [], []
+    deck = {**(config.get("deck") or {})}
+    for cell, seed in sorted(runs):
+        folder = Path(out) / "runs" / cell / f"seed{seed}"
+        if not (folder / "taps.txt").exists():
+            missing.append(f"{cell} seed {seed}: no run in {folder}")
+            continue
+        try:
+            held = read_cell(folder)
+        except (OSError, ValueError) as err:
+            wrong.append(f"{cell} seed {seed}: {err}")
+            continue
+        asked = {"cell": Cell.parse(cell).kind, **Cell.parse(cell).variables,
+                 "seed": seed, **deck}
+        for key, value in asked.items():
+            have = held.get(key)
+            same = (have == value if isinstance(value, str) or isinstance(have, str)
+                    else have is not None and math.isclose(float(have), float(value)))
+            if not same:
+                wrong.append(f"{cell} seed {seed}: {key} {have} in {folder / 'cell.txt'}, "
+                             f"{value} in the config")
+        # whole rows of `length` grains: the deck rounds the config's grains
+        length = float(held.get("length", 69))
+        if round(int(config["grains"]) / length) != round(float(held.get("ngrains", -1)) / length):
+            wrong.append(f"{cell} seed {seed}: ngrains {held.get('ngrains')} in "
+                         f"{folder / 'cell.txt'}, grains {config['grains']} in the config")
+    return missing, wrong
+
+
+def run_extras(run, windows, window: int) -> dict:
+    """What the workflow's run statistics leave out, per window S the run reached:
+    grains per lattice row (per part), the stripes' rho_i (pure cells) or the
+    triangles' rho_i and the halves' tops (coupled cells)."""
+    run = RunFolder.of(run)
+    done = run.taps_done
+    reached = [Window(int(S), window) for S in windows if int(S) <= done]
+    out = {}
+    if not reached:
+        return out
+    series = run.series(max(w.end for w in reached))
+    stats = run.stats
+    for w in reached:
+        rows = window_rows(series, w)
+        entry = {"grains_per_row": rows.grains}
+        if "cell" in rows.grains:
+            entry["stripes"] = np.nanmean(stats["stripe_rho"][w.mask(stats["tap"])],
+                                          axis=0).tolist()
+        else:
+            try:
+                tri = triangle_window(series.row_tap, series.columns, w)
+                entry["triangle_rho"] = tri.rho.tolist()
+                entry["top"] = tri.top
+            except RunFolderError:     # a rows.txt without the triangle counts (tri_ columns)
+                pass
+        out[w.key] = entry
+    return out
+
+
+def rho_a_series(run) -> dict:
+    """Per tap, rho_a of the pure cell ('cell') or of each half ('1', '2')."""
+    run = RunFolder.of(run)
+    series = run.series(run.taps_done)
+    return {"tap": series.tap.tolist(), **{k: v.tolist() for k, v in series.rho_a.items()}}
+
+
+def per_realisation(extras: list) -> dict:
+    """Each realisation's own numbers at one window, by seed: rho_i and <A_i> (per half
+    for a coupled cell), the height and the grains per lattice row."""
+    out = {}
+    for e in extras:
+        st = e.get("window_stats")
+        if st is None:
+            continue
+        row = {"height": st["height"], "grains_per_row": e["grains_per_row"]}
+        if "halves" in st:
+            row["halves"] = {k: {"rho": rho_dict(h["rho"]), "area": rho_dict(h["area"])}
+                             for k, h in st["halves"].items()}
+        else:
+            row.update(rho=rho_dict(st["rho"]), area=rho_dict(st["area"]))
+        out[str(e["seed"])] = row
+    return out
+
+
+def _spread(rows) -> list:
+    """The standard deviation over realisations (rows) of each group, NaN for one."""
+    return (np.std(np.array(rows, dtype=float), axis=0, ddof=1).tolist() if len(rows) > 1
+            else [math.nan] * 5)
+
+
+def pure_entry(delta: float, window: dict, extras: list, resamples: int, rng,
+               model: str = "paper", M: int = GRAINS, L: float = LENGTH, jobs: int = 1) -> dict:
+    """One pure cell at one window: the realisation means (aggregate) with their errors
+    and spread, grains per row, X at N = L and at the measured N with bootstrap errors
+    over realisations, and the model's rho_i and <A_i> at both."""
+    per_run_rho_a = np.array([e["rho_a"] for e in extras])
+    grains = np.array([e["grains_per_row"]["cell"] for e in extras])
+    mean_grains, err_grains = mean_and_error(grains)
+    boot = bootstrap_means(per_run_rho_a, resamples, rng)
+    entry = {"rho": rho_dict(window["rho"]["mean"]), "rho_err": rho_dict(window["rho"]["stderr"]),
+             "rho_sd": rho_dict(_spread([e["rho"] for e in extras])),
+             "area": rho_dict(window["area"]["mean"]),
+             "area_err": rho_dict(window["area"]["stderr"]),
+             "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
+             "grains_per_row": float(mean_grains),
+             "grains_per_row_err": float(err_grains), "realisations": len(extras),
+             "seeds": window.get("seeds"), "per_realisation": per_realisation(extras)}
+    rho_a = float(window["rho"]["mean"][0])
+    for key, N in (("", None), ("_at_N", float(mean_grains))):
+        kwargs = {"M": M, "L": L, "model": model, "row_length": N}
+        X = fit_or_nan(delta, rho_a, **kwargs)
+        entry["X" + key] = X
+        # One realisation: every resample is the same run, a spread of 0 is no error.
+        entry["X" + key + "_err"] = (
+            spread(fit_each(delta, boot, jobs=jobs, **kwargs))["stderr"]
+            if len(extras) > 1 else math.nan)
+        if math.isfinite(X):
+            res = EdwardsEnsemble(delta, M=M, L=L, model=model, row_length=N).compute(X).results
+            entry["model_rho" + key] = rho_dict(res.rho)
+            entry["model_area" + key] = rho_dict(res.mean_areas)
+    if "stripes" in extras[0]:
+        entry["stripes"] = np.nanmean([e["stripes"] for e in extras], axis=0).tolist()
+    return entry
+
+
+def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
+    """One coupled cell at one window: measured per half (realisation means, errors),
+    predicted per coupling at the mean X with bootstrap errors, and which couplings
+    agree within AGREE_SIGMAS combined errors in every rho_i of both halves (None for
+    every coupling with one realisation: the measurement has no error to judge by)."""
+    judged = len(extras) > 1
+    measured = {k: rho_dict(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
+    measured_err = {k: rho_dict(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
+    predicted, predicted_err, agree, rms = {}, {}, {}, {}
+    for coupling, c in prediction["couplings"].items():
+        predicted[coupling] = {k: rho_dict(c["rho"][k]) for k in ("1", "2")}
+        errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
+        predicted_err[coupling] = {k: rho_dict(errors[k]) for k in ("1", "2")}
+        diffs, ok = [], True
+        for k in ("1", "2"):
+            for i, g in enumerate(GROUPS):
+                d = c["rho"][k][i] - measured[k][g]
+                sigma = math.hypot(np.nan_to_num(errors[k][i]), np.nan_to_num(measured_err[k][g]))
+                diffs.append(d)
+                ok = ok and abs(d) <= AGREE_SIGMAS * sigma
+        agree[coupling] = bool(ok) if judged else None
+        rms[coupling] = float(np.sqrt(np.mean(np.square(diffs))))
+    entry = {"measured": measured, "measured_err": measured_err, "predicted": predicted,
+             "predicted_err": predicted_err, "X": prediction["X"],
+             "X_err": prediction["X_spread"]["stderr"], "agree": agree, "rms": rms,
+             "realisations": len(extras), "seeds": window.get("seeds"),
+             "height": window["height"]["mean"], "height_err": window["height"]["stderr"],
+             "per_realisation": per_realisation(extras)}
+    per_half = [e["window_stats"]["halves"] for e in extras if e.get("window_stats")]
+    entry["measured_sd"] = {k: rho_dict(_spread([h[k]["rho"] for h in per_half]))
+                            for k in ("1", "2")}
+    halves = [e["grains_per_row"] for e in extras]
+    entry["grains_per_row"] = {k: float(np.mean([h[k] for h in halves])) for k in ("1", "2")}
+    triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
+    if triangles:
+        mean, err = mean_and_error(triangles)
+        entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
+        # a run whose rows.txt has no triangle counts has none for that window
+        entry["triangle_realisations"] = len(triangles)
+        tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
+        entry["wide_minus_narrow_top"] = float(np.mean(tops))
+    return entry
+
+
+def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
+            seed: int = SEED, model: str = "paper", jobs: int = 1) -> dict:
+    """The study's result from the workflow's folder `out` (runs/CELL/seedP/): runs maps
+    (cell, seed) to its windows.  Every run counts at the windows it has reached
+    (run_record: the workflow's stats.json, or statistics made from the folder of a run
+    not finished), so the page can be made while a study goes on; the aggregate and the
+    predictions are tapcell.pipeline.study's."""
+    out = Path(out)
+    # The model's cell: the grains and the length of the DEM's.
+    M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
+    by_run = {}
+    folders = {key: RunFolder(out / "runs" / key[0] / f"seed{key[1]}") for key in runs}
+    for (cell, seed_), windows in sorted(runs.items()):
+        record = run_record(folders[cell, seed_], cell, seed_, windows, int(config["window"]))
+        if record is not None:
+            by_run[cell, seed_] = record
+    records = list(by_run.values())
+    agg = aggregate(records)
+    cells = {Cell.parse(c) for c, _ in runs}
+    pure = sorted(c.deltas[0] for c in cells if c.kind == "pure")
+    coupled = sorted(c.deltas for c in cells if c.kind == "coupled")
+    pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
+                       model=model, jobs=jobs)
+    rng = np.random.default_rng(seed)
+    extras, series = {}, {}
+    for (cell, seed_), windows in sorted(runs.items()):
+        folder = folders[cell, seed_]
+        record = by_run.get((cell, seed_), {})
+        if record.get("status") != "ok" or not (folder.path / "taps.txt").exists():
+            continue
+        more = run_extras(folder, windows, config["window"])
+        for S, entry in more.items():
+            if S in record["stats"]:
+                st = record["stats"][S]
+                entry["rho"] = st.get("rho")
+                entry["rho_a"] = st["rho"][0] if "rho" in st else None
+                entry["window_stats"] = st
+            entry["seed"] = seed_
+        extras.setdefault(cell, {})[seed_] = more
+        series.setdefault(cell, {})[seed_] = rho_a_series(folder)
+    deck = config.get("deck", {})
+    dt = deck["dt"] if "dt" in deck else deck_defaults(DECKS / "tap_pure.in").get("dt")
+    settings = {"dt": str(dt),
+                "deck": {k: str(v) for k, v in deck.items()},
+                "ranks": sorted({r["ranks"] for r in records if "ranks" in r})}
+    result = {"pure": {}, "coupled": {}, "series": series, "window": config["window"],
+              "settings": settings,
+              "grains": config["grains"], "model": model, "runs_planned": len(runs),
+              "runs_finished": sum(r.get("status") == "ok" and not r.get("in_progress")
+                                   for r in records),
+              "runs_in_progress": {f"{r['cell']}/seed{r['seed']}": r["taps_done"]
+                                   for r in records if r.get("in_progress")}}
+    paper = paper_dem_values()       # the paper's own DEM, delta 0.2 and 0.3
+    for cell, entry in agg.items():
+        kind, deltas = Cell.parse(cell).kind, Cell.parse(cell).deltas
+        for S, window in entry["windows"].items():
+            runs_here = [e[S] for e in extras.get(cell, {}).values() if S in e]
+            if not runs_here:
+                continue
+            if kind == "pure":
+                key = Cell.parse(cell).label
+                runs_here = [e for e in runs_here if e.get("rho_a") is not None]
+                entry = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
+                                   model=model, M=M, L=L, jobs=jobs)
+                if S in paper.get(key, {}):
+                    entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
+                result["pure"].setdefault(key, {})[S] = entry
+            else:
+                key = Cell.parse(cell).label
+                p = pred["coupled"].get(cell, {}).get(S)
+                if p:
+                    result["coupled"].setdefault(key, {})[S] = coupled_entry(window, p, runs_here)
+    return result
