@@ -87,6 +87,25 @@ TEST(CellChecks, EachBadValueIsNamedWithItsRange)
   EXPECT_NE(message_with("delta1", "0.3", coupled).find("'delta1' must be smaller than delta2"),
             std::string::npos);
   EXPECT_NE(message_with("delta2", "0.3", coupled).find("'delta1'"), std::string::npos);
+  // each width of the coupled cell alone has the pure cell's range (delta1 < delta2 kept)
+  const std::string ordered =
+      "coupled delta1 0.2 delta2 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 "
+      "seed 15485863 fill random taps 10 dt 6e-6 out o resume 0 overwrite 0";
+  EXPECT_NE(message_with("delta1", "0", ordered).find("'delta1' must be a number with 0 < "
+                                                      "delta < 0.45"), std::string::npos);
+  EXPECT_NE(message_with("delta2", "0.45", ordered).find("'delta2' must be a number with 0 < "
+                                                         "delta < 0.45"), std::string::npos);
+  // README and docs/reliability.md: gravity > 0, length a whole number >= 4, overwrite 0|1
+  EXPECT_NE(message_with("gravity", "0").find("'gravity' must be a number > 0, got 0"),
+            std::string::npos);
+  EXPECT_NE(message_with("gravity", "-9.81").find("'gravity'"), std::string::npos);
+  EXPECT_NE(message_with("length", "3").find("'length' must be a whole number >= 4 (d_p)"),
+            std::string::npos);
+  EXPECT_NE(message_with("length", "69.5").find("'length'"), std::string::npos);
+  EXPECT_EQ(message_with("length", "4"), "");
+  EXPECT_NE(message_with("overwrite", "2").find("'overwrite' must be 0 or 1"),
+            std::string::npos);
+  EXPECT_EQ(message_with("overwrite", "1"), "");
 }
 
 TEST(CellChecks, PrimesAndTheCellLine)
