@@ -171,3 +171,93 @@ def test_triangles_leave_out_taps_without_triangle_grains_and_keep_single_grains
     pure = _table(tmp_path / "pure", "pure", [[1, 0, 0, 0, 0]] * 2, [[1, 0, 0, 0, 0]] * 2)
     with pytest.raises(RunFolderError, match="triangle statistics are the coupled cell's"):
         triangle_statistics(pure, Window(1, 1))
+
+
+def test_the_table_columns_follow_the_computes_documented_vector():
+    """compute_configgroups.txt: 1 grains, 2-6 rho, 7-11 areas, 14 head values; per
+    stripe 6 (grains, rho_a..e), per x-range 11 (grains, rho, areas).  Each column holds
+    its own index, so a misplaced offset shows."""
+    from tapcell.dem.runfolder import table_statistics
+    n = 14 + 6 * 9 + 11 * 2
+    table = {"tap": np.array([0.0, 1.0]),
+             **{f"c_cg[{k}]": np.array([k, k + 0.5]) for k in range(1, n + 1)}}
+    stats = table_statistics(table, stripes=9)
+    np.testing.assert_array_equal(stats["rho"][0], [2, 3, 4, 5, 6])
+    np.testing.assert_array_equal(stats["area"][1], [7.5, 8.5, 9.5, 10.5, 11.5])
+    np.testing.assert_array_equal(stats["stripe_rho"][0, 0], [16, 17, 18, 19, 20])
+    np.testing.assert_array_equal(stats["stripe_rho"][0, 8], [64, 65, 66, 67, 68])
+    np.testing.assert_array_equal(stats["range_rho"][0][0], [70, 71, 72, 73, 74])
+    np.testing.assert_array_equal(stats["range_area"][0][0], [75, 76, 77, 78, 79])
+    np.testing.assert_array_equal(stats["range_rho"][1][0], [81, 82, 83, 84, 85])
+    np.testing.assert_array_equal(stats["range_area"][1][0], [86, 87, 88, 89, 90])
+    assert len(stats["range_rho"]) == 2
+
+
+DP_ROWS = 0.002
+
+
+def _row_dump(path, frames, length):
+    """A jammed.dump of 3 rows of 20 grains (x, z in m; y on the front wall): per frame
+    its step and the in-row spacing in d_p (20 grains at 20/N d_p: N grains per row, the
+    gap left at the end too wide to count as a neighbour)."""
+    lines = []
+    for step, per_row in frames:
+        spacing = length / per_row
+        atoms = []
+        for j in range(3):
+            for i in range(20):
+                atoms.append((len(atoms) + 1, DP_ROWS * spacing * (i + 0.5 * (j % 2)),
+                              0.5 * DP_ROWS, DP_ROWS * (0.5 + 0.87 * j), 1 + (i % 5)))
+        lines += ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(atoms)),
+                  "ITEM: BOX BOUNDS pp ff ff", f"0 {length * DP_ROWS}", f"0 {1.3 * DP_ROWS}",
+                  f"0 {10 * DP_ROWS}", "ITEM: ATOMS id type x y z radius c_cg[2]"]
+        lines += [f"{a} 1 {x:.12g} {y:.12g} {z:.12g} 0.001 {g}" for a, x, y, z, g in atoms]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_a_series_counts_grains_per_row_from_the_dump_frames_of_its_taps(tmp_path):
+    """Rows at 20, 21 and 22 grains per row in 20 d_p: the series reads each tap's
+    frame (by its step in the table), in d_p, in the x-z plane; a frame of a step that
+    is no tap of the table is left out, and a window whose frame is missing says so."""
+    length = 20
+    folder = _table(tmp_path / "run", "pure", [[0.5, 0.2, 0.2, 0.1, 0.0]] * 3,
+                    [[1.0, 2.0, 3.0, 4.0, 0.0]] * 3)
+    (folder / "cell.txt").write_text(f"cell pure delta 0.3 dp {DP_ROWS} length {length}\n")
+    # steps 1000, 2000, 3000 are taps 0, 1, 2; 2500 is not a tap
+    _row_dump(folder / "jammed.dump", [(1000, 20), (2000, 21), (2500, 25), (3000, 22)],
+              length)
+    run = RunFolder(folder)
+    series = run.series(2)
+    np.testing.assert_allclose(series.row_grains["cell"], [20.0, 21.0, 22.0], rtol=1e-6)  # float32
+    assert list(series.row_tap) == [0, 1, 2]
+    assert [tap for tap, _, _ in run.frames(Window(2, 2))] == [1, 2]
+    groups = run.frames(Window(1, 1))[0][2]
+    assert sorted(set(groups)) == [1, 2, 3, 4, 5]
+    (folder / "taps.txt").write_text((folder / "taps.txt").read_text()
+                                     + (folder / "taps.txt").read_text().splitlines()[-1]
+                                     .replace("2 3000", "3 4000", 1) + "\n")
+    with pytest.raises(RunFolderError, match="has 0 of the 1 jammed states of taps 3..3"):
+        RunFolder(folder).frames(Window(3, 1))
+    with pytest.raises(RunFolderError, match=r"no jammed state .* of 1 taps of 0..3, the first 3"):
+        RunFolder(folder).series(3)
+
+
+def test_a_coupled_series_reads_each_halfs_rows_tops_and_grains_from_the_frames(tmp_path):
+    length = 20
+    ranges = ([([0.6, 0.2, 0.1, 0.1, 0.0], [1.0] * 5)] * 2, [([0.5, 0.3, 0.1, 0.1, 0.0],
+                                                              [1.0] * 5)] * 2)
+    folder = _table(tmp_path / "run", "coupled", [[0.5, 0.2, 0.2, 0.1, 0.0]] * 2,
+                    [[1.0] * 5] * 2, ranges=ranges)
+    (folder / "cell.txt").write_text(
+        f"cell coupled delta1 0.2 delta2 0.3 dp {DP_ROWS} length {length}\n")
+    _row_dump(folder / "jammed.dump", [(1000, 20), (2000, 21)], length)
+    series = RunFolder(folder).series(1)
+    # each half is 10 d_p long: half the row's grains
+    np.testing.assert_allclose(series.row_grains["1"], [10.0, 10.5], rtol=1e-6)
+    np.testing.assert_allclose(series.row_grains["2"], [10.0, 10.5], rtol=1e-6)
+    np.testing.assert_allclose(series.rho_a["1"], [0.6, 0.6])
+    np.testing.assert_allclose(series.rho_a["2"], [0.5, 0.5])
+    grains = series.columns["grains1"] + series.columns["grains2"]
+    np.testing.assert_array_equal(grains, [60, 60])
+    assert series.columns["grains1"][0] == 30              # x in 5..15 d_p of 0..20
+    np.testing.assert_allclose(series.top["1"], series.top["2"])
