@@ -289,3 +289,27 @@ def test_an_empty_or_wrong_runs_folder_writes_nothing(tmp_path):
     assert proc.returncode != 0 and "1 of the config's 2 runs have no run folder " \
         "(--allow-missing to go on)" in proc.stderr
     assert {p: p.read_bytes() for p in committed} == committed
+
+
+def test_a_run_at_another_timestep_is_not_the_studys(tmp_path):
+    """The config leaves dt to the deck: a run of the timestep's reference (6e-6 s) in
+    the study's runs folder is refused, not averaged with the deck's 2e-5 s runs."""
+    from tapcell.pipeline.paper_study_analysis import study_mismatches
+    config = {"grains": 6000, "deck": {"length": 69}}
+    physics = ("youngs 5e6 poisson 0.45 restitution 0.5 friction 0.1 density 2500 "
+               "threshold 1e-5 hold_time 3e-3 sample_time 6e-5 max_time 2.4")
+    for seed, dt in ((15485863, "2e-5"), (32452843, "6e-6")):
+        run = tmp_path / "runs" / "pure_0.3" / f"seed{seed}"
+        run.mkdir(parents=True)
+        (run / "taps.txt").write_text("tap step\n")
+        (run / "cell.txt").write_text(f"cell pure delta 0.3 dp 0.002 length 69 ngrains 6003 "
+                                      f"seed {seed} fill random dt {dt} {physics}\n")
+    missing, wrong = study_mismatches(tmp_path, config, [("pure_0.3", 15485863),
+                                                         ("pure_0.3", 32452843)])
+    assert missing == []
+    assert len(wrong) == 1 and "seed 32452843: dt 6e-06" in wrong[0]
+    assert "2e-5 the deck's default" in wrong[0]
+    # a config that asks for 6e-6 takes that run and refuses the other
+    _, wrong = study_mismatches(tmp_path, {**config, "deck": {"length": 69, "dt": 6e-6}},
+                                [("pure_0.3", 15485863), ("pure_0.3", 32452843)])
+    assert len(wrong) == 1 and "seed 15485863: dt 2e-05" in wrong[0]

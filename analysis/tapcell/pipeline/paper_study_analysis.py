@@ -27,6 +27,10 @@ from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .study import aggregate, fit_each, fit_or_nan, predictions, statistics_record
 
+# The physics a run's cell.txt records (check_cell): compared with the config's deck
+# values, or the deck's defaults.
+PHYSICS = ("dt", "youngs", "poisson", "restitution", "friction", "density", "threshold",
+           "hold_time", "sample_time", "max_time")
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
 
@@ -69,15 +73,21 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
         except (OSError, ValueError) as err:
             wrong.append(f"{cell} seed {seed}: {err}")
             continue
+        # the physics the config leaves to the deck is the deck's default: a run made at
+        # another dt (the timestep's reference runs) is another study's, never mixed in
+        defaults = deck_defaults(DECKS / Cell.parse(cell).deck)
+        physics = {key: defaults[key] for key in PHYSICS
+                   if key in held and key in defaults and key not in deck}
         asked = {"cell": Cell.parse(cell).kind, **Cell.parse(cell).variables,
                  "seed": seed, **deck}
-        for key, value in asked.items():
+        for key, value in {**asked, **physics}.items():
             have = held.get(key)
-            same = (have == value if isinstance(value, str) or isinstance(have, str)
+            same = (have == value if isinstance(have, str) or key == "cell"
                     else have is not None and math.isclose(float(have), float(value)))
             if not same:
+                where = "in the config" if key in asked else "the deck's default"
                 wrong.append(f"{cell} seed {seed}: {key} {have} in {folder / 'cell.txt'}, "
-                             f"{value} in the config")
+                             f"{value} {where}")
         # whole rows of `length` grains: the deck rounds the config's grains
         length = float(held.get("length", 69))
         if round(int(config["grains"]) / length) != round(float(held.get("ngrains", -1)) / length):
