@@ -148,6 +148,19 @@ def hold_lock(path, holder: str):
     return handle
 
 
+def process_name(what: str) -> str:
+    """'WHAT, pid N on HOST': a lock's holder, whom tapcell stop signals on its host."""
+    import socket
+    return f"{what}, pid {os.getpid()} on {socket.gethostname()}"
+
+
+def holder_process(text: str) -> tuple[int, str] | None:
+    """(pid, host) of a process_name text, None for another holder's text."""
+    import re
+    match = re.search(r"pid (\d+) on (\S+)$", text or "")
+    return (int(match.group(1)), match.group(2)) if match else None
+
+
 def lock_holder(path) -> str | None:
     """Who holds the lock on path (its text), or None if nobody does."""
     import fcntl

@@ -6,6 +6,7 @@ import json
 import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
@@ -158,4 +159,59 @@ def test_a_killed_workflow_resumes_its_unfinished_run(tmp_path):
             if l[:1].isdigit()]
     assert taps == [0, 1, 2, 3, 4]
     assert json.loads((killed / "status.json").read_text())["action"] == "resumed"
+    assert (out / "report" / "report.md").exists()
+
+
+def test_tapcell_stop_ends_the_study_it_names_and_it_goes_on_afterwards(tmp_path):
+    """One command stops the study: its snakemake (backgrounded, where Ctrl-C cannot
+    reach it) and the run under way, by the process ids in their locks; a process of
+    another study is left alone; the stopped run writes no status and resumes."""
+    import signal
+    import time
+    import yaml
+    from tapcell.pipeline.study import study_processes
+    out = tmp_path / "study_stopped"
+    config = yaml.safe_load((REPO / "workflow/config/default.yaml").read_text())
+    # one run, long enough (30 taps) to be stopped half way
+    config.update(out=str(out), bootstrap=4, pure=[0.3], seeds=[15485863], taps=30,
+                  windows=[30])
+    config["coupled"] = []          # the default config, merged under this one, has one
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(config))
+    bystander = subprocess.Popen(["sleep", "300"], start_new_session=True)
+    proc = subprocess.Popen([shutil.which("snakemake"), "--nolock", "--cores", "1",
+                             "--configfile", str(path)], cwd=REPO, env=mpi_env(),
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        started, running = time.time(), None
+        while time.time() - started < 600 and running is None:
+            for where, holder in study_processes(out, config):
+                table = Path(where) / "taps.txt"
+                if not holder.startswith("tapcell dem") or not table.exists():
+                    continue
+                rows = [l for l in table.read_text().splitlines() if l[:1].isdigit()]
+                if len(rows) >= 2 and (table.parent / "tap.restart").exists():
+                    running = table.parent
+            time.sleep(0.2)
+        assert running is not None, "no DEM run got to its first tap"
+        stop = subprocess.run([shutil.which("tapcell"), "stop", "--config", str(path)],
+                              capture_output=True, text=True, timeout=300)
+        assert stop.returncode == 0, stop.stdout + stop.stderr
+        assert "SIGTERM to snakemake, pid" in stop.stdout
+        assert "SIGTERM to tapcell dem, pid" in stop.stdout
+        proc.wait(timeout=120)
+        assert study_processes(out, config) == []
+        assert bystander.poll() is None                    # not this study's: still there
+        assert not list(running.glob("status_S*.json"))    # stopped, not finished
+    finally:
+        for p in (proc, bystander):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+    code, log = snakemake("--cores", "2", "--rerun-incomplete", "--configfile", str(path))
+    assert code == 0, log[-4000:]
+    assert f"{running.parent.name}: resuming after tap" in log
+    taps = [int(l.split()[0]) for l in (running / "taps.txt").read_text().splitlines()
+            if l[:1].isdigit()]
+    assert taps == list(range(31))
     assert (out / "report" / "report.md").exists()

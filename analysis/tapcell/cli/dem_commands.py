@@ -257,6 +257,26 @@ def cmd_progress(args) -> dict:
     return study_progress(out, config, cores=args.cores)
 
 
+def cmd_stop(args) -> dict:
+    """Stops a study's snakemake and its runs (tapcell.pipeline.study.stop_study)."""
+    import yaml
+    from ..pipeline.study import stop_study, validate_config
+    require(args.wait >= 0, f"--wait must be >= 0, got {args.wait}")
+    try:
+        config = yaml.safe_load(Path(args.config).read_text())
+        validate_config(config)
+    except (OSError, yaml.YAMLError, ValueError) as err:
+        raise UsageError(f"--config {args.config}: {err}") from None
+    out = Path(args.study_dir or config["out"])
+    result = stop_study(out, config, wait=args.wait, echo=progress("stop", args))
+    if not result["signalled"] and not result["elsewhere"]:
+        progress("stop", args)(f"nothing of the study in {out} is running")
+    if result["still_running"]:
+        raise UsageError(f"still running after {args.wait:g} s: "
+                         + "; ".join(result["still_running"]))
+    return result
+
+
 def print_progress(result: dict) -> None:
     print("run                              done / target   s per tap   hours left")
     for r in result["runs"]:
@@ -389,6 +409,15 @@ def add_parsers(sub) -> None:
     p.add_argument("--cores", type=int, default=2, help="cores the runs share (2)")
     p.add_argument("--study-dir", help="the workflow's out folder (default: the config's out)")
     p.set_defaults(func=cmd_progress, printer=print_progress)
+
+    p = sub.add_parser("stop", parents=[json_],
+                       help="stop a study: its snakemake and every run it started, by "
+                            "their own process ids (they resume where they stopped)")
+    p.add_argument("--config", required=True, help="the study's config (workflow/config/*.yaml)")
+    p.add_argument("--study-dir", help="the workflow's out folder (default: the config's out)")
+    p.add_argument("--wait", type=float, default=120.0,
+                   help="seconds to wait for the runs to end (120)")
+    p.set_defaults(func=cmd_stop)
 
     p = sub.add_parser("taps", parents=[json_],
                        help="summarise a per-tap table written by fix tap")

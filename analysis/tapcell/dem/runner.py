@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 from ..errors import TapcellError
-from ..files import DEM_LOCK, FolderBusy, hold_lock
+from ..files import DEM_LOCK, FolderBusy, hold_lock, process_name
 from .cell import Cell
 from .runfolder import RunFolderError, taps_done
 
@@ -107,7 +107,7 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
     dem_command(cell, folder, taps, protocol, ranks, False, lmp, mpirun, decks)
     folder.mkdir(parents=True, exist_ok=True)
     try:    # held for the run: a second tapcell dem here stops at once
-        lock = hold_lock(folder / DEM_LOCK, f"tapcell dem, pid {os.getpid()}")
+        lock = hold_lock(folder / DEM_LOCK, process_name("tapcell dem"))
     except FolderBusy as err:
         raise RunBusy(f"{cell.name}: {err}: nothing was written") from None
     try:

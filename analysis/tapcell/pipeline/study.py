@@ -536,3 +536,64 @@ def study_progress(out: Path, config: dict, cores: int = 2, last: int = 10) -> d
                               max((r["seconds_left"] or 0.0) for r in rows)) / 3600.0,
             "runs_without_cost": len(unknown),
             "damaged": [f"{r['cell']}/seed{r['seed']}" for r in rows if r["problem"]]}
+
+
+STUDY_LOCK = ".study.lock"      # OUT/.study.lock: held by the workflow's snakemake
+
+
+def study_processes(out: Path, config: dict) -> list[tuple[str, str]]:
+    """(where, holder) of every process that holds a lock of this study: the workflow's
+    snakemake (OUT/.study.lock, taken when it starts) and each run's tapcell dem (the
+    run folder's .dem.lock)."""
+    from ..files import DEM_LOCK, lock_holder
+    found = []
+    holder = lock_holder(Path(out) / STUDY_LOCK)
+    if holder:
+        found.append((str(Path(out) / STUDY_LOCK), holder))
+    taps, _ = study_runs(config)
+    for cell, seed in sorted(taps):
+        lock = Path(out) / "runs" / cell / f"seed{seed}" / DEM_LOCK
+        holder = lock_holder(lock)
+        if holder:
+            found.append((str(lock.parent), holder))
+    return found
+
+
+def stop_study(out: Path, config: dict, wait: float = 120.0, echo=print) -> dict:
+    """Stops what this study started, by the process ids its locks name: first the
+    workflow's snakemake (so that it starts nothing new), then each run's tapcell dem,
+    which stops its lmp and writes no status (the run resumes from its restart file).
+    Processes on other hosts (a cluster's nodes) are the scheduler's: snakemake cancels
+    its jobs when it is stopped.  Waits until the locks are free or `wait` s pass."""
+    import os
+    import signal
+    import socket
+    import time
+    from ..files import holder_process
+    here = socket.gethostname()
+    signalled, elsewhere = [], []
+    for phase in ("snakemake", "tapcell dem"):
+        for where, holder in study_processes(out, config):
+            process = holder_process(holder)
+            if not holder.startswith(phase) or process is None:
+                continue
+            pid, host = process
+            if host != here:
+                elsewhere.append(f"{where}: {holder}")
+                continue
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except ProcessLookupError:
+                continue
+            signalled.append(f"{where}: {holder}")
+            echo(f"SIGTERM to {holder} ({where})")
+        if phase == "snakemake" and signalled:
+            time.sleep(2.0)        # it passes the signal to its jobs first
+    deadline = time.time() + wait
+    left = study_processes(out, config)
+    while left and time.time() < deadline:
+        time.sleep(1.0)
+        left = [(w, h) for w, h in study_processes(out, config)
+                if (holder_process(h) or (0, here))[1] == here]
+    return {"signalled": signalled, "elsewhere": elsewhere,
+            "still_running": [f"{w}: {h}" for w, h in left]}
