@@ -1,6 +1,7 @@
 """Aggregation over realisations, bootstrap and fits, on synthetic realisations with
 known mean and spread (tapcell.study)."""
 
+import os
 import math
 import re
 
@@ -268,3 +269,27 @@ def test_where_a_study_stands(tmp_path):
     # one run per core: the longest run (247 s) outlasts half of all (227 s)
     assert p["hours_left"] == pytest.approx(max(p["core_seconds_left"] / 2, 7 * 106 / 3) / 3600)
     assert p["taps_done"] == 13 and p["taps_target"] == 40
+
+
+def test_stop_leaves_a_process_on_another_host_to_the_scheduler(tmp_path):
+    """A lock held by a process of another host (a cluster's node) is named, never
+    signalled: a pid there is not a pid here."""
+    from tapcell.files import DEM_LOCK, hold_lock, holder_process, process_name
+    from tapcell.pipeline.study import stop_study, study_processes
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1,
+              "pure": [0.3], "taps": 4, "windows": [4], "seeds": [15485863]}
+    run = tmp_path / "runs" / "pure_0.3" / "seed15485863"
+    run.mkdir(parents=True)
+    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {os.getpid()} on elsewhere-node")
+    try:
+        assert study_processes(tmp_path, config) == [
+            (str(run), f"tapcell dem, pid {os.getpid()} on elsewhere-node")]
+        said = []
+        result = stop_study(tmp_path, config, wait=0, echo=said.append)
+        assert result["signalled"] == [] and said == []
+        assert result["elsewhere"] == [f"{run}: tapcell dem, pid {os.getpid()} on elsewhere-node"]
+        assert result["still_running"] == []
+    finally:
+        lock.close()
+    assert holder_process(process_name("snakemake"))[0] == os.getpid()
+    assert holder_process("tapcell dem, pid 12") is None

@@ -589,11 +589,13 @@ def stop_study(out: Path, config: dict, wait: float = 120.0, echo=print) -> dict
             echo(f"SIGTERM to {holder} ({where})")
         if phase == "snakemake" and signalled:
             time.sleep(2.0)        # it passes the signal to its jobs first
+    def running_here():
+        return [(w, h) for w, h in study_processes(out, config)
+                if (holder_process(h) or (0, here))[1] == here]
     deadline = time.time() + wait
-    left = study_processes(out, config)
+    left = running_here()
     while left and time.time() < deadline:
         time.sleep(1.0)
-        left = [(w, h) for w, h in study_processes(out, config)
-                if (holder_process(h) or (0, here))[1] == here]
+        left = running_here()
     return {"signalled": signalled, "elsewhere": elsewhere,
             "still_running": [f"{w}: {h}" for w, h in left]}
