@@ -1,8 +1,8 @@
 """Aggregation over realisations, bootstrap and fits, on synthetic realisations with
 known mean and spread (tapcell.study)."""
 
-import os
 import math
+import os
 import re
 
 import numpy as np
