@@ -80,9 +80,10 @@ def summary(values) -> tuple[float, float]:
     return float(values.mean()), float(error)
 
 
-def analyse(timestep_runs: Path) -> dict:
+def analyse(sourced: dict) -> dict:
+    """The comparison of the realisations of sources(), read once by the caller."""
     settings, table = {}, {}
-    for name, runs in sources(timestep_runs).items():
+    for name, runs in sourced.items():
         per_run = [(label, seed, at_windows(taps, rho)) for label, seed, taps, rho in runs]
         settings[name] = {
             "dt": 6e-6 if name == "dt6e-06" else 2e-5, "contact": CONTACT, "grains": 6003,
@@ -115,7 +116,7 @@ def strict(value):
     return None if isinstance(value, float) and not np.isfinite(value) else value
 
 
-def page(result: dict, command: str, commit: str) -> str:
+def page(result: dict, sourced: dict, command: str, commit: str) -> str:
     s = result["settings"]
     lines = ["# The timestep over hundreds of taps (pure delta = 0.3, 6003 grains)", "",
              f"Command: `{command}` (commit {commit}).  `rho_a(S)`: mean over taps S-9..S "
@@ -143,27 +144,22 @@ def page(result: dict, command: str, commit: str) -> str:
               " | ".join(f"S = {S}" for S in ENDS) + " |",
               "|---|---|---|---|" + "---|" * len(ENDS)]
     for name in ("dt6e-06", "dt2e-05"):
-        entry = s[name]
-        for k, (label, seed) in enumerate(zip(entry["sources"], entry["seeds"])):
-            values = []
-            for S in ENDS:
-                reached = entry["taps_done"][k] >= S
-                # the k-th realisation's value at S, when it reached S
-                order = [j for j in range(len(entry["seeds"])) if entry["taps_done"][j] >= S]
-                values.append(f"{entry['rho_a'][str(S)][order.index(k)]:.3f}" if reached else "-")
-            lines.append(f"| {entry['dt']:g} | {label} | {seed} | {entry['taps_done'][k]} | "
+        for label, seed, taps, rho in sourced[name]:
+            reached = at_windows(taps, rho)
+            values = [f"{reached[S]:.3f}" if S in reached else "-" for S in ENDS]
+            lines.append(f"| {s[name]['dt']:g} | {label} | {seed} | {int(taps.max())} | "
                          + " | ".join(values) + " |")
     lines += ["", "![rho_a per tap](long_runs.png)", ""]
     return "\n".join(lines)
 
 
-def figure(result: dict, timestep_runs: Path, path: Path) -> None:
+def figure(result: dict, sourced: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 7.0), height_ratios=[2, 1])
     colours = {"dt6e-06": "#1f77b4", "dt2e-05": "#d62728"}
-    for name, runs in sources(timestep_runs).items():
+    for name, runs in sourced.items():
         for k, (label, _, taps, rho) in enumerate(runs):
             kernel = np.ones(WINDOW) / WINDOW
             smooth = np.convolve(rho, kernel, mode="valid")
@@ -192,7 +188,8 @@ def main() -> int:
                         default=REPO / "out/timestep/pure_0.3_dt6e-06")
     parser.add_argument("--out", type=Path, default=REPO / "docs/timestep")
     args = parser.parse_args()
-    result = analyse(args.timestep_runs)
+    sourced = sources(args.timestep_runs)
+    result = analyse(sourced)
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
     command = ".venv/bin/python scripts/long_runs.py " + shlex.join(sys.argv[1:])
@@ -200,8 +197,8 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "long_runs.json",
                       json.dumps(strict(result), indent=1, allow_nan=False) + "\n")
-    write_text_atomic(args.out / "long_runs.md", page(result, command, commit))
-    figure(result, args.timestep_runs, args.out / "long_runs.png")
+    write_text_atomic(args.out / "long_runs.md", page(result, sourced, command, commit))
+    figure(result, sourced, args.out / "long_runs.png")
     for S, c in result["comparison"].items():
         errors = "-" if c["in_errors"] is None else f"{c['in_errors']:+.1f}"
         print(f"S = {S}: 6e-6 minus 2e-5 = {c['difference']:+.4f} ± {c['combined_error']:.4f} "

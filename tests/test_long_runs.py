@@ -26,7 +26,7 @@ def test_rho_a_at_S_is_the_mean_of_the_last_ten_taps():
 
 
 def test_the_committed_comparison_is_what_the_carried_runs_give():
-    again = long_runs.analyse(REPO / "runs/timestep/pure_0.3_dt6e-06")
+    again = long_runs.analyse(long_runs.sources(REPO / "runs/timestep/pure_0.3_dt6e-06"))
     for name in ("dt6e-06", "dt2e-05"):
         ours, theirs = again["settings"][name], COMMITTED["settings"][name]
         assert ours["seeds"] == theirs["seeds"]

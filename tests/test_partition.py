@@ -23,17 +23,7 @@ def test_the_fast_sum_integrates_where_it_should_and_agrees_with_the_exact_sum()
     from tapcell.theory import partition
     from tapcell.theory.model import LogWeight
     weight = LogWeight(0.3, 1.0, M=70, L=20)
-    integrated = []
-    real = partition._hybrid_sum
-
-    def spy(weight, coords, x_star, A, sigma, discrete, width, step):
-        integrated.append([k for k in range(4) if k not in discrete])
-        return real(weight, coords, x_star, A, sigma, discrete, width, step)
-    partition._hybrid_sum = spy
-    try:
-        fast = partition.fast_sum(weight)
-    finally:
-        partition._hybrid_sum = real
+    fast, integrated = _fast_with_quadrature(weight)
     assert integrated and integrated[0], "the quadrature did not run: no test of it"
     exact = partition.exact_sum(weight)
     assert fast.ln_z == pytest.approx(exact.ln_z, abs=2e-3)       # measured: 2.3e-4

@@ -116,3 +116,13 @@ def format_value(value) -> str:
 def print_plain(result: dict) -> None:
     for key, value in result.items():
         print(f"{key}: {format_value(value)}")
+
+
+def study_parent() -> argparse.ArgumentParser:
+    """--config and --study-dir of the commands that name a study."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--config", required=True,
+                        help="the study's config (workflow/config/*.yaml)")
+    parent.add_argument("--study-dir",
+                        help="the workflow's out folder (default: the config's out)")
+    return parent

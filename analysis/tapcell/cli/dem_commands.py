@@ -29,7 +29,7 @@ from ..pipeline.plots import plot_fractions, plot_height, plot_state
 from ..pipeline.run_report import make_report
 from ..theory.configurations import GROUPS
 from .common import (UsageError, deck_variables, dem_parent, finite_float, json_parent,
-                     require)
+                     require, study_parent)
 
 # Deck variables the commands set themselves.
 CELL_VARIABLES = ("taps", "out", "resume", "delta", "delta1", "delta2")
@@ -243,31 +243,32 @@ def cmd_taps(args) -> dict:
     return result
 
 
-def cmd_progress(args) -> dict:
-    """Where a study stands (tapcell.pipeline.study.study_progress)."""
+def study_config(args) -> tuple[dict, Path]:
+    """A study command's --config, read and validated, and the study's folder
+    (--study-dir, or the config's out)."""
     import yaml
-    from ..pipeline.study import study_progress, validate_config
-    require(args.cores >= 1, f"--cores must be >= 1, got {args.cores}")
-    try:
-        config = yaml.safe_load(Path(args.config).read_text())
-        validate_config(config)
-    except (yaml.YAMLError, ValueError) as err:
-        raise UsageError(f"--config {args.config}: {err}") from None
-    out = Path(args.study_dir or config["out"])
-    return study_progress(out, config, cores=args.cores)
-
-
-def cmd_stop(args) -> dict:
-    """Stops a study's snakemake and its runs (tapcell.pipeline.study.stop_study)."""
-    import yaml
-    from ..pipeline.study import stop_study, validate_config
-    require(args.wait >= 0, f"--wait must be >= 0, got {args.wait}")
+    from ..pipeline.study import validate_config
     try:
         config = yaml.safe_load(Path(args.config).read_text())
         validate_config(config)
     except (OSError, yaml.YAMLError, ValueError) as err:
         raise UsageError(f"--config {args.config}: {err}") from None
-    out = Path(args.study_dir or config["out"])
+    return config, Path(args.study_dir or config["out"])
+
+
+def cmd_progress(args) -> dict:
+    """Where a study stands (tapcell.pipeline.study.study_progress)."""
+    from ..pipeline.study import study_progress
+    require(args.cores >= 1, f"--cores must be >= 1, got {args.cores}")
+    config, out = study_config(args)
+    return study_progress(out, config, cores=args.cores)
+
+
+def cmd_stop(args) -> dict:
+    """Stops a study's snakemake and its runs (tapcell.pipeline.study.stop_study)."""
+    from ..pipeline.study import stop_study
+    require(args.wait >= 0, f"--wait must be >= 0, got {args.wait}")
+    config, out = study_config(args)
     result = stop_study(out, config, wait=args.wait, echo=progress("stop", args))
     if not result["signalled"] and not result["elsewhere"]:
         progress("stop", args)(f"nothing of the study in {out} is running")
@@ -402,19 +403,16 @@ def add_parsers(sub) -> None:
     p.add_argument("--plot-rho", help="PNG of rho_i against tap")
     p.set_defaults(func=cmd_classify, printer=print_classify)
 
-    p = sub.add_parser("progress", parents=[json_],
+    study = study_parent()
+    p = sub.add_parser("progress", parents=[study, json_],
                        help="where a study stands: taps done per run, the last taps' "
                             "cost, the time left")
-    p.add_argument("--config", required=True, help="the study's config (workflow/config/*.yaml)")
     p.add_argument("--cores", type=int, default=2, help="cores the runs share (2)")
-    p.add_argument("--study-dir", help="the workflow's out folder (default: the config's out)")
     p.set_defaults(func=cmd_progress, printer=print_progress)
 
-    p = sub.add_parser("stop", parents=[json_],
+    p = sub.add_parser("stop", parents=[study, json_],
                        help="stop a study: its snakemake and every run it started, by "
                             "their own process ids (they resume where they stopped)")
-    p.add_argument("--config", required=True, help="the study's config (workflow/config/*.yaml)")
-    p.add_argument("--study-dir", help="the workflow's out folder (default: the config's out)")
     p.add_argument("--wait", type=float, default=120.0,
                    help="seconds to wait for the runs to end (120)")
     p.set_defaults(func=cmd_stop)

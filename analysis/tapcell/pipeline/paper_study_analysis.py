@@ -63,6 +63,7 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
     than the config asks; each a line naming the run."""
     missing, wrong = [], []
     deck = {**(config.get("deck") or {})}
+    defaults_of = {}         # each deck file read once
     for cell, seed in sorted(runs):
         folder = Path(out) / "runs" / cell / f"seed{seed}"
         if not (folder / "taps.txt").exists():
@@ -75,7 +76,10 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
             continue
         # the physics the config leaves to the deck is the deck's default: a run made at
         # another dt (the timestep's reference runs) is another study's, never mixed in
-        defaults = deck_defaults(DECKS / Cell.parse(cell).deck)
+        deck_file = Cell.parse(cell).deck
+        if deck_file not in defaults_of:
+            defaults_of[deck_file] = deck_defaults(DECKS / deck_file)
+        defaults = defaults_of[deck_file]
         physics = {key: defaults[key] for key in PHYSICS
                    if key in held and key in defaults and key not in deck}
         asked = {"cell": Cell.parse(cell).kind, **Cell.parse(cell).variables,
