@@ -261,6 +261,14 @@ void ComputeConfigGroups::compute_vector()
   for (int r = 0; r < nranges; ++r) finish(V::range(nstripes, r), true);
 }
 
+std::string ComputeConfigGroups::vector_layout() const
+{
+  return tapcell::VectorLayout::describe(settings_.stripes,
+                                         static_cast<int>(settings_.xranges.size()));
+}
+
+/* ---------------------------------------------------------------------- */
+
 double ComputeConfigGroups::memory_usage()
 {
   return static_cast<double>(nmax_) * NCOLUMNS * sizeof(double);

@@ -20,10 +20,11 @@ ComputeStyle(configgroups,ComputeConfigGroups)
 
 #include "compute.h"
 #include "config_settings.h"
+#include "described_vector.h"
 
 namespace LAMMPS_NS {
 
-class ComputeConfigGroups : public Compute {
+class ComputeConfigGroups : public Compute, public tapcell::DescribedVector {
  public:
   ComputeConfigGroups(class LAMMPS *, int &, int, char **);
   ~ComputeConfigGroups();
@@ -31,6 +32,7 @@ class ComputeConfigGroups : public Compute {
   void compute_peratom();
   void compute_vector();
   double memory_usage();
+  std::string vector_layout() const;
 
  private:
   tapcell::ConfigSettings settings_;

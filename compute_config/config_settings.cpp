@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 namespace tapcell {
 
@@ -93,6 +94,17 @@ void check_against_box(const ConfigSettings &settings, double xlo, double xhi, d
                                 " and the box's top " + number(yhi) + " in y");
   }
   for (const XRange &range : settings.xranges) check_x("xrange", range, xlo, xhi);
+}
+
+std::string VectorLayout::describe(int stripes, int ranges)
+{
+  std::ostringstream text;
+  text << "configgroups size " << size(stripes, ranges) << " head " << kHead << " stripes "
+       << stripes << " per_stripe " << kPerStripe << " ranges " << ranges << " per_range "
+       << kPerRange << " classified " << kClassified << " rho_a " << kRho + 1 << " area_a "
+       << kArea + 1 << " rear " << kRearFraction << " neither " << kTouchingNeither
+       << " grains " << kGrains;
+  return text.str();
 }
 
 }  // namespace tapcell

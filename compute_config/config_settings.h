@@ -58,6 +58,9 @@ struct VectorLayout {
   static int size(int stripes, int ranges) { return kHead + kPerStripe * stripes + kPerRange * ranges; }
   static int stripe(int s) { return kHead + kPerStripe * s; }
   static int range(int stripes, int r) { return kHead + kPerStripe * stripes + kPerRange * r; }
+  // The layout as 'key value' words, offsets 0-based (column c_ID[k] is offset k-1):
+  // what fix tap writes into its table's header, so that no reader copies the numbers.
+  static std::string describe(int stripes, int ranges);
 };
 
 }  // namespace tapcell

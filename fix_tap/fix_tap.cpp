@@ -28,6 +28,7 @@
 #include "signal_handling.h"
 #include "update.h"
 #include "write_restart.h"
+#include "described_vector.h"
 #include "private_access.h"
 #include "restart_record.h"
 
@@ -489,6 +490,16 @@ void FixTap::write_table_header()
           "# fix tap %s: one row per jammed state; height and top in d_p, energies per grain "
           "in m g d_p, time in s since the fix started, wall = wall-clock seconds of the tap\n",
           id);
+  // A compute that describes its vector's layout says it here, before the column names.
+  for (size_t k = 0; k < settings_.computes.size(); ++k) {
+    int icompute = modify->find_compute(settings_.computes[k].c_str());
+    const tapcell::DescribedVector *described =
+        icompute >= 0 ? dynamic_cast<const tapcell::DescribedVector *>(modify->compute[icompute])
+                      : NULL;
+    if (described)
+      fprintf(table_, "# layout c_%s: %s\n", settings_.computes[k].c_str(),
+              described->vector_layout().c_str());
+  }
   fprintf(table_, "tap step time jammed steps height top ke_trans ke_rot wall");
   for (size_t k = 0; k < settings_.computes.size(); ++k) {
     int icompute = modify->find_compute(settings_.computes[k].c_str());

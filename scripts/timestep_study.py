@@ -103,7 +103,7 @@ def largest_overlaps(folder: Path) -> dict | None:
 
 def run_statistics(folder: Path, taps: int, window: int) -> dict:
     table = read_tap_table(folder / "taps.txt")
-    stats = table_statistics(table, stripes=9)
+    stats = table_statistics(table)
     tap = stats["tap"]
     lifted = (tap >= 1) & (tap <= taps)
     if lifted.sum() < taps:

@@ -113,3 +113,19 @@ def lmp():
     """The runner: lmp(deck, variables, ranks=1, cwd=None) -> (code, output)."""
     _lmp_executable()
     return run_lmp
+
+
+def load_script(name: str):
+    """scripts/NAME.py as a module (the scripts are no package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def layout_line(stripes: int = 9, ranges: int = 0) -> str:
+    """The header line fix tap writes for the decks' compute cg (scripts/table_layout.py,
+    held to what lmp writes in tests/dem/test_configgroups.py)."""
+    layout = load_script("table_layout").deck_layout(stripes, ranges)
+    return f"# layout c_cg: {layout.text()}"

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from tapcell.dem.carry import pack, unpack
-from tapcell.dem.runfolder import (COUPLED_STATE, HEAD, PER_RANGE, PER_STRIPE, RunFolder, RunFolderError, Window, coupled_state, merge_rows,
+from tapcell.dem.runfolder import (COUPLED_STATE, RunFolder, RunFolderError, Window, coupled_state, merge_rows,
                                    read_rows, taps_done, write_rows)
 from tapcell.dem.windows import triangle_statistics, triangle_window
+from tests.conftest import layout_line
 
 DP, L = 0.002, 23 * 0.002     # m: the tiny coupled cell's grain and length
 
@@ -128,9 +129,9 @@ def test_an_older_carry_without_triangle_counts_says_so(tmp_path):
 
 def _write_compute_table(folder, taps):
     """taps.txt with the compute's columns (9 stripes, 2 halves), as tap_series needs."""
-    values = HEAD + PER_STRIPE * 9 + PER_RANGE * 2
+    values = 14 + 6 * 9 + 11 * 2
     (folder / "taps.txt").write_text(
-        "tap step height " + " ".join(f"c_cg[{k}]" for k in range(1, values + 1)) + "\n"
+        layout_line(9, 2) + "\n" + "tap step height " + " ".join(f"c_cg[{k}]" for k in range(1, values + 1)) + "\n"
         + "".join(f"{t} {1000 * (t + 1)} 10.0 " + " 0.2" * values + "\n"
                   for t in range(taps + 1)))
 
@@ -152,9 +153,9 @@ def test_a_tap_series_windows_the_triangles_as_triangle_statistics_does(tmp_path
     # the paper study's per-run extras take them from that one read
     from tapcell.pipeline.paper_study_analysis import run_extras
     extras = run_extras(folder, [2, 4, 9], 2)
-    assert set(extras) == {"2", "4"}            # S = 9 not reached
-    assert extras["4"]["triangle_rho"] == triangle_statistics(folder, Window(4, 2)).rho.tolist()
-    assert extras["2"]["top"] == triangle_statistics(folder, Window(2, 2)).top
+    assert set(extras) == {2, 4}                # S = 9 not reached
+    assert extras[4]["triangle_rho"] == triangle_statistics(folder, Window(4, 2)).rho.tolist()
+    assert extras[2]["top"] == triangle_statistics(folder, Window(2, 2)).top
 
 
 def _packable_run(folder, taps):

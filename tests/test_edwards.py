@@ -162,3 +162,46 @@ def test_the_halving_fit_gives_up_with_an_error_instead_of_looping(monkeypatch):
         edwards.fit_compactivity(0.3, 0.565, tolerance=0.0)
     monkeypatch.undo()
     assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0
+
+
+def test_a_weight_moved_to_another_X_is_the_weight_built_there():
+    rng = np.random.default_rng(5)
+    n = rng.dirichlet(np.ones(5), size=20) * 300
+    for model in ("paper", "text"):
+        built = LogWeight(0.25, 0.7, M=300, L=30, model=model, row_length=28)
+        for X in (0.05, 0.3, 2.0):
+            np.testing.assert_array_equal(built.at(X)(n),
+                                          LogWeight(0.25, X, M=300, L=30, model=model,
+                                                    row_length=28)(n))
+        assert built.X == 0.7                  # at() leaves the weight it came from alone
+    with pytest.raises(ValueError, match="X must be > 0, got -1"):
+        built.at(-1.0)
+
+
+def test_a_fit_checks_delta_and_builds_its_weight_once_whatever_its_steps(monkeypatch):
+    """delta is checked where it enters (the ensemble, its weight), not at each of the
+    root finder's X; the X-independent parts of ln w are built once."""
+    import tapcell.theory.edwards as edwards
+    import tapcell.theory.model as model
+    calls = {"check": 0, "build": 0}
+    check = model.check_delta
+
+    def counting_check(delta):
+        calls["check"] += 1
+        return check(delta)
+    real_init = LogWeight.__init__
+
+    def counting_init(self, *args, **kwargs):
+        calls["build"] += 1
+        real_init(self, *args, **kwargs)
+    for module in (edwards, model):
+        monkeypatch.setattr(module, "check_delta", counting_check)
+    monkeypatch.setattr(LogWeight, "__init__", counting_init)
+    steps = []
+    real_compute = EdwardsEnsemble.compute
+    monkeypatch.setattr(EdwardsEnsemble, "compute",
+                        lambda self, X, **kw: steps.append(X) or real_compute(self, X, **kw))
+    X = fit_compactivity(0.3, 0.55)
+    assert len(steps) > 10
+    assert calls == {"check": 2, "build": 1}       # the ensemble's and its weight's
+    assert EdwardsEnsemble(0.3).compute(X).rho[0] == pytest.approx(0.55, abs=1e-9)

@@ -11,7 +11,8 @@ import pytest
 from tapcell.pipeline.paper_study_analysis import coupled_entry, pure_entry
 from tapcell.pipeline.paper_study_figures import series_band
 from tapcell.pipeline.paper_study_page import (_nan_to_null, area_lines, findings_lines,
-                                               page_lines, realisation_lines, summary_lines)
+                                               page_lines, read_result, realisation_lines,
+                                               summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
 
@@ -27,21 +28,21 @@ def readme_block(text):
 
 
 def test_the_readme_table_is_the_committed_results():
-    result = json.loads((REPO / "docs/results/paper_study.json").read_text())
+    result = read_result((REPO / "docs/results/paper_study.json").read_text())
     assert readme_block((REPO / "README.md").read_text()) == summary_lines(result)
 
 
 def _result():
     """A hand-made study result: pure 0.2 at S = 100 (with the paper's value) and 600,
     pure 0.3 at 600, the coupled 0.2 | 0.3 at 600."""
-    return {"pure": {"0.2": {"100": {"realisations": 4, "rho": {"a": 0.61},
+    return {"pure": {"0.2": {100: {"realisations": 4, "rho": {"a": 0.61},
                                      "rho_err": {"a": 0.01}, "X": 0.1, "X_err": 0.002,
                                      "X_at_N": 0.12, "paper_rho_a": 0.545},
-                             "600": {"realisations": 3, "rho": {"a": 0.64},
+                             600: {"realisations": 3, "rho": {"a": 0.64},
                                      "rho_err": {"a": 0.02}, "X": 0.09, "X_err": 0.003}},
-                     "0.3": {"600": {"realisations": 3, "rho": {"a": 0.55},
+                     "0.3": {600: {"realisations": 3, "rho": {"a": 0.55},
                                      "rho_err": {"a": 0.01}, "X": 0.2, "X_err": 0.003}}},
-            "coupled": {"0.2|0.3": {"600": {
+            "coupled": {"0.2|0.3": {600: {
                 "realisations": 3, "measured": {"1": {"a": 0.67}, "2": {"a": 0.5}},
                 "measured_err": {"1": {"a": 0.01}, "2": {"a": 0.02}}, "X": 0.2,
                 "X_err": 0.01, "agree": {"independent": False, "equal-c": True},
@@ -59,23 +60,23 @@ def test_what_agrees_is_read_off_the_numbers():
     assert "Narrow half minus pure 0.2: rho_a +0.030 ± 0.022" in text
     assert "Wide half minus pure 0.3: rho_a -0.050 ± 0.022" in text
     result = _result()
-    result["coupled"]["0.2|0.3"]["600"]["agree"]["equal-c"] = False
+    result["coupled"]["0.2|0.3"][600]["agree"]["equal-c"] = False
     assert "no coupling within error" in "\n".join(findings_lines(result))
 
 
 def test_the_papers_dem_values_are_read_with_their_taps():
     values = paper_dem_values()
-    assert set(values) == {"0.2", "0.3"} and set(values["0.3"]) == {"100", "300", "600"}
-    assert values["0.2"]["100"] == (0.0996, 0.545)
+    assert set(values) == {"0.2", "0.3"} and set(values["0.3"]) == {100, 300, 600}
+    assert values["0.2"][100] == (0.0996, 0.545)
 
 
 def test_the_table_has_a_row_per_cell_and_window():
-    result = {"pure": {"0.2": {"100": {"realisations": 4, "rho": {"a": 0.61},
+    result = {"pure": {"0.2": {100: {"realisations": 4, "rho": {"a": 0.61},
                                        "rho_err": {"a": 0.01}, "X": 0.1, "X_err": 0.002,
                                        "paper_rho_a": 0.545},
-                               "600": {"realisations": 3, "rho": {"a": 0.64},
+                               600: {"realisations": 3, "rho": {"a": 0.64},
                                        "rho_err": {"a": 0.02}, "X": 0.09, "X_err": 0.003}}},
-              "coupled": {"0.2|0.3": {"600": {
+              "coupled": {"0.2|0.3": {600: {
                   "realisations": 3, "measured": {"1": {"a": 0.62}, "2": {"a": 0.5}},
                   "measured_err": {"1": {"a": 0.01}, "2": {"a": 0.02}}, "X": 0.2,
                   "X_err": 0.01, "agree": {"independent": False, "equal-c": True}}}}}
@@ -91,7 +92,7 @@ def test_rewriting_the_table_keeps_the_rest(tmp_path):
     before, after = "# title\n\ntext\n\n", "\nmore text\n"
     readme.write_text(before + script.README_BLOCK[0] + "\n| old |\n" +
                       script.README_BLOCK[1] + after)
-    result = json.loads((REPO / "docs/results/paper_study.json").read_text())
+    result = read_result((REPO / "docs/results/paper_study.json").read_text())
     script.update_readme(readme, result)
     text = readme.read_text()
     assert text.startswith(before) and text.endswith(script.README_BLOCK[1] + after)
@@ -114,10 +115,10 @@ def test_the_settings_line_takes_the_decks_defaults(tmp_path):
 
 def test_each_realisation_has_a_row():
     result = _result()
-    result["pure"]["0.2"]["100"]["per_realisation"] = {
+    result["pure"]["0.2"][100]["per_realisation"] = {
         "17": {"rho": {"a": 0.6}, "height": 72.0, "grains_per_row": {"cell": 69.0}},
         "11": {"rho": {"a": 0.62}, "height": 72.5, "grains_per_row": {"cell": 70.0}}}
-    result["coupled"]["0.2|0.3"]["600"]["per_realisation"] = {
+    result["coupled"]["0.2|0.3"][600]["per_realisation"] = {
         "11": {"halves": {"1": {"rho": {"a": 0.7}}, "2": {"rho": {"a": 0.5}}},
                "height": 71.0, "grains_per_row": {"1": 69.0, "2": 69.5}}}
     lines = realisation_lines(result)
@@ -130,7 +131,7 @@ def test_each_realisation_has_a_row():
 def test_the_areas_have_a_row_per_source():
     result = _result()
     fives = lambda *v: dict(zip("abcde", v))
-    result["pure"]["0.2"]["100"].update(
+    result["pure"]["0.2"][100].update(
         area=fives(0.844, 0.848, 0.85, 0.854, 0.859),
         area_err=fives(0.0002, 0.0001, 0.0001, math.nan, 0.0003),
         model_area=fives(0.858, 0.864, 0.866, 0.869, 0.875))
@@ -162,9 +163,9 @@ def test_one_realisation_judges_no_coupling():
     entry = _one_realisation_coupled()
     # 0.15 apart with 0.001 of prediction error would be "no" if the NaN were taken as 0
     assert entry["agree"] == {"independent": None, "equal-c": None}
-    result = {"pure": {"0.25": {"100": {"realisations": 4, "rho": {"a": 0.54},
+    result = {"pure": {"0.25": {100: {"realisations": 4, "rho": {"a": 0.54},
                                         "rho_err": {"a": 0.006}, "X": 0.17, "X_err": 0.002}}},
-              "coupled": {"0.25|0.35": {"100": entry}}}
+              "coupled": {"0.25|0.35": {100: entry}}}
     text = "\n".join(findings_lines(result))
     assert "0.25|0.35, S = 100 (R = 1): one realisation: no error to judge by" in text
     assert "no coupling within error" not in text
@@ -184,7 +185,7 @@ def test_one_realisation_has_no_X_error():
     entry = pure_entry(0.2, window, extras, 5, np.random.default_rng(1))
     assert math.isfinite(entry["X"]) and math.isnan(entry["X_err"])
     assert math.isnan(entry["X_at_N_err"])
-    result = {"pure": {"0.2": {"100": entry}}, "coupled": {}}
+    result = {"pure": {"0.2": {100: entry}}, "coupled": {}}
     assert summary_lines(result)[2] == f"| pure 0.2 | 100 | 1 | 0.550 | {entry['X']:.4f} | |"
 
 
@@ -197,8 +198,9 @@ def test_the_json_is_strict(tmp_path):
                      "f": "text", "g": None}
     json.dumps(saved, allow_nan=False)
     entry = _nan_to_null(_one_realisation_coupled())
-    result = json.loads(json.dumps({"pure": {}, "coupled": {"0.25|0.35": {"100": entry}}},
-                                   allow_nan=False))
+    result = read_result(json.dumps({"pure": {}, "coupled": {"0.25|0.35": {100: entry}}},
+                                    allow_nan=False))
+    assert list(result["coupled"]["0.25|0.35"]) == [100]   # a window is an int inside
     assert summary_lines(result)[2].startswith("| coupled 0.25 / 0.35 | 100 | 1 | 0.550 / 0.550 |")
 
 
@@ -235,11 +237,11 @@ def test_two_realisations_give_the_spread_beside_the_error():
     entry = coupled_entry(window, prediction, extras)
     assert entry["measured_sd"]["1"]["a"] == pytest.approx(0.02 / math.sqrt(2))
     assert entry["agree"] == {"equal-c": True}
-    lines = page_lines({"pure": {}, "coupled": {"0.25|0.35": {"100": entry}}, "grains": 6000,
+    lines = page_lines({"pure": {}, "coupled": {"0.25|0.35": {100: entry}}, "grains": 6000,
                         "window": 10}, "cmd", "abc1234", {})
     assert "### 0.25|0.35, S = 100 (2 realisations, mean X = 0.2600 ± 0.0020)" in lines
     assert "| 1 | DEM | 0.550 ± 0.010 (sd 0.014) | 0.250 ± 0.010 |" in "\n".join(lines)
-    one = page_lines({"pure": {}, "coupled": {"0.25|0.35": {"100": _one_realisation_coupled()}},
+    one = page_lines({"pure": {}, "coupled": {"0.25|0.35": {100: _one_realisation_coupled()}},
                       "grains": 6000, "window": 10}, "cmd", "abc1234", {})
     assert "### 0.25|0.35, S = 100 (1 realisation, mean X = 0.2600 ± 0.0020)" in one
     assert "| 1 | DEM | 0.550 | 0.250 |" in "\n".join(one)

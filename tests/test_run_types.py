@@ -10,6 +10,7 @@ from tapcell.dem.runfolder import RunFolder, RunFolderError, Window
 from tapcell.dem.windows import measure, triangle_statistics, window_rows
 
 from test_carry import _carried_coupled_folder, _write_compute_table
+from tests.conftest import layout_line
 
 
 @pytest.mark.parametrize("name, kind, deltas, deck, variables", [
@@ -106,12 +107,13 @@ def test_taps_done_of_a_damaged_table_is_an_error_not_zero(tmp_path):
 def _table(folder, kind, rho, area, ranges=(), heights=None):
     """cell.txt and taps.txt with the compute's columns: per tap the whole cell's rho and
     <A> (5 each) and, per x-range, its own (a list of (rho, area) per tap)."""
-    from tapcell.dem.runfolder import HEAD, PER_RANGE, PER_STRIPE, STRIPES
     folder.mkdir(parents=True, exist_ok=True)
     cell = ("cell pure delta 0.3" if kind == "pure" else "cell coupled delta1 0.2 delta2 0.3")
     (folder / "cell.txt").write_text(f"{cell} dp 0.002 length 23\n")
+    HEAD, PER_STRIPE, PER_RANGE, STRIPES = 14, 6, 11, 9
     n_values = HEAD + PER_STRIPE * STRIPES + PER_RANGE * len(ranges)
-    lines = ["tap step height " + " ".join(f"c_cg[{k}]" for k in range(1, n_values + 1))]
+    lines = [layout_line(STRIPES, len(ranges)),
+             "tap step height " + " ".join(f"c_cg[{k}]" for k in range(1, n_values + 1))]
     for t in range(len(rho)):
         values = np.zeros(n_values + 1)               # 1-based as the compute's
         values[2:7], values[7:12] = rho[t], area[t]
@@ -173,24 +175,49 @@ def test_triangles_leave_out_taps_without_triangle_grains_and_keep_single_grains
         triangle_statistics(pure, Window(1, 1))
 
 
-def test_the_table_columns_follow_the_computes_documented_vector():
+@pytest.mark.parametrize("stripes, ranges", [(9, 2), (4, 3), (1, 0)])
+def test_the_table_columns_follow_the_layout_in_its_header(tmp_path, stripes, ranges):
     """compute_configgroups.txt: 1 grains, 2-6 rho, 7-11 areas, 14 head values; per
-    stripe 6 (grains, rho_a..e), per x-range 11 (grains, rho, areas).  Each column holds
-    its own index, so a misplaced offset shows."""
-    from tapcell.dem.runfolder import table_statistics
-    n = 14 + 6 * 9 + 11 * 2
-    table = {"tap": np.array([0.0, 1.0]),
-             **{f"c_cg[{k}]": np.array([k, k + 0.5]) for k in range(1, n + 1)}}
-    stats = table_statistics(table, stripes=9)
+    stripe 6 (grains, rho_a..e), per x-range 11 (grains, rho, areas), at the stripes and
+    ranges the header gives.  Each column holds its own index, so a misplaced offset
+    shows."""
+    from tapcell.dem.runfolder import RunFolder
+    n = 14 + 6 * stripes + 11 * ranges
+    (tmp_path / "taps.txt").write_text(
+        layout_line(stripes, ranges) + "\n" + "tap step " +
+        " ".join(f"c_cg[{k}]" for k in range(1, n + 1)) + "\n" +
+        "".join(f"{t} {10 * t} " + " ".join(f"{k + 0.5 * t}" for k in range(1, n + 1)) + "\n"
+                for t in (0, 1)))
+    stats = RunFolder(tmp_path).stats
     np.testing.assert_array_equal(stats["rho"][0], [2, 3, 4, 5, 6])
     np.testing.assert_array_equal(stats["area"][1], [7.5, 8.5, 9.5, 10.5, 11.5])
-    np.testing.assert_array_equal(stats["stripe_rho"][0, 0], [16, 17, 18, 19, 20])
-    np.testing.assert_array_equal(stats["stripe_rho"][0, 8], [64, 65, 66, 67, 68])
-    np.testing.assert_array_equal(stats["range_rho"][0][0], [70, 71, 72, 73, 74])
-    np.testing.assert_array_equal(stats["range_area"][0][0], [75, 76, 77, 78, 79])
-    np.testing.assert_array_equal(stats["range_rho"][1][0], [81, 82, 83, 84, 85])
-    np.testing.assert_array_equal(stats["range_area"][1][0], [86, 87, 88, 89, 90])
-    assert len(stats["range_rho"]) == 2
+    assert stats["stripe_rho"].shape == (2, stripes, 5)
+    for s in range(stripes):
+        np.testing.assert_array_equal(stats["stripe_rho"][0, s], 14 + 6 * s + np.arange(2, 7))
+    assert len(stats["range_rho"]) == len(stats["range_area"]) == ranges
+    for r in range(ranges):
+        base = 14 + 6 * stripes + 11 * r
+        np.testing.assert_array_equal(stats["range_rho"][r][0], base + np.arange(2, 7))
+        np.testing.assert_array_equal(stats["range_area"][r][0], base + np.arange(7, 12))
+
+
+def test_a_table_without_its_layout_or_with_another_one_says_so(tmp_path):
+    from tapcell.dem.runfolder import RunFolder
+    from tapcell.dem.taptable import TapTableError
+    n = 14 + 6 * 9
+    columns = "tap step " + " ".join(f"c_cg[{k}]" for k in range(1, n + 1)) + "\n"
+    row = "0 10 " + " ".join(["0.1"] * n) + "\n"
+    (tmp_path / "taps.txt").write_text(columns + row)
+    with pytest.raises(TapTableError, match="no '# layout c_cg:' line"):
+        RunFolder(tmp_path).stats
+    (tmp_path / "taps.txt").write_text(layout_line(9, 1) + "\n" + columns + row)
+    with pytest.raises(TapTableError, match="has 79 values, the table 68 columns"):
+        RunFolder(tmp_path).stats
+    (tmp_path / "taps.txt").write_text(layout_line(9, 0).replace(" rho_a 1", "") + "\n"
+                                       + columns + row)
+    with pytest.raises(TapTableError, match="lacks rho_a"):
+        RunFolder(tmp_path).stats
+    assert RunFolder(tmp_path).taps_done == 0          # the rest of the table still reads
 
 
 DP_ROWS = 0.002

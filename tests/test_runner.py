@@ -245,3 +245,41 @@ def test_a_stopped_tapcell_dem_stops_its_lmp_and_writes_no_status(tmp_path):
     else:
         os.kill(lmp_pid, signal.SIGKILL)
         pytest.fail("lmp went on after tapcell dem was stopped")
+
+
+def test_a_run_in_parts_ends_each_at_a_multiple_and_calls_back_between(stand_in, tmp_path):
+    run, commands = stand_in
+    exe = tmp_path / "bin" / "lmp"
+    folder, seen = tmp_path / "run", []
+    write_table(folder, [0, 1, 2, 3])                   # resumed after tap 3
+    assert run_cell(Cell.parse("pure_0.3"), folder, 9, {}, lmp=str(exe),
+                    decks=tmp_path / "decks", echo=lambda m: None, every=4,
+                    after_every=seen.append) == "resumed"
+    parts = [(variables(c)["taps"], variables(c)["resume"]) for c in commands()]
+    assert parts == [("4", "1"), ("8", "1"), ("9", "1")]
+    assert seen == [4, 8, 9]
+    with pytest.raises(RunError, match="every must be a whole number of taps >= 1, got 0"):
+        run_cell(Cell.parse("pure_0.3"), folder, 12, {}, lmp=str(exe),
+                 decks=tmp_path / "decks", every=0)
+
+
+def test_tapcell_dem_carry_options_go_together(tmp_path, capsys):
+    base = ["dem", "--cell", "pure_0.3", "--dir", str(tmp_path / "r"), "--taps", "2"]
+    assert main(base + ["--carry", str(tmp_path / "c")]) == 2
+    assert "--carry and --carry-every go together" in capsys.readouterr().err
+    assert main(base + ["--carry", str(tmp_path / "c"), "--carry-every", "0"]) == 2
+    assert "--carry-every must be >= 1, got 0" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_carry_that_fails_writes_no_status_and_the_run_goes_on(stand_in, tmp_path, capsys):
+    # the stand-in's table has no compute columns, so packing it fails: the run is whole
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    folder, status = tmp_path / "run", tmp_path / "status.json"
+    code = main(["dem", "--cell", "pure_0.3", "--dir", str(folder), "--taps", "4",
+                 "--lmp", str(tmp_path / "bin" / "lmp"), "--decks", str(tmp_path / "decks"),
+                 "--carry", str(tmp_path / "carry"), "--carry-every", "2",
+                 "--status", str(status)])
+    err = capsys.readouterr().err
+    assert code == 2 and "the run is intact and resumes from its restart file" in err
+    assert not status.exists() and not (tmp_path / "carry" / "run").exists()

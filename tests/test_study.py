@@ -17,14 +17,14 @@ from tapcell.stats import bootstrap_means, mean_and_error
 def _pure_run(seed, rho, area=None, height=70.0, status="ok", cell="pure_0.3"):
     area = [0.85, 0.86, 0.87, 0.88, float("nan")] if area is None else area
     return {"cell": cell, "seed": seed, "status": status,
-            "stats": {"10": {"rho": list(rho), "area": list(area), "height": height}}}
+            "stats": {10: {"rho": list(rho), "area": list(area), "height": height}}}
 
 
 def test_mean_and_standard_error_of_known_values():
     rho_a = [0.4, 0.5, 0.6]
     runs = [_pure_run(11 + k, [r, 0.3, 0.2, 0.1 - r + 0.4, 0.0], height=70 + k)
             for k, r in enumerate(rho_a)]
-    w = aggregate(runs)["pure_0.3"]["windows"]["10"]
+    w = aggregate(runs)["pure_0.3"]["windows"][10]
     assert w["rho"]["mean"][0] == pytest.approx(0.5)
     assert w["rho"]["stderr"][0] == pytest.approx(0.1 / math.sqrt(3))
     assert w["rho"]["stderr"][1] == pytest.approx(0.0)
@@ -47,7 +47,7 @@ def test_failed_runs_are_listed_and_left_out():
     agg = aggregate(runs)["pure_0.3"]
     assert agg["seeds"] == [11, 13]
     assert agg["failed"][0]["seed"] == 17 and agg["failed"][0]["log_tail"] == ["ERROR: boom"]
-    assert agg["windows"]["10"]["rho"]["mean"][0] == pytest.approx(0.5)
+    assert agg["windows"][10]["rho"]["mean"][0] == pytest.approx(0.5)
 
 
 def test_bootstrap_spread_is_the_standard_error():
@@ -64,10 +64,10 @@ def test_fits_recover_the_compactivity_and_identical_realisations_have_no_spread
     runs = [_pure_run(s, rho[d], cell=f"pure_{d:g}") for d in (0.2, 0.3) for s in (11, 13, 17)]
     pred = predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=5,
                        couplings=["independent"])
-    assert pred["pure"]["pure_0.2"]["10"]["X"] == pytest.approx(0.15, rel=1e-6)
-    assert pred["pure"]["pure_0.3"]["10"]["X"] == pytest.approx(0.25, rel=1e-6)
-    assert pred["pure"]["pure_0.3"]["10"]["stderr"] == pytest.approx(0.0, abs=1e-9)
-    coupled = pred["coupled"]["coupled_0.2_0.3"]["10"]
+    assert pred["pure"]["pure_0.2"][10]["X"] == pytest.approx(0.15, rel=1e-6)
+    assert pred["pure"]["pure_0.3"][10]["X"] == pytest.approx(0.25, rel=1e-6)
+    assert pred["pure"]["pure_0.3"][10]["stderr"] == pytest.approx(0.0, abs=1e-9)
+    coupled = pred["coupled"]["coupled_0.2_0.3"][10]
     assert coupled["X"] == pytest.approx(0.2, rel=1e-6)
     assert coupled["couplings"]["independent"]["stderr"]["1"] == pytest.approx([0.0] * 5, abs=1e-9)
 
@@ -96,19 +96,19 @@ def test_runs_ending_at_different_taps_are_averaged_per_window():
     # Two realisations to S = 600, one to S = 100 only (a study of several run groups).
     long = [_pure_run(11, [0.5, 0.2, 0.2, 0.1, 0.0]), _pure_run(13, [0.7, 0.1, 0.1, 0.1, 0.0])]
     for run, rho_600 in zip(long, ([0.6, 0.2, 0.1, 0.1, 0.0], [0.8, 0.1, 0.05, 0.05, 0.0])):
-        run["stats"] = {"100": run["stats"]["10"], "600": {**run["stats"]["10"],
+        run["stats"] = {100: run["stats"][10], 600: {**run["stats"][10],
                                                           "rho": rho_600}}
     short = _pure_run(17, [0.3, 0.3, 0.2, 0.2, 0.0])
-    short["stats"] = {"100": short["stats"]["10"]}
+    short["stats"] = {100: short["stats"][10]}
     agg = aggregate(long + [short])["pure_0.3"]
-    assert list(agg["windows"]) == ["100", "600"]
-    assert agg["windows"]["100"]["seeds"] == [11, 13, 17]
-    assert agg["windows"]["100"]["rho"]["mean"][0] == pytest.approx(0.5)
-    assert agg["windows"]["600"]["seeds"] == [11, 13]
-    assert agg["windows"]["600"]["rho"]["mean"][0] == pytest.approx(0.7)
-    assert agg["windows"]["600"]["rho"]["realisations"] == 2
+    assert list(agg["windows"]) == [100, 600]
+    assert agg["windows"][100]["seeds"] == [11, 13, 17]
+    assert agg["windows"][100]["rho"]["mean"][0] == pytest.approx(0.5)
+    assert agg["windows"][600]["seeds"] == [11, 13]
+    assert agg["windows"][600]["rho"]["mean"][0] == pytest.approx(0.7)
+    assert agg["windows"][600]["rho"]["realisations"] == 2
     pred = predictions(long + [short], [0.3], [], resamples=5)
-    assert set(pred["pure"]["pure_0.3"]) == {"100", "600"}
+    assert set(pred["pure"]["pure_0.3"]) == {100, 600}
     # The report counts per window the realisations that reached it.
     config = {"grains": 6000, "taps": 600, "window": 10, "windows": [100, 600],
               "seeds": [11, 13, 17]}
@@ -137,10 +137,10 @@ def test_a_run_folder_that_cannot_be_read_is_a_failed_run(tmp_path):
     """The workflow's record (stats.json): a failed status passes through untouched, an
     ok run whose folder has no table becomes failed with the reason, not a crash."""
     failed = {"status": "failed", "error": "lmp: exit 1", "taps_done": 3}
-    assert statistics_record("pure_0.3", "17", failed, tmp_path, ["10"], 10) == {
+    assert statistics_record("pure_0.3", "17", failed, tmp_path, [10], 10) == {
         "cell": "pure_0.3", "seed": 17, **failed}
     record = statistics_record("pure_0.3", 17, {"status": "ok", "taps_done": 10},
-                               tmp_path, ["10"], 10)
+                               tmp_path, [10], 10)
     assert record["status"] == "failed" and "stats" not in record
     assert record["error"].startswith("statistics: ") and "cell.txt" in record["error"]
 
@@ -227,6 +227,10 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     ({"pure": ["0.2; touch x"]}, "pure must be a number"),
     ({"model": "other"}, "model must be one of paper, text"),
     ({"bootsrap": 10}, "unknown key 'bootsrap'"),
+    ({"carry": "runs/x"}, "'carry' (the folder the runs are packed into) and 'carry_every'"),
+    ({"carry_every": 10}, "'carry' (the folder the runs are packed into) and 'carry_every'"),
+    ({"carry": "runs/x y", "carry_every": 10}, "carry must be one word"),
+    ({"carry": "runs/x", "carry_every": 0}, "carry_every must be a whole number >= 1"),
 ])
 def test_every_config_value_is_checked_before_any_job(change, message):
     config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.2, 0.3],
@@ -293,3 +297,26 @@ def test_stop_leaves_a_process_on_another_host_to_the_scheduler(tmp_path):
         lock.close()
     assert holder_process(process_name("snakemake"))[0] == os.getpid()
     assert holder_process("tapcell dem, pid 12") is None
+
+
+def test_the_json_files_give_the_windows_back_as_ints():
+    """A window S is an int inside the package and text only in the JSON files: each
+    reader gives back what was written."""
+    import json
+    from tapcell.pipeline.study import read_aggregate, read_predictions, read_record
+    runs = [_pure_run(s, [0.5, 0.2, 0.2, 0.1, 0.0]) for s in (11, 13)]
+    for run in runs:
+        run["stats"] = {100: run["stats"][10], 600: run["stats"][10]}
+    for run in runs:                     # (NaN areas: compared as their JSON text)
+        back = read_record(json.dumps(run))
+        assert list(back["stats"]) == [100, 600] and json.dumps(back) == json.dumps(run)
+    agg = aggregate(runs)
+    back = read_aggregate(json.dumps(agg))
+    assert list(back["pure_0.3"]["windows"]) == [100, 600]
+    assert json.dumps(back) == json.dumps(agg)
+    pred = predictions(runs, [0.3], [(0.3, 0.35)], resamples=2)
+    back = read_predictions(json.dumps(pred))
+    assert list(back["pure"]["pure_0.3"]) == [100, 600]
+    assert json.dumps(back) == json.dumps(pred)
+    assert "error" in back["coupled"]["coupled_0.3_0.35"]   # an error entry stays as it is
+    assert json.loads(json.dumps(agg))["pure_0.3"]["windows"].keys() == {"100", "600"}

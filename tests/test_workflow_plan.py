@@ -41,6 +41,17 @@ def test_dry_run_of_the_paper_study_in_run_groups(tmp_path):
     assert "--cell pure_0.15 --seed 15485863" in out
 
 
+def test_a_study_that_carries_hands_each_run_its_carry_folder(tmp_path):
+    code, out = snakemake("-n", "-p", "--configfile", "workflow/config/paper_study.yaml",
+                          "--config", f"out={tmp_path}", f"carry={tmp_path}/carry",
+                          "carry_every=25")
+    assert code == 0, out[-3000:]
+    lines = [line for line in out.splitlines() if "tapcell dem " in line]
+    assert lines and all("--carry-every 25" in line for line in lines)
+    assert f"--carry {tmp_path}/carry/pure_0.2 --carry-every 25" in out
+    assert f"--carry {tmp_path}/carry/coupled_0.2_0.3 --carry-every 25" in out
+
+
 @pytest.mark.parametrize("S, jobs", [(100, 1), (300, 1 + 26), (600, 1 + 9 + 26)])
 def test_the_study_goes_breadth_first(tmp_path, S, jobs):
     # A run's stage to S waits for every run's stage before S: to 300, all 26 runs' first

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <sstream>
 #include <random>
 #include <set>
 #include <vector>
@@ -262,6 +264,32 @@ TEST(ConfigSettings, KeywordsAndDefaults)
   EXPECT_FALSE(s.xranges[0].contains(0.05));
   EXPECT_EQ(s.stripes, 4);
   EXPECT_EQ(VectorLayout::size(9, 2), 14 + 54 + 22);
+}
+
+// The header line names every part of the vector where compute_vector writes it: the
+// words read back give the same offsets as stripe() and range() for another stripe count.
+TEST(VectorLayout, DescriptionNamesTheOffsetsItIsWrittenWith)
+{
+  std::istringstream words(VectorLayout::describe(5, 3));
+  std::string kind, key;
+  int value;
+  std::map<std::string, int> layout;
+  words >> kind;
+  EXPECT_EQ(kind, "configgroups");
+  while (words >> key >> value) layout[key] = value;
+  EXPECT_EQ(layout.at("stripes"), 5);
+  EXPECT_EQ(layout.at("ranges"), 3);
+  EXPECT_EQ(layout.at("size"), VectorLayout::size(5, 3));
+  EXPECT_EQ(layout.at("size"), 14 + 5 * 6 + 3 * 11);
+  for (int s = 0; s < 5; ++s)
+    EXPECT_EQ(layout.at("head") + s * layout.at("per_stripe"), VectorLayout::stripe(s));
+  for (int r = 0; r < 3; ++r)
+    EXPECT_EQ(layout.at("head") + 5 * layout.at("per_stripe") + r * layout.at("per_range"),
+              VectorLayout::range(5, r));
+  EXPECT_EQ(layout.at("rho_a"), VectorLayout::kRho + 1);
+  EXPECT_EQ(layout.at("area_a"), VectorLayout::kArea + 1);
+  EXPECT_EQ(layout.at("grains"), static_cast<int>(VectorLayout::kGrains));
+  EXPECT_EQ(layout.size(), 12u);
 }
 
 TEST(ConfigSettings, ErrorsNameTheArgument)

@@ -9,7 +9,9 @@ from tapcell.dem.classify import CellWalls, classify_state
 from tapcell.dem.configanalysis import ConfigGroupAnalysis
 from tapcell.dem.dump import open_dump
 from tapcell.dem.dump import dump_box_bounds
+from tapcell.dem.runfolder import RunFolder
 from tapcell.dem.taptable import read_tap_table
+from tests.conftest import layout_line
 
 SMALL, DP = 690, 0.002
 CPP_COLUMNS = ["radius", "c_cg[1]", "c_cg[2]", "c_cg[3]", "c_cg[5]", "c_cg[6]"]
@@ -159,3 +161,31 @@ def test_bad_compute_arguments_are_named(lmp, tmp_path, args, needle):
     errors = [line for line in output.splitlines() if line.startswith("ERROR")]
     assert errors and "Illegal compute configgroups command" in errors[0]
     assert needle in errors[0], errors[0]
+
+
+def test_the_tables_header_gives_the_computes_layout(pure_run, coupled_run):
+    """The line fix tap writes for each deck is the one scripts/table_layout.py adds to
+    a table without it (layout_line), so the script's copy of the layout is lmp's."""
+    for run, ranges in ((pure_run, 0), (coupled_run, 2)):
+        lines = (run / "taps.txt").read_text().splitlines()
+        assert lines[1] == layout_line(9, ranges)
+        assert lines[2].startswith("tap step ")
+
+
+def test_a_deck_of_another_stripe_count_is_read_by_its_layout(lmp, repo, tmp_path):
+    """stripes 4: the table says so, and RunFolder reads the stripes where the compute
+    wrote them: they agree with the Python twin at 4 stripes, and their counts add up
+    to the whole cell's classified grains."""
+    out = tmp_path / "stripes4"
+    check_ok(*lmp(repo / "inputs" / "tap_pure.in",
+                  {"ngrains": SMALL, "taps": 2, "out": out, "restart_every": 0, "stripes": 4}))
+    folder = RunFolder(out)
+    layout = folder.table.layout("cg")
+    assert (layout.stripes, layout.ranges, layout.size) == (4, 0, 14 + 4 * 6)
+    stats = folder.stats
+    assert stats["stripe_rho"].shape == (3, 4, 5)
+    twin = ConfigGroupAnalysis(out / "jammed.dump", PURE_WALLS, DP, stripes=4).run()
+    np.testing.assert_allclose(stats["stripe_rho"], twin.results.stripe_rho, atol=1e-9)
+    counts = sum(folder.table[layout.column("cg", layout.stripe(s) + layout.classified)]
+                 for s in range(4))
+    np.testing.assert_array_equal(counts, folder.table["c_cg[1]"])

@@ -42,3 +42,8 @@ deck:
 bootstrap: 200
 model: paper
 runtime_minutes: 180
+# Every run is packed into runs/paper_study/CELL/seedP every 25 taps (tapcell dem
+# --carry-every, docs/manual.md): a machine that ends without warning loses at most the
+# taps since a run's last part; commit runs/paper_study to keep them.
+carry: runs/paper_study
+carry_every: 25

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import GRAINS
-from ..dem.carry import pack, unpack
+from ..dem.carry import CarryError, pack, pack_runs, unpack
 from ..dem.classify import CellWalls, classify_state
 from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..dem.runfolder import taps_done
@@ -50,6 +50,10 @@ def cmd_dem(args) -> dict:
         raise UsageError(f"--cell: {err}") from None
     require(args.taps >= 1, f"--taps must be >= 1, got {args.taps}")
     require(args.ranks >= 1, f"--ranks must be >= 1, got {args.ranks}")
+    require((args.carry is None) == (args.carry_every is None),
+            "--carry and --carry-every go together (the carry folder, and every how many taps)")
+    require(args.carry_every is None or args.carry_every >= 1,
+            f"--carry-every must be >= 1, got {args.carry_every}")
     protocol = {"ngrains": args.grains, "restart_every": 1}
     if args.seed is not None:
         protocol["seed"] = args.seed
@@ -60,16 +64,24 @@ def cmd_dem(args) -> dict:
               "seed": args.seed, "ranks": args.ranks}
     if "SLURM_JOB_ID" in os.environ:     # the scheduler's record of this run
         status["slurm_job"] = int(os.environ["SLURM_JOB_ID"])
+    echo = progress("dem", args)
+    after_every = None
+    if args.carry is not None:
+        def after_every(done):        # between two parts, the run's lock still held
+            pack_runs([folder], Path(args.carry), echo=echo, own_lock=True)
     try:
         status["action"] = run_cell(cell, folder, args.taps, protocol, args.ranks,
-                                    args.lmp, args.mpirun,
-                                    echo=progress("dem", args),
-                                    decks=args.decks)
+                                    args.lmp, args.mpirun, echo=echo, decks=args.decks,
+                                    every=args.carry_every, after_every=after_every)
         status["status"] = "ok"
     except (RunBusy, RunKilled) as err:
         # another process's run, or one that was killed: no status (the workflow runs
         # the job again, and a killed run resumes), never one that says it is done
         raise UsageError(str(err)) from None
+    except CarryError as err:
+        # the run itself is whole: no status either, so that the job runs again
+        raise UsageError(f"{err}; the run is intact and resumes from its restart "
+                         "file") from None
     except (RunError, OSError) as err:
         status["status"] = "failed"
         status["error"] = str(err)
@@ -321,6 +333,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
     p.add_argument("--status", help="write the outcome here as JSON and exit 0 even when "
                                     "the run failed (a failed run does not stop a workflow)")
+    p.add_argument("--carry", help="with --carry-every: pack the run into CARRY/<run folder "
+                                   "name> every so many taps, as tapcell carry pack does")
+    p.add_argument("--carry-every", type=int, metavar="N",
+                   help="run in parts of N taps, each packed into --carry when it ends")
     p.set_defaults(func=cmd_dem)
 
     p = sub.add_parser("experiment", parents=[dem, json_],

@@ -39,6 +39,7 @@ from ..errors import TapcellError
 from ..files import (DEM_LOCK, RUN_LOCK, finish_replacing, lock_holder, replace_folder,
                      write_file_atomic, write_text_atomic)
 from .runfolder import ROWS, RunFolder, RunFolderError, read_rows, taps_done, write_rows
+from .taptable import TapTableError
 
 RESTART = "tap.restart"
 COPIED = ("taps.txt", "cell.txt")
@@ -208,13 +209,20 @@ def _decompress(source: Path, target: Path) -> None:
 def pack(folder: Path, carry: Path, echo=print) -> dict:
     """Every run of folder (a subfolder with taps.txt) into carry/<run>; returns the taps
     done per run.  Stop the runs first: a run still going writes on."""
+    return pack_runs(_runs(folder), carry, echo)
+
+
+def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
+    """The run folders `runs` into carry/<run name>, as pack.  own_lock: the caller
+    holds the runs' DEM_LOCK itself, between two parts of the run (tapcell dem
+    --carry-every); lmp's lock must still be free."""
     carry = Path(carry)
-    done = {}
-    runs = _runs(folder)
+    done, series = {}, {}
+    runs = [Path(run) for run in runs]
     if carry.is_dir():
         finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
     for run in runs:        # every run is checked before any carry is written
-        for lock in (RUN_LOCK, DEM_LOCK):
+        for lock in (RUN_LOCK,) if own_lock else (RUN_LOCK, DEM_LOCK):
             holder = lock_holder(run / lock)
             if holder:
                 raise CarryError(f"{run} is still running ({holder}): stop it first, "
@@ -229,10 +237,13 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
             echo(f"carry: WARNING: {run / RESTART} has no record ({RESTART_RECORD}) to "
                  "check it against: packed unchecked")
         _check_replaceable(run, carry / run.name)
-    for run in runs:
         folder = RunFolder(run)
-        taps = folder.taps_done
-        series = folder.series(taps)
+        try:                 # what the carry holds of the run, read before any is written
+            series[run] = folder.taps_done, folder.series(folder.taps_done)
+        except (RunFolderError, TapTableError) as err:
+            raise CarryError(f"{run} cannot be read ({err}): nothing was packed") from None
+    for run in runs:
+        taps, series_of_run = series[run]
         target = carry / run.name
         staged = carry / f".{run.name}.packing"
         if staged.exists():             # left by a pack that was killed
@@ -241,7 +252,7 @@ def pack(folder: Path, carry: Path, echo=print) -> dict:
         try:
             for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
                 _copy(run / name, staged / name)
-            write_rows(staged / ROWS, series.row_tap, series.columns)
+            write_rows(staged / ROWS, series_of_run.row_tap, series_of_run.columns)
             _compress(run / RESTART, staged / (RESTART + ".xz"))
             write_record(staged, taps)
             replace_folder(staged, target)

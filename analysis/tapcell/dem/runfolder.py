@@ -21,7 +21,7 @@ from ..results import Results
 from .dump import dump_box_bounds, open_dump
 from .halves import half_tops, in_triangles
 from .rows import row_grains
-from .taptable import TapTableError, read_tap_table
+from .taptable import TapTable, TapTableError, read_tap_table
 
 ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
@@ -29,8 +29,6 @@ HALF_GRAINS = {"1": "grains1", "2": "grains2"}            # ... and of their gra
 TRIANGLES = tuple(f"tri_{g}" for g in "abcde")   # the narrow half's triangles, per group
 # Columns that a rows.txt may lack (NaN for its taps): the coupled state beyond the rows.
 LATER_COLUMNS = (*TOPS.values(), *HALF_GRAINS.values(), *TRIANGLES)
-HEAD, PER_STRIPE, PER_RANGE = 14, 6, 11   # compute configgroups' vector layout
-STRIPES = 9                                # ... and its stripes, as the decks set them
 
 
 class RunFolderError(TapcellError):
@@ -103,26 +101,24 @@ def read_cell(run: Path) -> dict:
     return cell
 
 
-def table_statistics(table: dict, stripes: int) -> dict:
-    """rho, <A> per tap, per stripe, and per x-range from the compute's columns."""
-    def col(k):
-        return table[f"c_cg[{k}]"]
-    if "c_cg[1]" not in table:
-        raise ValueError("the per-tap table has no compute configgroups columns (c_cg[k])")
-    n_values = max(int(name[5:-1]) for name in table if name.startswith("c_cg["))
-    ranges = (n_values - HEAD - PER_STRIPE * stripes) // PER_RANGE
-    out = {"tap": table["tap"].astype(int),
-           "rho": np.column_stack([col(k) for k in range(2, 7)]),
-           "area": np.column_stack([col(k) for k in range(7, 12)]),
-           "stripe_rho": np.stack([np.column_stack([col(HEAD + PER_STRIPE * s + k)
-                                                    for k in range(2, 7)])
-                                   for s in range(stripes)], axis=1),
-           "range_rho": [], "range_area": []}
-    for r in range(ranges):
-        base = HEAD + PER_STRIPE * stripes + PER_RANGE * r
-        out["range_rho"].append(np.column_stack([col(base + k) for k in range(2, 7)]))
-        out["range_area"].append(np.column_stack([col(base + k) for k in range(7, 12)]))
-    return out
+def table_statistics(table: TapTable, compute: str = "cg") -> dict:
+    """rho, <A> per tap, per stripe, and per x-range from compute configgroups' columns,
+    laid out as the table's header says (TapTable.layout)."""
+    if f"c_{compute}[1]" not in table:
+        raise TapTableError(f"{table.path}: the per-tap table has no compute configgroups "
+                            f"columns (c_{compute}[k])")
+    layout = table.layout(compute)
+
+    def block(base, first):
+        return np.column_stack([table[layout.column(compute, base + first + g)]
+                                for g in range(5)])
+    return {"tap": table["tap"].astype(int),
+            "rho": block(0, layout.rho_a), "area": block(0, layout.area_a),
+            "stripe_rho": np.stack([block(layout.stripe(s), layout.rho_a)
+                                    for s in range(layout.stripes)], axis=1),
+            "range_rho": [block(layout.range(r), layout.rho_a) for r in range(layout.ranges)],
+            "range_area": [block(layout.range(r), layout.area_a)
+                           for r in range(layout.ranges)]}
 
 
 def taps_done(folder: Path) -> int:
@@ -249,13 +245,13 @@ class RunFolder:
         return read_cell(self.path)
 
     @cached_property
-    def table(self) -> dict:
+    def table(self) -> TapTable:
         return read_tap_table(self.path / "taps.txt")
 
     @cached_property
     def stats(self) -> dict:
         """table_statistics of the table."""
-        return table_statistics(self.table, stripes=STRIPES)
+        return table_statistics(self.table)
 
     @property
     def taps_done(self) -> int:

@@ -94,9 +94,16 @@ def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
 
 def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1,
              lmp: str = "lmp", mpirun: str = "mpirun", echo=print,
-             decks: Path | None = None) -> str:
+             decks: Path | None = None, every: int | None = None, after_every=None) -> str:
     """Start, resume or skip one DEM run; returns what was done.  Relative paths
-    (folder, decks, an lmp with a '/') are relative to the working directory."""
+    (folder, decks, an lmp with a '/') are relative to the working directory.
+
+    every: the run goes in parts that end at the multiples of `every` taps (and at
+    `taps`), each resumed from the last one's restart file; after_every(done) is
+    called after each part, with the run folder's lock still held (tapcell dem
+    --carry-every packs the run there)."""
+    if every is not None and (isinstance(every, bool) or int(every) != every or every < 1):
+        raise RunError(f"{cell.name}: every must be a whole number of taps >= 1, got {every!r}")
     folder = Path(folder).absolute()
     decks = Path(decks if decks is not None else DECKS).absolute()
     if "/" in lmp:
@@ -111,7 +118,8 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
     except FolderBusy as err:
         raise RunBusy(f"{cell.name}: {err}: nothing was written") from None
     try:
-        return _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks)
+        return _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks,
+                           every, after_every)
     finally:
         lock.close()
 
@@ -164,15 +172,31 @@ def _mpi_env() -> dict:
     return env
 
 
-def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks) -> str:
+def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks,
+                every=None, after_every=None) -> str:
     plan = _plan(cell, folder, taps, protocol)
     if plan is None:
         echo(f"{cell.name}: {_taps_done(cell, folder)} taps there already")
         return "skipped"
-    done, resume, protocol = plan
-    command = dem_command(cell, folder, taps, protocol, ranks, resume, lmp, mpirun, decks)
+    resumed = plan[1]
+    while plan is not None:
+        done, resume, part_protocol = plan
+        end = taps if every is None else min(taps, (done // every + 1) * every)
+        _run_part(cell, folder, end, taps, part_protocol, resume, done, ranks, lmp, mpirun,
+                  echo, decks)
+        if after_every is not None:
+            after_every(_taps_done(cell, folder))
+        plan = _plan(cell, folder, taps, protocol)
+    return "resumed" if resumed else "ran"
+
+
+def _run_part(cell, folder, end, taps, protocol, resume, done, ranks, lmp, mpirun, echo,
+              decks) -> None:
+    """lmp from tap `done` to tap `end` (of the run's `taps`)."""
+    command = dem_command(cell, folder, end, protocol, ranks, resume, lmp, mpirun, decks)
+    part = f" (this part to tap {end})" if end < taps else ""
     echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "
-         f"{taps} taps on {ranks} rank(s)")
+         f"{taps} taps on {ranks} rank(s){part}")
     env = _mpi_env()
     with open(folder / "screen.txt", "a") as screen:
         screen.write(f"# {shlex.join(command)}\n")
@@ -192,10 +216,9 @@ def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks) -
     if code < 0:
         raise RunKilled(f"{cell.name}: the DEM run was killed (signal {-code}) after {done} "
                         f"of {taps} taps; it resumes from its restart file")
-    if code != 0 or done < taps:
+    if code != 0 or done < end:
         raise RunError(f"{cell.name}: the DEM run ended with code {code} after "
                        f"{done} of {taps} taps; see {folder / 'screen.txt'}")
-    return "resumed" if resume else "ran"
 
 
 @contextlib.contextmanager

@@ -25,7 +25,8 @@ from ..stats import bootstrap_means, mean_and_error, spread
 from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
-from .study import aggregate, fit_each, fit_or_nan, predictions, statistics_record
+from .study import (aggregate, fit_each, fit_or_nan, predictions, read_record,
+                    statistics_record)
 
 # The physics a run's cell.txt records (check_cell): compared with the config's deck
 # values, or the deck's defaults.
@@ -43,7 +44,7 @@ def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
     run = RunFolder.of(run)
     folder = run.path
     if (folder / "stats.json").exists():
-        return {"cell": cell, "seed": seed, **json.loads((folder / "stats.json").read_text())}
+        return {"cell": cell, "seed": seed, **read_record((folder / "stats.json").read_text())}
     status = {"status": "ok"}
     if (folder / "status.json").exists():
         status.update(json.loads((folder / "status.json").read_text()))
@@ -125,7 +126,7 @@ def run_extras(run, windows, window: int) -> dict:
                 entry["top"] = tri.top
             except RunFolderError:     # a rows.txt without the triangle counts (tri_ columns)
                 pass
-        out[w.key] = entry
+        out[w.end] = entry
     return out
 
 

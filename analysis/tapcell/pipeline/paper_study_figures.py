@@ -19,12 +19,12 @@ def _pyplot():
     return plt
 
 
-def _first_window(result: dict) -> str | None:
+def _first_window(result: dict) -> int | None:
     windows = {S for e in result["pure"].values() for S in e}
-    return min(windows, key=int) if windows else None
+    return min(windows) if windows else None
 
 
-def plot_fig4(path, result: dict, S: str | None = None) -> bool:
+def plot_fig4(path, result: dict, S: int | None = None) -> bool:
     """rho_i against <A_i> of the pure cells at S (default: the first window): DEM with
     error bars, the model at the fitted X (x: N = L; +: the measured N)."""
     S = S or _first_window(result)
@@ -59,7 +59,7 @@ def plot_fig4(path, result: dict, S: str | None = None) -> bool:
 def plot_fig6(path, entries: dict) -> None:
     """Coupled cell, per half and S: measured rho_i and every coupling's prediction."""
     plt = _pyplot()
-    S_list = sorted(entries, key=int)
+    S_list = sorted(entries)
     fig, axes = plt.subplots(len(S_list), 2, figsize=(8, 2.6 * len(S_list)), dpi=110,
                              squeeze=False)
     x = np.arange(5)
@@ -121,7 +121,7 @@ def plot_series(path, series: dict) -> None:
     plt.close(fig)
 
 
-def plot_stripes(path, result: dict, S: str | None = None) -> bool:
+def plot_stripes(path, result: dict, S: int | None = None) -> bool:
     """SM Fig. S3 per width at S (default: the first window): the stripes' rho_i
     relative to the whole cell."""
     S = S or _first_window(result)

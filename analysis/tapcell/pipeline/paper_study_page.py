@@ -73,7 +73,7 @@ def findings_lines(result: dict) -> list[str]:
     coupled cell and S the couplings within error and the coupling effect (each half
     against its pure cell)."""
     lines = ["## What agrees and what does not", ""]
-    for S in sorted({S for per_S in result["pure"].values() for S in per_S}, key=int):
+    for S in sorted({S for per_S in result["pure"].values() for S in per_S}):
         cells = [(d, per_S[S]) for d, per_S in sorted(result["pure"].items(),
                                                       key=lambda kv: float(kv[0])) if S in per_S]
         lines.append(f"- S = {S}, pure cells: rho_a " + ", ".join(
@@ -94,7 +94,7 @@ def findings_lines(result: dict) -> list[str]:
                          f"most {shift:+.4f} (delta {d}).")
     for pair, per_S in sorted(result["coupled"].items()):
         narrow, wide = pair.split("|")
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             agree = [c for c, ok in e["agree"].items() if ok]
             verdict = ("within error: " + ", ".join(agree) if agree else
                        "no coupling within error") if _judged(e) else NO_ERROR
@@ -131,7 +131,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             rho = _rho_cells(e["rho"], e["rho_err"], e.get("rho_sd", {}).get("a"))
             lines.append(f"| {delta} | {S} | {e['realisations']} | {rho} | "
                          f"{_pm(e['height'], e['height_err'], 2)} | "
@@ -143,7 +143,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
             lines += ["", f"![{key}]({figures[key]})"]
     lines += ["", "## Coupled cells", ""]
     for pair, per_S in sorted(result["coupled"].items()):
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             count = e["realisations"]
             lines += [f"### {pair}, S = {S} ({count} realisation{'s' * (count != 1)}, mean X = "
                       f"{_pm(e['X'], e['X_err'], 4)})", "",
@@ -182,7 +182,7 @@ def area_lines(result: dict) -> list[str]:
              " | ".join(f"A_{g}" for g in GROUPS) + " |", "|---|---|---|" + "---|" * 5]
     rows = 0
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             if "area" not in e:
                 continue
             rows += 1
@@ -209,7 +209,7 @@ def realisation_lines(result: dict) -> list[str]:
     cells += [(f"coupled {pair.replace('|', ' / ')}", per_S)
               for pair, per_S in sorted(result["coupled"].items())]
     for name, per_S in cells:
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             for seed, r in sorted(e.get("per_realisation", {}).items()):
                 if "halves" in r:
                     rho_a = " / ".join(f"{r['halves'][k]['rho']['a']:.3f}" for k in ("1", "2"))
@@ -227,13 +227,13 @@ def summary_lines(result: dict) -> list[str]:
     couplings that agree within error."""
     lines = ["| cell | S | R | rho_a | X | couplings within error |", "|---|---|---|---|---|---|"]
     for delta, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0])):
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             paper = f" (paper {e['paper_rho_a']:.3f})" if "paper_rho_a" in e else ""
             lines.append(f"| pure {delta} | {S} | {e['realisations']} | "
                          f"{_pm(e['rho']['a'], e['rho_err']['a'])}{paper} | "
                          f"{_pm(e['X'], e['X_err'], 4)} | |")
     for pair, per_S in sorted(result["coupled"].items()):
-        for S, e in sorted(per_S.items(), key=lambda kv: int(kv[0])):
+        for S, e in sorted(per_S.items()):
             halves = " / ".join(_pm(e["measured"][k]["a"], e["measured_err"][k]["a"])
                                 for k in ("1", "2"))
             agree = (", ".join(c for c, ok in e["agree"].items() if ok) or "none"
@@ -256,6 +256,16 @@ def write_outputs(result: dict, out: Path, command: str, commit: str,
                                                          default=float, allow_nan=False))
     return {"page": str(out / f"{prefix}.md"), "json": str(out / f"{prefix}.json"),
             **{k: str(out / v) for k, v in figures.items()}}
+
+
+def read_result(text: str) -> dict:
+    """A study result from its JSON (write_outputs): the windows S of its pure and
+    coupled cells as ints, as analyse gives them."""
+    result = json.loads(text)
+    for section in ("pure", "coupled"):
+        result[section] = {name: {int(S): entry for S, entry in per_S.items()}
+                           for name, per_S in result[section].items()}
+    return result
 
 
 def _nan_to_null(value):

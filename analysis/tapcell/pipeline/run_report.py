@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import RunFolder, Window, table_statistics
+from ..dem.runfolder import RunFolder, Window
 from ..files import save_figure, write_text_atomic
 from ..theory.configurations import GROUPS
 
@@ -123,7 +123,7 @@ def _plot_stripes(path, stripe_rho, whole, title):
     plt.close(fig)
 
 
-def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="paper",
+def make_report(runs, out: Path, window: int = 10, model="paper",
                 snapshots: bool = True) -> dict:
     """Writes out/report.md and the PNG figures; returns the summary numbers."""
     from ..theory.edwards import EdwardsEnsemble
@@ -132,7 +132,7 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
     summary = {"runs": []}
     for folder in map(RunFolder, runs):
         run, cell = folder.path, folder.cell
-        stats = table_statistics(folder.table, stripes)
+        stats = folder.stats
         name = run.name
         tapped = stats["tap"] > 0
         if window > tapped.sum():
@@ -187,7 +187,7 @@ def make_report(runs, out: Path, window: int = 10, stripes: int = 9, model="pape
         _plot_rho_against_area(out / f"{name}_rho_area.png", panels)
         stripe_mean = stats["stripe_rho"][last].mean(axis=0)
         _plot_stripes(out / f"{name}_stripes.png", stripe_mean, rho_mean,
-                      f"{name}: {stripes} horizontal stripes")
+                      f"{name}: {stats['stripe_rho'].shape[1]} horizontal stripes")
         figures = [f"{name}_order.png", f"{name}_rho_area.png", f"{name}_stripes.png"]
         if snapshots and (run / "jammed.dump").exists():
             _snapshot(run, cell, out / f"{name}_state.png", name)

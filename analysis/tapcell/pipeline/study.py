@@ -8,6 +8,7 @@ files), so that they can be tested on synthetic realisations.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -35,7 +36,7 @@ __all__ = ["run_statistics", "aggregate", "predictions", "report_lines", "plot_s
 # otherwise be ignored without a word.
 CONFIG_KEYS = {"study", "out", "grains", "window", "ranks", "mpi", "deck", "bootstrap",
                "model", "runtime_minutes", "groups", "pure", "coupled", "taps", "windows",
-               "seeds"}
+               "seeds", "carry", "carry_every"}
 GROUP_KEYS = ("pure", "coupled", "taps", "windows", "seeds")
 # Deck variables a study sets itself, per run (tapcell dem's own).
 STUDY_VARIABLES = ("taps", "out", "resume", "delta", "delta1", "delta2", "seed", "ngrains",
@@ -119,6 +120,12 @@ def validate_config(cfg: dict) -> None:
     _word("mpi", cfg.get("mpi", "mpirun"))
     _whole("bootstrap", cfg.get("bootstrap", 50), 1)
     _whole("runtime_minutes", cfg.get("runtime_minutes", 60), 1)
+    if ("carry" in cfg) != ("carry_every" in cfg):
+        raise ValueError("config: 'carry' (the folder the runs are packed into) and "
+                         "'carry_every' (taps) go together")
+    if "carry" in cfg:
+        _word("carry", cfg["carry"])
+        _whole("carry_every", cfg["carry_every"], 1)
     if cfg.get("model", "paper") not in MODELS:
         raise ValueError(f"config: model must be one of {', '.join(MODELS)}, "
                          f"got {cfg.get('model')!r}")
@@ -201,7 +208,7 @@ def run_statistics(folder: Path, windows, window: int) -> dict:
         else:
             entry["halves"] = {k: {"rho": h.rho.tolist(), "area": h.area.tolist()}
                                for k, h in m.halves.items()}
-        out[str(S)] = entry
+        out[int(S)] = entry
     return out
 
 
@@ -223,9 +230,39 @@ def statistics_record(cell: str, seed: int, status: dict, folder, windows,
     return record
 
 
-def _windows_of(runs) -> list[str]:
+def _windows_of(runs) -> list[int]:
     """Every window S of the runs' statistics, in the order of S."""
-    return sorted({S for r in runs for S in r["stats"]}, key=int)
+    return sorted({S for r in runs for S in r["stats"]})
+
+
+def _int_windows(per_S: dict) -> dict:
+    return {int(S): value for S, value in per_S.items()}
+
+
+def read_record(text: str) -> dict:
+    """A run's record from its stats.json (statistics_record), its windows S as ints:
+    a window is an int inside the package, and text only in the JSON files."""
+    record = json.loads(text)
+    if "stats" in record:
+        record["stats"] = _int_windows(record["stats"])
+    return record
+
+
+def read_aggregate(text: str) -> dict:
+    """aggregate.json (aggregate), its windows S as ints."""
+    agg = json.loads(text)
+    for cell in agg.values():
+        cell["windows"] = _int_windows(cell["windows"])
+    return agg
+
+
+def read_predictions(text: str) -> dict:
+    """predictions.json (predictions), its windows S as ints."""
+    pred = json.loads(text)
+    for section in ("pure", "coupled"):
+        pred[section] = {name: entry if "error" in entry else _int_windows(entry)
+                         for name, entry in pred[section].items()}
+    return pred
 
 
 def aggregate(runs: list[dict]) -> dict:
@@ -403,8 +440,8 @@ def report_lines(config: dict, agg: dict, pred: dict) -> list[str]:
              f"standard error over realisations ({config.get('bootstrap', 50)} resamples).", ""]
     header = ("| cell | R | half | " + " | ".join(f"rho_{g}" for g in GROUPS) +
               " | height (d_p) |")
-    for S in map(str, config["windows"]):
-        lines += [f"## Taps {int(S) - config['window'] + 1}..{S}", "", header,
+    for S in map(int, config["windows"]):
+        lines += [f"## Taps {S - config['window'] + 1}..{S}", "", header,
                   "|---|---|---|" + "---|" * (len(GROUPS) + 1)]
         for name, cell in agg.items():
             w = cell["windows"].get(S)
@@ -454,7 +491,7 @@ def plot_study(path, config: dict, agg: dict, pred: dict) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    S = str(config["windows"][-1])
+    S = int(config["windows"][-1])
     panels = []
     for name, cell in agg.items():
         w = cell["windows"].get(S)

@@ -24,14 +24,14 @@ class DataFileError(ValueError):
 
 def paper_dem_values() -> dict:
     """The paper's published DEM values of the pure cells (data/paper_dem_triples.txt):
-    {delta: {S: (X, rho_a)}}, keys written as in '0.2' and '100'."""
+    {delta: {S: (X, rho_a)}}, delta written as in '0.2', S an int."""
     from importlib import resources
     with resources.as_file(resources.files("tapcell").joinpath(
             "data", "paper_dem_triples.txt")) as path:
         rows = read_triples(path, with_taps=True)
     values = {}
     for delta, X, rho, S in rows:
-        values.setdefault(f"{delta:g}", {})[f"{S:g}"] = (float(X), float(rho))
+        values.setdefault(f"{delta:g}", {})[int(S)] = (float(X), float(rho))
     return values
 
 

@@ -80,11 +80,17 @@ class EdwardsEnsemble(HasResults):
         self.M, self.L, self.method = int(M), float(L), method
         self.row_length = None if row_length is None else float(row_length)
         self.convention = convention(model)
+        self._weight = None           # built at the first X, then moved to each X
+        self._minimal_areas = minimal_areas(self.delta, self.coefficients)
         self._results = None
 
     def weight(self, X: float) -> LogWeight:
-        return LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention,
-                         coefficients=self.coefficients, row_length=self.row_length)
+        if self._weight is None:
+            self._weight = LogWeight(self.delta, X, M=self.M, L=self.L, model=self.convention,
+                                     coefficients=self.coefficients,
+                                     row_length=self.row_length)
+            return self._weight
+        return self._weight.at(X)
 
     def compute(self, X: float, check: bool = False) -> "EdwardsEnsemble":
         weight = self.weight(X)
@@ -96,7 +102,7 @@ class EdwardsEnsemble(HasResults):
             row_length=self.L if self.row_length is None else self.row_length,
             method=self.method, rho=rho,
             mean_areas=mean_areas(rho, self.delta, self.coefficients),
-            minimal_areas=minimal_areas(self.delta, self.coefficients), free_volume=vf,
+            minimal_areas=self._minimal_areas.copy(), free_volume=vf,
             free_volume_per_grain=vf / self.M, ln_z=summed.ln_z, points=summed.points,
             refinement_change=summed.refinement_change)
         return self

@@ -122,11 +122,15 @@ class CoupledEnsemble(HasResults):
         self.half_M, self.half_L = int(round(self.M / 2)), self.L / 2.0
         self.coupling, self.method = coupling, method
         self.convention = convention(model)
+        self._weights = None          # built at the first X, then moved to each X
         self._results = None
 
     def weights(self, X: float) -> tuple[LogWeight, LogWeight]:
-        return tuple(LogWeight(d, X, M=self.half_M, L=self.half_L, model=self.convention)
-                     for d in self.deltas)
+        if self._weights is None:
+            self._weights = tuple(LogWeight(d, X, M=self.half_M, L=self.half_L,
+                                            model=self.convention) for d in self.deltas)
+            return self._weights
+        return tuple(w.at(X) for w in self._weights)
 
     def compute(self, X=None, X1=None, X2=None) -> "CoupledEnsemble":
         X = mean_compactivity(X, X1, X2)

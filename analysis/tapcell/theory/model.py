@@ -12,10 +12,15 @@ grains (n_i = M rho_i) in a row-canonical cell (N = L grains per row):
 
 with V_f = M (1 + delta)(A1 - A2) sum_i rho_i c_i (from Eq. Vf with K = M/L rows).
 The four conventions (p, s, G, lambda) are named; see PRESETS.
+
+delta and X are checked where they enter (check_delta, check_compactivity: the CLI
+and the public classes LogWeight, EdwardsEnsemble, CoupledEnsemble, SpinModel); the
+formulas below take them as checked.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import dataclass
@@ -45,6 +50,12 @@ def check_delta(delta: float) -> float:
     return float(delta)
 
 
+def check_compactivity(X: float) -> float:
+    if not (X > 0 and math.isfinite(X)):
+        raise ValueError(f"X must be > 0, got {X}")
+    return float(X)
+
+
 def area_equilateral() -> float:
     """A1 = sqrt(3)/12: a third of the equilateral triangle of same-wall grains."""
     return math.sqrt(3.0) / 12.0
@@ -65,7 +76,7 @@ def area_isosceles(delta: float) -> float:
 def minimal_areas(delta: float, coefficients=AREA_COEFFICIENTS) -> np.ndarray:
     """Minimal Voronoi areas A_a..A_e of the groups: the paper's approximations, or
     from other coefficients c_i (A_i = c_i A2 + (6 - c_i) A1)."""
-    a1, a2 = area_equilateral(), area_isosceles(check_delta(delta))
+    a1, a2 = area_equilateral(), area_isosceles(delta)
     c = np.asarray(coefficients, dtype=float)
     return c * a2 + (6.0 - c) * a1
 
@@ -144,8 +155,7 @@ class LogWeight:
     def __init__(self, delta, X, M=GRAINS, L=LENGTH, model="paper", row_length=None,
                  coefficients=None):
         self.delta = check_delta(delta)
-        if not (X > 0 and math.isfinite(X)):
-            raise ValueError(f"X must be > 0, got {X}")
+        X = check_compactivity(X)
         if int(M) != M or M < 1:
             raise ValueError(f"M must be a positive integer, got {M}")
         if not L > 0:
@@ -171,9 +181,21 @@ class LogWeight:
         self.vf_per_c = (1.0 + self.delta) * area_gap(self.delta)
         self.c_offset = (math.sqrt(3.0) / 2.0 * (1.0 + self.delta) * self.M
                          * (self.L / N - 1.0) / self.vf_per_c)
-        self.linear = (-conv.pair_power * conv.row_sum_power * np.log(row_sums)
-                       + conv.volume_factor * self.vf_per_c * self.c / self.X)
-        self.constant = conv.volume_factor * self.vf_per_c * self.c_offset / self.X
+        self._row_term = -conv.pair_power * conv.row_sum_power * np.log(row_sums)
+        self._set_compactivity(self.X)
+
+    def _set_compactivity(self, X: float) -> None:
+        volume = self.convention.volume_factor * self.vf_per_c
+        self.X = X
+        self.linear = self._row_term + volume * self.c / X
+        self.constant = volume * self.c_offset / X
+
+    def at(self, X: float) -> "LogWeight":
+        """The same weight at compactivity X (checked); the rest as built, so that a
+        scan over X checks and builds the X-independent parts once."""
+        other = copy.copy(self)
+        other._set_compactivity(check_compactivity(X))
+        return other
 
     def __call__(self, n: np.ndarray) -> np.ndarray:
         """ln w for compositions n (K, 5), each summing to M; integer or not (ln n!

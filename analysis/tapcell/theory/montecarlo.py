@@ -28,7 +28,7 @@ import numpy as np
 from ..defaults import SEED
 from ..files import save_figure
 from .configurations import CONFIG_OF_CODE, GROUP_OF_CODE
-from .model import AREA_COEFFICIENTS, area_equilateral, area_gap, minimal_areas
+from .model import AREA_COEFFICIENTS, area_equilateral, area_gap, check_delta, minimal_areas
 
 try:
     from numba import njit
@@ -228,8 +228,8 @@ class SpinModel:
         self.size = int(size)
         self.table = neighbour_table(self.size)
         self.slot = reverse_slot(self.table)
-        self.delta = float(delta)
-        self.area_code = area_of_code(delta, per_configuration)
+        self.delta = check_delta(delta)
+        self.area_code = area_of_code(self.delta, per_configuration)
         self.units, self.quantum = area_units(delta, per_configuration)
         self.unit = area_gap(delta)   # A1 - A2
         accepts_ties(0.0, rule_at_zero)                           # checks the option
