@@ -315,3 +315,40 @@ def test_a_run_at_another_timestep_is_not_the_studys(tmp_path):
     _, wrong = study_mismatches(tmp_path, {**config, "deck": {"length": 69, "dt": 6e-6}},
                                 [("pure_0.3", 15485863), ("pure_0.3", 32452843)])
     assert len(wrong) == 1 and "seed 15485863: dt 2e-05" in wrong[0]
+
+
+def test_the_drift_is_the_mean_slope_over_realisations_of_the_last_100_taps():
+    from tapcell.pipeline.paper_study_analysis import drift
+    taps = np.arange(0, 301)
+    series = {s: {"tap": taps.tolist(), "cell": (0.5 + b * taps + 0.3 * (taps <= 200)).tolist()}
+              for s, b in ((11, 1e-4), (13, 2e-4), (17, 3e-4))}
+    series[19] = {"tap": taps[:250].tolist(), "cell": [0.5] * 250}   # short of S = 300
+    d = drift(series, [11, 13, 17, 19], "cell", 300)
+    # taps 201..300 only: the step at tap 200 lies outside the span
+    assert d["per_100_taps"] == pytest.approx(0.02) and d["realisations"] == 3
+    assert d["err"] == pytest.approx(np.std([0.01, 0.02, 0.03], ddof=1) / np.sqrt(3))
+    assert d["taps"] == [201, 300]
+    assert drift(series, [19], "cell", 300) is None
+    one = drift(series, [11], "cell", 300)
+    assert one["realisations"] == 1 and math.isnan(one["err"])
+
+
+def test_the_page_shows_the_drift_in_errors():
+    from tapcell.pipeline.paper_study_page import drift_lines
+    result = {"pure": {"0.3": {300: {"drift": {"per_100_taps": 0.012, "err": 0.003,
+                                               "realisations": 3, "taps": [201, 300]}}}},
+              "coupled": {"0.2|0.3": {300: {"drift": {
+                  "1": {"per_100_taps": -0.001, "err": None, "realisations": 1,
+                        "taps": [201, 300]}, "2": None}}}}}
+    lines = drift_lines(result)
+    assert "| pure 0.3 | 300 | 3 | taps 201..300 | +0.0120 ± 0.0030 | 4.0 |" in lines
+    assert "| coupled 0.2 / 0.3 half 1 | 300 | 1 | taps 201..300 | -0.0010 | " \
+           "(one realisation) |" in lines
+    assert drift_lines({"pure": {}, "coupled": {}}) == []
+
+
+def test_a_slope_is_exact_on_a_line_and_needs_two_x():
+    from tapcell.stats import slope
+    assert slope([1, 2, 4], [3, 5, 9]) == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="two distinct x"):
+        slope([2, 2], [1, 3])

@@ -46,3 +46,12 @@ def spread(samples) -> dict:
     return {"stderr": np.std(ok, axis=0, ddof=1).tolist(),
             "p16": np.percentile(ok, 16, axis=0).tolist(),
             "p84": np.percentile(ok, 84, axis=0).tolist(), "resamples": int(len(ok))}
+
+
+def slope(x, y) -> float:
+    """The least-squares slope dy/dx of the points (x, y)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if len(x) < 2 or np.ptp(x) == 0:
+        raise ValueError("a slope needs at least two distinct x")
+    dx = x - x.mean()
+    return float(dx @ (y - y.mean()) / (dx @ dx))

@@ -21,7 +21,7 @@ from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_d
 from ..dem.cell import Cell
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.windows import triangle_window, window_rows
-from ..stats import bootstrap_means, mean_and_error, spread
+from ..stats import bootstrap_means, mean_and_error, slope, spread
 from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
@@ -153,6 +153,32 @@ def per_realisation(extras: list) -> dict:
             row.update(rho=rho_dict(st["rho"]), area=rho_dict(st["area"]))
         out[str(e["seed"])] = row
     return out
+
+
+DRIFT_TAPS = 100        # the drift check: the slope of rho_a over the last 100 taps
+
+
+def drift(series: dict, seeds, part: str, end: int, length: int = DRIFT_TAPS) -> dict | None:
+    """The slope of rho_a (of `part`: 'cell', '1', '2') over taps end-length+1..end, per
+    realisation, as the change per 100 taps: the mean over the realisations with its
+    standard error (their slopes are independent, the taps of one run are not).  None
+    when no realisation has every tap of the span.  Tapped packings compact roughly as
+    ln S: a tail that looks flat can still be drifting, and this says by how much."""
+    window = Window(end, length)
+    slopes = []
+    for seed in seeds:
+        run = series.get(seed)
+        if run is None:
+            continue
+        taps = np.asarray(run["tap"])
+        rows = window.contains(taps)
+        if rows.sum() == length:
+            slopes.append(100.0 * slope(taps[rows], np.asarray(run[part], float)[rows]))
+    if not slopes:
+        return None
+    mean, err = mean_and_error(slopes)
+    return {"per_100_taps": float(mean), "err": float(err), "realisations": len(slopes),
+            "taps": [window.first, window.end]}
 
 
 def _spread(rows) -> list:
@@ -306,10 +332,14 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                                    model=model, M=M, L=L, jobs=jobs)
                 if S in paper.get(key, {}):
                     entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
+                entry["drift"] = drift(series.get(cell, {}), window["seeds"], "cell", S)
                 result["pure"].setdefault(key, {})[S] = entry
             else:
                 key = Cell.parse(cell).label
                 p = pred["coupled"].get(cell, {}).get(S)
                 if p:
-                    result["coupled"].setdefault(key, {})[S] = coupled_entry(window, p, runs_here)
+                    entry = coupled_entry(window, p, runs_here)
+                    entry["drift"] = {k: drift(series.get(cell, {}), window["seeds"], k, S)
+                                      for k in ("1", "2")}
+                    result["coupled"].setdefault(key, {})[S] = entry
     return result

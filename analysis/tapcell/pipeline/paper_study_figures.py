@@ -101,9 +101,11 @@ def series_band(per_seed: dict, part: str) -> tuple:
 
 def plot_series(path, series: dict) -> None:
     """rho_a per tap: mean over the realisations that reached the tap, with a band of
-    one standard deviation where there are two or more."""
+    one standard deviation where there are two or more; on a linear and on a
+    logarithmic tap axis (tapped packings compact roughly as ln S, a straight line
+    there)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    fig, (ax, log_ax) = plt.subplots(1, 2, figsize=(11, 4), dpi=120)
     for cell, per_seed in sorted(series.items()):
         parts = [p for p in next(iter(per_seed.values())) if p != "tap"]
         for part in parts:
@@ -113,8 +115,15 @@ def plot_series(path, series: dict) -> None:
                 f"{count.max()}; {count[-1]} at tap {int(taps[-1])}"
             line, = ax.plot(taps, mean, lw=1, label=f"{label} ({runs})")
             ax.fill_between(taps, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
-    ax.set_xlabel("tap S")
-    ax.set_ylabel(r"$\rho_a$")
+            tapped = taps >= 1                  # tap 0, the settled filling, has no ln S
+            log_ax.plot(taps[tapped], mean[tapped], lw=1, color=line.get_color())
+            log_ax.fill_between(taps[tapped], (mean - sd)[tapped], (mean + sd)[tapped],
+                                color=line.get_color(), alpha=0.2)
+    for axis in (ax, log_ax):
+        axis.set_xlabel("tap S")
+        axis.set_ylabel(r"$\rho_a$")
+    log_ax.set_xscale("log")
+    log_ax.set_title("logarithmic tap axis", fontsize=8)
     ax.legend(fontsize=6, ncol=2, title="(realisations)", title_fontsize=6)
     fig.tight_layout()
     save_figure(fig, path)

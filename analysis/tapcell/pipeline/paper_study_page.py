@@ -170,7 +170,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
             lines.append("")
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
-    return lines + realisation_lines(result)
+    return lines + drift_lines(result) + realisation_lines(result)
 
 
 def area_lines(result: dict) -> list[str]:
@@ -197,6 +197,37 @@ def area_lines(result: dict) -> list[str]:
 
 def _verdict(ok) -> str:
     return NOT_JUDGED if ok is None else ("yes" if ok else "no")
+
+
+def drift_lines(result: dict) -> list[str]:
+    """The drift check: the change of rho_a per 100 taps over the last 100 taps before
+    each S (the mean slope over realisations ± its standard error), and that change in
+    errors: a window whose rho_a still moves by several errors has not settled."""
+    rows = []
+    cells = [(f"pure {d}", per_S, lambda e: {"": e.get("drift")})
+             for d, per_S in sorted(result["pure"].items(), key=lambda kv: float(kv[0]))]
+    cells += [(f"coupled {pair.replace('|', ' / ')}", per_S,
+               lambda e: {f"half {k}": d for k, d in (e.get("drift") or {}).items()})
+              for pair, per_S in sorted(result["coupled"].items())]
+    for name, per_S, parts in cells:
+        for S, e in sorted(per_S.items()):
+            for part, d in parts(e).items():
+                if not d:
+                    continue
+                size = (f"{abs(d['per_100_taps']) / d['err']:.1f}" if _finite(d["err"])
+                        and d["err"] > 0 else "(one realisation)")
+                label = f"{name} {part}" if part else name
+                rows.append(f"| {label} | {S} | {d['realisations']} | taps "
+                            f"{d['taps'][0]}..{d['taps'][1]} | "
+                            f"{_pm(d['per_100_taps'], d['err'], 4, sign='+')} | {size} |")
+    if not rows:
+        return []
+    return ["## Drift", "",
+            "rho_a still changes while a packing is tapped (roughly as ln S): the slope over "
+            "the last 100 taps before S, per realisation, as the change per 100 taps, its "
+            "mean ± standard error over realisations, and its size in errors.", "",
+            "| cell | S | R | taps | d rho_a per 100 taps | in errors |",
+            "|---|---|---|---|---|---|", *rows, ""]
 
 
 def realisation_lines(result: dict) -> list[str]:
