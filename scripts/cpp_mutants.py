@@ -55,6 +55,9 @@ MUTANTS = [
      "written >= 0.0 * previous_bytes"),
     ("liggghts_src/restart_record.cpp", "if (rename(partial.c_str(), restart_file.c_str()) != 0) return false;",
      "rename(partial.c_str(), restart_file.c_str());"),
+    ("compute_config/config_settings.cpp", "<< kArea + 1 <<", "<< kArea <<"),
+    ("compute_config/config_settings.cpp", '" per_stripe " << kPerStripe',
+     '" per_stripe " << kPerRange'),
 ]
 
 COPIED = ("CMakeLists.txt", "fix_tap", "compute_config", "liggghts_src", "lmp_driver",

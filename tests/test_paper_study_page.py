@@ -329,6 +329,7 @@ def test_the_drift_is_the_mean_slope_over_realisations_of_the_last_100_taps():
     assert d["err"] == pytest.approx(np.std([0.01, 0.02, 0.03], ddof=1) / np.sqrt(3))
     assert d["taps"] == [201, 300]
     assert drift(series, [19], "cell", 300) is None
+    assert drift(series, [11], "cell", 99) is None            # fewer than 100 taps to S
     one = drift(series, [11], "cell", 300)
     assert one["realisations"] == 1 and math.isnan(one["err"])
 

@@ -48,7 +48,7 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     result = analyse(straight, config, study_runs(config)[1], resamples=2)
     agg = json.loads((straight / "aggregate.json").read_text())
     # The shape, with the workflow's means, and more keys.
-    pure = result["pure"]["0.3"]["4"]
+    pure = result["pure"]["0.3"][4]        # a window is an int inside, text in the JSON
     assert pure["rho"]["a"] == agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0]
     assert pure["realisations"] == 2 and pure["grains_per_row"] > 20
     assert pure["X"] > 0 and "X_err" in pure and "X_at_N" in pure
@@ -56,7 +56,7 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     per = pure["per_realisation"]
     assert sorted(per) == sorted(map(str, pure["seeds"]))
     assert sum(r["rho"]["a"] for r in per.values()) / len(per) == pytest.approx(pure["rho"]["a"])
-    coupled = result["coupled"]["0.2|0.3"]["4"]
+    coupled = result["coupled"]["0.2|0.3"][4]
     assert set(coupled["measured"]) == {"1", "2"} and "a" in coupled["measured"]["1"]
     assert set(coupled["predicted"]) == {"independent", "equal-height", "equal-c"}
     assert coupled["measured"]["1"]["a"] == \
@@ -91,8 +91,8 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     result = analyse(study, config, runs, resamples=5)
     agg = json.loads((straight / "aggregate.json").read_text())
     pure = result["pure"]["0.3"]
-    assert set(pure) == {"4"} and pure["4"]["realisations"] == 2
-    assert pure["4"]["rho"]["a"] == pytest.approx(
+    assert set(pure) == {4} and pure[4]["realisations"] == 2
+    assert pure[4]["rho"]["a"] == pytest.approx(
         agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0], abs=1e-12)
     assert result["runs_finished"] == 3 and result["runs_planned"] == 4
     assert result["runs_in_progress"] == {"pure_0.3/seed15485867": 4}
@@ -103,7 +103,7 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     window = config["window"]
     record = run_record(going, "pure_0.3", 15485867, [4], window)
     assert record["status"] == "ok" and not record["in_progress"]
-    assert record["stats"]["4"]["rho"] == pytest.approx(
+    assert record["stats"][4]["rho"] == pytest.approx(
         json.loads((straight / "runs/pure_0.3/seed15485867/stats.json").read_text())
         ["stats"]["4"]["rho"], abs=1e-12)
     # A failed run is not averaged, whatever taps it left; one short of its first

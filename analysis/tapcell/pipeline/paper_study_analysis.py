@@ -162,8 +162,11 @@ def drift(series: dict, seeds, part: str, end: int, length: int = DRIFT_TAPS) ->
     """The slope of rho_a (of `part`: 'cell', '1', '2') over taps end-length+1..end, per
     realisation, as the change per 100 taps: the mean over the realisations with its
     standard error (their slopes are independent, the taps of one run are not).  None
-    when no realisation has every tap of the span.  Tapped packings compact roughly as
-    ln S: a tail that looks flat can still be drifting, and this says by how much."""
+    when no realisation has every tap of the span, or S < length.  Tapped packings
+    compact roughly as ln S: a tail that looks flat can still be drifting, and this says
+    by how much."""
+    if end < length:
+        return None
     window = Window(end, length)
     slopes = []
     for seed in seeds:
