@@ -30,8 +30,8 @@ def test_the_committed_comparison_is_what_the_carried_runs_give():
     for name in ("dt6e-06", "dt2e-05"):
         ours, theirs = again["settings"][name], COMMITTED["settings"][name]
         assert ours["seeds"] == theirs["seeds"]
-        for S in ("100", "150", "200"):
-            # the committed file was made at a point of the runs; a window never changes
+        for S in ("100", "150", "200", "250", "300"):
+            # the committed file was made from the carried runs; a window never changes
             np.testing.assert_allclose(ours["rho_a"][S], theirs["rho_a"][S], atol=5e-5)
 
 
@@ -40,8 +40,12 @@ def test_the_schema_and_the_realisations_behind_the_decision():
     assert COMMITTED["chosen"] in COMMITTED["settings"]
     for entry in COMMITTED["settings"].values():
         assert {"dt", "contact", "grains", "seeds", "rho_a"} <= set(entry)
-        assert len(entry["rho_a"]["200"]) >= 3
-    comparison = COMMITTED["comparison"]["200"]
-    assert math.isclose(comparison["difference"],
-                        np.mean(COMMITTED["settings"]["dt6e-06"]["rho_a"]["200"])
-                        - np.mean(COMMITTED["settings"]["dt2e-05"]["rho_a"]["200"]))
+        for S in ("200", "250", "300"):
+            assert len(entry["rho_a"][S]) >= 3          # the decision's realisations
+    for S in ("200", "300"):
+        comparison = COMMITTED["comparison"][S]
+        assert math.isclose(comparison["difference"],
+                            np.mean(COMMITTED["settings"]["dt6e-06"]["rho_a"][S])
+                            - np.mean(COMMITTED["settings"]["dt2e-05"]["rho_a"][S]))
+        assert math.isclose(comparison["in_errors"],
+                            comparison["difference"] / comparison["combined_error"])
