@@ -283,3 +283,24 @@ def test_a_carry_that_fails_writes_no_status_and_the_run_goes_on(stand_in, tmp_p
     err = capsys.readouterr().err
     assert code == 2 and "the run is intact and resumes from its restart file" in err
     assert not status.exists() and not (tmp_path / "carry" / "run").exists()
+
+
+def test_lmp_reads_a_copy_of_its_deck_so_an_edit_meanwhile_cannot_reach_it(stand_in, tmp_path):
+    # lmp reads its deck line by line while it runs: an edited deck (a checkout updated
+    # under a running study) handed a run the rest of another file after its last tap
+    exe = tmp_path / "bin" / "lmp"
+    deck = tmp_path / "decks" / "tap_pure.in"
+    deck.write_text("# the deck at the start\n")
+    exe.write_text(STAND_IN.replace(
+        'out.mkdir(parents=True, exist_ok=True)',
+        'out.mkdir(parents=True, exist_ok=True)\n'
+        'deck_in = Path(args[args.index("-in") + 1])\n'
+        f'Path({str(deck)!r}).write_text("# edited while the run goes on\\n")\n'
+        '(out / "read.txt").write_text(str(deck_in) + "\\n" + deck_in.read_text())'))
+    folder = tmp_path / "run"
+    run, _ = stand_in
+    assert run(folder) == "ran"
+    where, text = (folder / "read.txt").read_text().split("\n", 1)
+    assert where == str(folder / ".deck.in") and text == "# the deck at the start\n"
+    assert not (folder / ".deck.in").exists()            # removed when lmp ended
+    assert f"# deck {deck}, copied to {folder / '.deck.in'}" in (folder / "screen.txt").read_text()

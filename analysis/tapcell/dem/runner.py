@@ -9,6 +9,7 @@ import math
 import os
 import re
 import shlex
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -21,6 +22,7 @@ REPO = Path(__file__).resolve().parents[3]
 # The decks of the checkout this package is installed from; `--decks` (and the
 # workflow, which passes its own) says otherwise.
 DECKS = REPO / "inputs"
+DECK_COPY = ".deck.in"      # the copy of its deck that a run's lmp reads
 
 
 class RunError(TapcellError):
@@ -74,14 +76,15 @@ def deck_defaults(deck: Path) -> dict:
 
 def dem_command(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int,
                 resume: bool, lmp: str = "lmp", mpirun: str = "mpirun",
-                decks: Path = DECKS) -> list[str]:
-    """The deck command line of one run (the variables of cell and protocol)."""
+                decks: Path = DECKS, deck: Path | None = None) -> list[str]:
+    """The deck command line of one run (the variables of cell and protocol); deck: the
+    file lmp reads (default the cell's deck in decks)."""
     # srun (Slurm) counts tasks with -n; mpirun with -np.
     flag = "-n" if Path(mpirun).name == "srun" else "-np"
     command = [mpirun, flag, str(ranks)] if ranks > 1 else []
     # -log none: the deck logs into its out folder; without it every run would also
     # write log.liggghts into the working directory, side-by-side runs into one file.
-    command += [lmp, "-log", "none", "-in", str(Path(decks) / cell.deck)]
+    command += [lmp, "-log", "none", "-in", str(deck or Path(decks) / cell.deck)]
     variables = {"taps": taps, "out": folder, "resume": 1 if resume else 0,
                  **cell.variables, **protocol}
     for name, value in variables.items():
@@ -193,22 +196,30 @@ def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks,
 def _run_part(cell, folder, end, taps, protocol, resume, done, ranks, lmp, mpirun, echo,
               decks) -> None:
     """lmp from tap `done` to tap `end` (of the run's `taps`)."""
-    command = dem_command(cell, folder, end, protocol, ranks, resume, lmp, mpirun, decks)
+    # lmp reads its deck line by line as it runs: a deck edited meanwhile (a checkout
+    # updated under a study) would hand it the rest of another file.  It reads a copy.
+    deck = folder / DECK_COPY
+    shutil.copyfile(Path(decks) / cell.deck, deck)
+    command = dem_command(cell, folder, end, protocol, ranks, resume, lmp, mpirun, decks, deck)
     part = f" (this part to tap {end})" if end < taps else ""
     echo(f"{cell.name}: {'resuming after tap ' + str(done) if resume else 'starting'}, "
          f"{taps} taps on {ranks} rank(s){part}")
     env = _mpi_env()
-    with open(folder / "screen.txt", "a") as screen:
-        screen.write(f"# {shlex.join(command)}\n")
-        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                   text=True, env=env)
-        with _stopping_with(process) as stopped:
-            for line in process.stdout:
-                screen.write(line)
-                screen.flush()
-                if line.startswith(("fix tap: tap", "ERROR", "WARNING")):
-                    echo(f"{cell.name}: {line.rstrip()}")
-            code = process.wait()
+    try:
+        with open(folder / "screen.txt", "a") as screen:
+            screen.write(f"# deck {Path(decks) / cell.deck}, copied to {deck}\n"
+                         f"# {shlex.join(command)}\n")
+            process = subprocess.Popen(command, stdout=subprocess.PIPE,
+                                       stderr=subprocess.STDOUT, text=True, env=env)
+            with _stopping_with(process) as stopped:
+                for line in process.stdout:
+                    screen.write(line)
+                    screen.flush()
+                    if line.startswith(("fix tap: tap", "ERROR", "WARNING")):
+                        echo(f"{cell.name}: {line.rstrip()}")
+                code = process.wait()
+    finally:
+        deck.unlink(missing_ok=True)
     done = _taps_done(cell, folder)
     if stopped:
         raise RunKilled(f"{cell.name}: stopped by signal {stopped[0]} after {done} of {taps} "
