@@ -347,3 +347,69 @@ def test_an_unpack_does_not_leave_another_runs_dump_to_append_to(tmp_path):
         unpack(carry, tmp_path / "back", echo=lambda m: None)
     assert sorted(p.name for p in stale.iterdir()) == ["jammed.dump"]
     assert not (tmp_path / "back" / "a").exists()
+
+
+def _with_fix_taps_record(run, taps):
+    """fix tap's record of the run's restart file (its size and CRC-32, computed here
+    with zlib as fix tap computes it in C++: restart_record.cpp)."""
+    import zlib
+    data = (run / "tap.restart").read_bytes()
+    (run / "tap.restart.check").write_text(
+        f"restart bytes {len(data)} crc32 {zlib.crc32(data):08x} tap {taps}\n")
+    return run
+
+
+def test_fix_taps_record_of_the_restart_is_read_and_held_against_the_file(tmp_path):
+    from tapcell.dem.carry import read_restart_record, restart_damage
+    run = _with_fix_taps_record(_packable_run(tmp_path / "run", 2), 2)
+    assert restart_damage(run) == ""
+    held = read_restart_record(run / "tap.restart.check")
+    assert held["bytes"] == (run / "tap.restart").stat().st_size and held["tap"] == "2"
+    for bad in ("restart bytes 12 crc32 0badf00d", "checks bytes 12 crc32 0badf00d tap 2",
+                "restart bytes x2 crc32 0badf00d tap 2"):
+        (tmp_path / "bad").write_text(bad + "\n")
+        assert read_restart_record(tmp_path / "bad") is None
+    # the same size, one byte changed: only the CRC tells
+    data = bytearray((run / "tap.restart").read_bytes())
+    data[100] ^= 0x01
+    (run / "tap.restart").write_bytes(bytes(data))
+    assert "is damaged" in restart_damage(run)
+
+
+def test_a_carry_keeps_fix_taps_record_and_unpacks_against_it(tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    _with_fix_taps_record(_packable_run(runs / "a", 3), 3)
+    pack(runs, tmp_path / "carry", echo=lambda m: None)
+    assert unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None) == {"a": 3}
+    assert (tmp_path / "back" / "a" / "tap.restart").read_bytes() == \
+        (runs / "a" / "tap.restart").read_bytes()
+
+
+def test_a_record_of_another_restart_file_is_refused(tmp_path):
+    import json
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    record = json.loads((carry / "b" / "record.json").read_text())
+    record["restart"]["crc32"] = "0badf00d"       # every file as recorded, the restart not
+    (carry / "b" / "record.json").write_text(json.dumps(record))
+    with pytest.raises(CarryError, match="holds another restart file than the carry's record"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_a_carry_is_replaced_by_a_later_state_of_its_run_only(tmp_path):
+    from tapcell.dem.carry import CarryError
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    run = _packable_run(runs / "a", 3)
+    pack(runs, carry, echo=lambda m: None)
+    pack(runs, carry, echo=lambda m: None)                # the same state again: fine
+    table = (run / "taps.txt").read_text().splitlines()
+    (run / "taps.txt").write_text("\n".join(table[:-1]) + "\n")   # a stale copy: 2 taps
+    with pytest.raises(CarryError, match=r"holds 3 taps, .* only 2: not replaced"):
+        pack(runs, carry, echo=lambda m: None)
+    (run / "taps.txt").write_text("\n".join(table) + "\n")
+    (run / "cell.txt").write_text("cell coupled delta1 0.25 delta2 0.35 dp 0.002 length 23\n")
+    with pytest.raises(CarryError, match=r"is the carry of another run \(its cell.txt differs "
+                                         r"from .*cell.txt\): not replaced"):
+        pack(runs, carry, echo=lambda m: None)

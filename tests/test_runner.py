@@ -304,3 +304,35 @@ def test_lmp_reads_a_copy_of_its_deck_so_an_edit_meanwhile_cannot_reach_it(stand
     assert where == str(folder / ".deck.in") and text == "# the deck at the start\n"
     assert not (folder / ".deck.in").exists()            # removed when lmp ended
     assert f"# deck {deck}, copied to {folder / '.deck.in'}" in (folder / "screen.txt").read_text()
+
+
+FAILING = f"""#!{sys.executable}
+# a stand-in lmp that fails as a deck's check does: its ERROR line on stdout
+import sys
+print("LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0)")
+print("ERROR: check_cell: deck variable 'seed' must be a prime > 10000, got 4")
+sys.stderr.write("mpi: the rank ended\\n")
+sys.exit(1)
+"""
+
+
+def test_a_failing_check_names_the_decks_error_and_a_failing_run_its_log(stand_in, tmp_path):
+    from tapcell.dem.runner import check_run
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(FAILING)
+    with pytest.raises(RunError, match=r"^pure_0.3: ERROR: check_cell: deck variable 'seed'"):
+        check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                  decks=tmp_path / "decks")
+    run, _ = stand_in
+    with pytest.raises(RunError, match=r"ended with code 1 after 0 of 3 taps; see "
+                                       + str(tmp_path / "run" / "screen.txt")):
+        run(tmp_path / "run")
+    assert "ERROR: check_cell" in (tmp_path / "run" / "screen.txt").read_text()
+
+
+def test_a_deck_value_that_is_neither_number_nor_word_is_named():
+    from tapcell.dem.runner import check_deck_variable
+    for value in ([1], {"a": 1}, None, True):
+        with pytest.raises(ValueError, match="deck variable 'x' must be a number or a word"):
+            check_deck_variable("x", value)
+    assert check_deck_variable("x", 0.5) == "0.5"
