@@ -4,6 +4,7 @@ against that module's tests, in a scratch copy of the checkout (the working tree
 never touched, so runs and the workflow beside it are safe).
 
     .venv/bin/python scripts/mutation.py [MODULE ...] [--out out/mutation] [--list]
+        [--retest]
 
 MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
 without one, every module of MODULES.  Per module it prints and writes to
@@ -130,6 +131,50 @@ def mutate(module: str, out: Path, timeout: float) -> str:
             f"{timeouts} timeouts)")
 
 
+def retest(module: str, out: Path, timeout: float) -> str:
+    """The survivors of module's session run again against the tests as they are now
+    (each with cosmic-ray mutate-and-test in the scratch tree, its tests copied fresh):
+    a test written for a survivor is seen to kill it without running every mutant again.
+    Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now."""
+    import os
+    work = out / module.replace("/", "_").removesuffix(".py")
+    tree, session = work / "tree", work / "session.sqlite"
+    if not session.exists():
+        raise SystemExit(f"mutation: {module}: no session to retest (run it first)")
+    # The session's mutants are positions in the module as it was: valid only if the
+    # module is unchanged; everything else (the tests above all) is taken as it is now.
+    source = f"analysis/tapcell/{module}"
+    if (tree / source).read_text() != (REPO / source).read_text():
+        raise SystemExit(f"mutation: {module} changed since its session: run it again "
+                         f"(remove {work})")
+    scratch_copy(tree)
+    env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
+    bin_dir = Path(PYTHON).parent
+    dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
+    test_command = (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
+                    f"--timeout {int(timeout)} " + " ".join(MODULES[module]))
+    baseline = run(test_command.split(), tree, env)
+    if baseline.returncode != 0:
+        raise SystemExit(f"mutation: {module}: its tests fail unmutated:\n"
+                         f"{baseline.stdout[-2000:]}")
+    lines, killed, total = [], 0, 0
+    for row in dump.splitlines():
+        job, result = json.loads(row)
+        if not result or result.get("test_outcome") != "survived":
+            continue
+        mutation = job["mutations"][0]
+        done = run([str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
+                    mutation["operator_name"], str(mutation["occurrence"]), test_command],
+                   tree, env)
+        outcome = json.loads(done.stdout.strip().splitlines()[-1]).get("test_outcome")
+        total += 1
+        killed += outcome == "killed"
+        lines.append(f"{mutation['operator_name']} {mutation['occurrence']} line "
+                     f"{mutation['start_pos'][0]}: {outcome}")
+    (work / "retested.txt").write_text("\n".join(lines) + "\n")
+    return f"{module}: survivors retested: {killed} of {total} killed now"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="paths under analysis/tapcell")
@@ -137,6 +182,8 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=600.0,
                         help="seconds a mutant's tests may take (a hang is a kill)")
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
+    parser.add_argument("--retest", action="store_true",
+                        help="run each module's survivors again against the tests of now")
     args = parser.parse_args()
     if args.list:
         for module, tests in MODULES.items():
@@ -149,7 +196,7 @@ def main() -> int:
         parser.error("cosmic-ray is not installed here (pip install -e 'analysis[mutation]')")
     args.out.mkdir(parents=True, exist_ok=True)
     for module in args.modules or list(MODULES):
-        line = mutate(module, args.out, args.timeout)
+        line = (retest if args.retest else mutate)(module, args.out, args.timeout)
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:
             scores.write(line + "\n")

@@ -336,3 +336,45 @@ def test_a_deck_value_that_is_neither_number_nor_word_is_named():
         with pytest.raises(ValueError, match="deck variable 'x' must be a number or a word"):
             check_deck_variable("x", value)
     assert check_deck_variable("x", 0.5) == "0.5"
+
+
+def test_a_decks_defaults_are_its_index_variables(tmp_path):
+    from tapcell.dem.runner import deck_defaults
+    deck = tmp_path / "deck.in"
+    deck.write_text("variable dt          index 2e-5       # timestep, s\n"
+                    "variable fill index random\n"
+                    "variable widths index 0.2 0.3      # a list: its first value\n"
+                    "variable W equal (1+${delta})*${dp}\n"
+                    "# variable old index 1\n"
+                    "variable short index\n")
+    assert deck_defaults(deck) == {"dt": "2e-5", "fill": "random", "widths": "0.2"}
+
+
+def test_mpi_runs_as_root_only_where_it_is_root(monkeypatch):
+    from tapcell.dem import runner
+    monkeypatch.delenv("OMPI_ALLOW_RUN_AS_ROOT", raising=False)
+    monkeypatch.setattr(runner.os, "getuid", lambda: 0)
+    assert runner._mpi_env()["OMPI_ALLOW_RUN_AS_ROOT"] == "1"
+    monkeypatch.setattr(runner.os, "getuid", lambda: 1000)
+    assert "OMPI_ALLOW_RUN_AS_ROOT" not in runner._mpi_env()
+
+
+def test_a_run_in_parts_says_which_part_it_runs(stand_in, tmp_path):
+    exe, said = tmp_path / "bin" / "lmp", []
+    run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 5, {}, lmp=str(exe),
+             decks=tmp_path / "decks", echo=said.append, every=3)
+    assert said == ["pure_0.3: starting, 5 taps on 1 rank(s) (this part to tap 3)",
+                    "pure_0.3: resuming after tap 3, 5 taps on 1 rank(s)"]
+
+
+@pytest.mark.parametrize("signal_name", ["SIGHUP", "SIGTERM", "SIGKILL"])
+def test_an_lmp_ended_by_any_signal_is_a_killed_run(stand_in, tmp_path, signal_name):
+    from tapcell.dem.runner import RunKilled
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(STAND_IN.replace('(out / "tap.restart").write_text("restart")',
+                                    '(out / "tap.restart").write_text("restart")\n'
+                                    'import os, signal\n'
+                                    f'os.kill(os.getpid(), signal.{signal_name})'))
+    run, _ = stand_in
+    with pytest.raises(RunKilled, match="was killed"):
+        run(tmp_path / "run")
