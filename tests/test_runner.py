@@ -105,11 +105,12 @@ def test_only_the_settled_filling_is_started_again(stand_in, tmp_path):
     assert v["resume"] == "0" and v["overwrite"] == "1"
 
 
-def test_taps_without_a_restart_are_refused(stand_in, tmp_path):
+@pytest.mark.parametrize("taps", [[0, 1, 2], [0, 1]])
+def test_taps_without_a_restart_are_refused(stand_in, tmp_path, taps):
     run, commands = stand_in
-    write_table(tmp_path / "run", [0, 1, 2], restart=False)
+    write_table(tmp_path / "run", taps, restart=False)
     before = snapshot(tmp_path / "run")
-    with pytest.raises(RunError, match="has 2 taps but no tap.restart"):
+    with pytest.raises(RunError, match=f"has {taps[-1]} taps but no tap.restart"):
         run(tmp_path / "run")
     assert commands() == [] and snapshot(tmp_path / "run") == before
 
@@ -343,11 +344,13 @@ def test_a_decks_defaults_are_its_index_variables(tmp_path):
     deck = tmp_path / "deck.in"
     deck.write_text("variable dt          index 2e-5       # timestep, s\n"
                     "variable fill index random\n"
+                    "variable seed index 15485863#a prime\n"
                     "variable widths index 0.2 0.3      # a list: its first value\n"
                     "variable W equal (1+${delta})*${dp}\n"
                     "# variable old index 1\n"
                     "variable short index\n")
-    assert deck_defaults(deck) == {"dt": "2e-5", "fill": "random", "widths": "0.2"}
+    assert deck_defaults(deck) == {"dt": "2e-5", "fill": "random", "seed": "15485863",
+                                   "widths": "0.2"}
 
 
 def test_mpi_runs_as_root_only_where_it_is_root(monkeypatch):
@@ -378,3 +381,34 @@ def test_an_lmp_ended_by_any_signal_is_a_killed_run(stand_in, tmp_path, signal_n
     run, _ = stand_in
     with pytest.raises(RunKilled, match="was killed"):
         run(tmp_path / "run")
+
+
+@pytest.mark.parametrize("output, error", [
+    ("LIGGGHTS (3.8.0)\nSegmentation fault in the last line", "Segmentation fault in the last line"),
+    ("", ""),
+])
+def test_a_check_that_fails_without_an_error_line_names_its_last_line(tmp_path, output, error):
+    from tapcell.dem.runner import check_run
+    exe = tmp_path / "lmp"
+    exe.write_text(f"#!{sys.executable}\nimport sys\nsys.stdout.write({output!r})\nsys.exit(3)\n")
+    exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
+    (tmp_path / "decks").mkdir()
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    with pytest.raises(RunError) as raised:
+        check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                  decks=tmp_path / "decks")
+    assert str(raised.value) == f"pure_0.3: {error}"
+
+
+def test_the_progress_shows_lmps_tap_error_and_warning_lines_alone(stand_in, tmp_path):
+    exe, said = tmp_path / "bin" / "lmp", []
+    exe.write_text(STAND_IN.replace('out.mkdir(parents=True, exist_ok=True)',
+                                    'out.mkdir(parents=True, exist_ok=True)\n'
+                                    'print("Setting up run ...")\n'
+                                    'print("fix tap: tap 1 of 2 jammed")\n'
+                                    'print("WARNING: a warning")\n'
+                                    'print("  Step Atoms")'))
+    run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 2, {}, lmp=str(exe),
+             decks=tmp_path / "decks", echo=said.append)
+    assert said[1:] == ["pure_0.3: fix tap: tap 1 of 2 jammed", "pure_0.3: WARNING: a warning"]
+    assert "Setting up run" in (tmp_path / "run" / "screen.txt").read_text()
