@@ -366,6 +366,7 @@ def test_fix_taps_record_of_the_restart_is_read_and_held_against_the_file(tmp_pa
     held = read_restart_record(run / "tap.restart.check")
     assert held["bytes"] == (run / "tap.restart").stat().st_size and held["tap"] == "2"
     for bad in ("restart bytes 12 crc32 0badf00d", "checks bytes 12 crc32 0badf00d tap 2",
+                "stored bytes 12 crc32 0badf00d tap 2",
                 "restart bytes x2 crc32 0badf00d tap 2"):
         (tmp_path / "bad").write_text(bad + "\n")
         assert read_restart_record(tmp_path / "bad") is None
@@ -413,3 +414,47 @@ def test_a_carry_is_replaced_by_a_later_state_of_its_run_only(tmp_path):
     with pytest.raises(CarryError, match=r"is the carry of another run \(its cell.txt differs "
                                          r"from .*cell.txt\): not replaced"):
         pack(runs, carry, echo=lambda m: None)
+
+
+def test_a_pack_mends_a_pack_killed_between_its_renames_before_it_packs(tmp_path):
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "r", 2)
+    pack(runs, carry, echo=lambda m: None)
+    (carry / "r").rename(carry / ".r.replaced")         # killed between the two renames
+    said = []
+    assert pack(runs, carry, echo=said.append) == {"r": 2}
+    assert any("restored" in m for m in said)
+    assert sorted(p.name for p in carry.iterdir()) == ["r"]
+
+
+def test_a_pack_warns_of_a_restart_without_fix_taps_record_only(tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    _packable_run(runs / "bare", 2)
+    _with_fix_taps_record(_packable_run(runs / "checked", 2), 2)
+    said = []
+    pack(runs, tmp_path / "carry", echo=said.append)
+    warnings = [m for m in said if "WARNING" in m]
+    assert len(warnings) == 1 and "bare/tap.restart has no record" in warnings[0]
+
+
+def test_a_carrys_record_gives_each_files_size_and_its_taps(tmp_path):
+    import json
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    record = json.loads((carry / "b" / "record.json").read_text())
+    for name, held in record["files"].items():
+        assert held["bytes"] == (carry / "b" / name).stat().st_size
+    record["taps"] = 2                                   # the table ends at 3
+    (carry / "b" / "record.json").write_text(json.dumps(record))
+    with pytest.raises(CarryError, match="taps.txt ends at tap 3, the carry's record at 2"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_a_carry_without_a_file_it_needs_names_it(tmp_path):
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    (carry / "b" / "rows.txt").unlink()
+    with pytest.raises(CarryError, match=r"b: no rows.txt$"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None, unrecorded=True)
