@@ -458,3 +458,17 @@ def test_a_carry_without_a_file_it_needs_names_it(tmp_path):
     (carry / "b" / "rows.txt").unlink()
     with pytest.raises(CarryError, match=r"b: no rows.txt$"):
         unpack(carry, tmp_path / "back", echo=lambda m: None, unrecorded=True)
+
+
+def test_a_run_whose_table_cannot_be_read_is_not_packed_and_nothing_is(tmp_path):
+    from tapcell.dem.carry import CarryError
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    _packable_run(runs / "a", 2)
+    b = _packable_run(runs / "b", 2)
+    lines = (b / "taps.txt").read_text().splitlines(keepends=True)
+    (b / "taps.txt").write_text("".join(l for l in lines if not l.startswith("# layout")))
+    with pytest.raises(CarryError, match=r"b cannot be read \(.*no '# layout c_cg:' line.*\): "
+                                         "nothing was packed"):
+        pack(runs, carry, echo=lambda m: None)
+    assert not carry.exists()
