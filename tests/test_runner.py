@@ -227,25 +227,31 @@ def test_a_stopped_tapcell_dem_stops_its_lmp_and_writes_no_status(tmp_path):
         [sys.executable, "-c", "import sys; from tapcell.cli import main; sys.exit(main())",
          "dem", "--cell", "pure_0.3", "--dir", str(tmp_path / "run"), "--taps", "2",
          "--lmp", str(exe), "--decks", str(tmp_path / "decks"), "--status", str(status)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while not (tmp_path / "lmp.pid").exists() and time.time() < deadline:
-        time.sleep(0.1)
-    lmp_pid = int((tmp_path / "lmp.pid").read_text())
-    tapcell.send_signal(signal.SIGTERM)
-    _, err = tapcell.communicate(timeout=60)
-    assert tapcell.returncode == 2 and "stopped by signal 15" in err, err
-    assert not status.exists()
-    deadline = time.time() + 10
-    while time.time() < deadline:
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.time() + 60
+        while not (tmp_path / "lmp.pid").exists() and time.time() < deadline:
+            time.sleep(0.1)
+        lmp_pid = int((tmp_path / "lmp.pid").read_text())
+        tapcell.send_signal(signal.SIGTERM)
+        _, err = tapcell.communicate(timeout=60)
+        assert tapcell.returncode == 2 and "stopped by signal 15" in err, err
+        assert not status.exists()
+        deadline = time.time() + 10
+        while time.time() < deadline:
+            try:
+                os.kill(lmp_pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail("lmp went on after tapcell dem was stopped")
+    finally:
+        # a failing run of this test (a mutant of the stopping code) leaves nothing behind
         try:
-            os.kill(lmp_pid, 0)
+            os.killpg(tapcell.pid, signal.SIGKILL)
         except ProcessLookupError:
-            break
-        time.sleep(0.1)
-    else:
-        os.kill(lmp_pid, signal.SIGKILL)
-        pytest.fail("lmp went on after tapcell dem was stopped")
+            pass
 
 
 def test_a_run_in_parts_ends_each_at_a_multiple_and_calls_back_between(stand_in, tmp_path):
