@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import shutil
 import subprocess
 import sys
@@ -87,16 +86,21 @@ def run(command: list, cwd: Path, env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
 
 
-def score(report: str) -> tuple[int, int, int, int]:
-    """(killed, total, survived, timeouts) from cr-report's summary lines."""
-    def number(pattern):
-        match = re.search(pattern, report)
-        return int(match.group(1)) if match else 0
-    total = number(r"total jobs: (\d+)")
-    survived = number(r"surviving mutants: (\d+)")
-    timeouts = len(re.findall(r"test outcome: TestOutcome\.INCOMPETENT|worker outcome: "
-                              r"WorkerOutcome\.TIMEOUT", report))
-    return total - survived, total, survived, timeouts
+def score(dump: str) -> tuple[int, int, int, int]:
+    """(killed, run, survived, timeouts) from cosmic-ray dump's lines: the mutants that
+    were run (those of the operators left out are skipped, and not counted)."""
+    killed = survived = timeouts = 0
+    for line in dump.splitlines():
+        _, result = json.loads(line)
+        if not result or result.get("worker_outcome") == "skipped":
+            continue
+        if result.get("worker_outcome") != "normal":
+            timeouts += 1             # a hang or a crash of the tests: counted as killed
+        elif result.get("test_outcome") == "survived":
+            survived += 1
+        else:
+            killed += 1
+    return killed + timeouts, killed + timeouts + survived, survived, timeouts
 
 
 def mutate(module: str, out: Path, timeout: float) -> str:
@@ -107,6 +111,8 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     fresh = not session.exists()
     if fresh or not tree.exists():
         scratch_copy(tree)
+    if fresh:      # the module its mutants are positions in (retest checks it is unchanged)
+        (work / "module.txt").write_text((REPO / "analysis" / "tapcell" / module).read_text())
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     config = work / "config.toml"
     config.write_text(config_text(module, MODULES[module], timeout))
@@ -126,7 +132,8 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     survivors = run([str(bin_dir / "cr-report"), "--show-diff", "--surviving-only",
                      str(session)], tree, env).stdout
     (work / "survivors.txt").write_text(survivors)
-    killed, total, survived, timeouts = score(report)
+    dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
+    killed, total, survived, timeouts = score(dump)
     return (f"{module}: mutation score: {killed} killed of {total} ({survived} survived, "
             f"{timeouts} timeouts)")
 
@@ -144,7 +151,8 @@ def retest(module: str, out: Path, timeout: float) -> str:
     # The session's mutants are positions in the module as it was: valid only if the
     # module is unchanged; everything else (the tests above all) is taken as it is now.
     source = f"analysis/tapcell/{module}"
-    if (tree / source).read_text() != (REPO / source).read_text():
+    if not (work / "module.txt").exists() or \
+            (work / "module.txt").read_text() != (REPO / source).read_text():
         raise SystemExit(f"mutation: {module} changed since its session: run it again "
                          f"(remove {work})")
     scratch_copy(tree)

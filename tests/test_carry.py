@@ -162,7 +162,7 @@ def _packable_run(folder, taps):
     """A carried coupled run folder with taps 0..taps and a restart file to pack."""
     _carried_coupled_folder(folder, [[1, 0, 0, 0, 0]] * (taps + 1), [[9.0, 9.0]] * (taps + 1))
     _write_compute_table(folder, taps)
-    (folder / "tap.restart").write_bytes(bytes(range(256)) * 40 + bytes([taps]))
+    (folder / "tap.restart").write_bytes(bytes(range(256)) * 40 + bytes([taps % 256]))
     return folder
 
 
@@ -472,3 +472,59 @@ def test_a_run_whose_table_cannot_be_read_is_not_packed_and_nothing_is(tmp_path)
                                          "nothing was packed"):
         pack(runs, carry, echo=lambda m: None)
     assert not carry.exists()
+
+
+@pytest.mark.parametrize("flip", range(6))
+def test_a_restart_changed_in_any_byte_is_damaged_whichever_way_its_crc_moves(tmp_path, flip):
+    # a CRC or size that is merely different, larger or smaller, is damage
+    import zlib
+    from tapcell.dem.carry import restart_damage
+    run = _with_fix_taps_record(_packable_run(tmp_path / "run", 2), 2)
+    data = bytearray((run / "tap.restart").read_bytes())
+    crc = zlib.crc32(data)
+    data[37 * flip + 5] ^= 0x10
+    assert zlib.crc32(data) != crc
+    (run / "tap.restart").write_bytes(bytes(data))
+    assert "is damaged" in restart_damage(run)
+
+
+@pytest.mark.parametrize("held", ["restart bytes 1 crc32 00000000 tap 2",
+                                  "restart bytes 99999999 crc32 ffffffff tap 2"])
+def test_a_record_of_a_smaller_or_larger_restart_is_damage(tmp_path, held):
+    from tapcell.dem.carry import restart_damage
+    run = _packable_run(tmp_path / "run", 2)
+    (run / "tap.restart.check").write_text(held + "\n")
+    assert "is damaged" in restart_damage(run)
+
+
+@pytest.mark.parametrize("taps_held", [2, 4])
+def test_a_record_of_fewer_or_more_taps_than_the_table_is_refused(tmp_path, taps_held):
+    import json
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    record = json.loads((carry / "b" / "record.json").read_text())
+    record["taps"] = taps_held                            # the table ends at 3
+    (carry / "b" / "record.json").write_text(json.dumps(record))
+    with pytest.raises(CarryError, match=f"ends at tap 3, the carry's record at {taps_held}"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_a_carry_of_many_taps_unpacks(tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    _packable_run(runs / "a", 300)
+    pack(runs, tmp_path / "carry", echo=lambda m: None)
+    assert unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None) == {"a": 300}
+
+
+@pytest.mark.parametrize("other", ["cell coupled delta1 0.1 delta2 0.3 dp 0.002 length 23\n",
+                                   "cell coupled delta1 0.3 delta2 0.4 dp 0.002 length 23\n"])
+def test_a_carry_of_another_cell_either_way_is_not_replaced(tmp_path, other):
+    from tapcell.dem.carry import CarryError
+    runs, carry = tmp_path / "runs", tmp_path / "carry"
+    runs.mkdir()
+    run = _packable_run(runs / "a", 3)
+    pack(runs, carry, echo=lambda m: None)
+    (run / "cell.txt").write_text(other)
+    with pytest.raises(CarryError, match="is the carry of another run"):
+        pack(runs, carry, echo=lambda m: None)

@@ -353,6 +353,7 @@ def test_a_decks_defaults_are_its_index_variables(tmp_path):
                     "variable seed index 15485863#a prime\n"
                     "variable widths index 0.2 0.3      # a list: its first value\n"
                     "variable W equal (1+${delta})*${dp}\n"
+                    "fix tap index 3 4                  # not a variable\n"
                     "# variable old index 1\n"
                     "variable short index\n")
     assert deck_defaults(deck) == {"dt": "2e-5", "fill": "random", "seed": "15485863",
@@ -418,3 +419,53 @@ def test_the_progress_shows_lmps_tap_error_and_warning_lines_alone(stand_in, tmp
              decks=tmp_path / "decks", echo=said.append)
     assert said[1:] == ["pure_0.3: fix tap: tap 1 of 2 jammed", "pure_0.3: WARNING: a warning"]
     assert "Setting up run" in (tmp_path / "run" / "screen.txt").read_text()
+
+
+def test_the_settled_filling_with_a_restart_beside_it_is_started_again(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0], restart=True)      # a restart of tap 0 alone
+    assert run(tmp_path / "run") == "ran"
+    v = variables(commands()[0])
+    assert v["resume"] == "0" and v["overwrite"] == "1"
+
+
+def test_a_run_beyond_its_taps_is_skipped_and_one_into_new_folders_starts(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2, 3, 4, 5])
+    assert run(tmp_path / "run", taps=3) == "skipped" and commands() == []
+    assert run(tmp_path / "new" / "study" / "run", taps=2) == "ran"    # parents made
+
+
+def test_a_run_of_many_taps_that_ends_at_them_is_done(stand_in, tmp_path):
+    run, commands = stand_in
+    assert run(tmp_path / "run", taps=300) == "ran"
+
+
+def test_an_lmp_that_fails_after_its_last_tap_is_a_failed_run(stand_in, tmp_path):
+    # the run's taps are all there, but lmp said ERROR after them (a deck edited meanwhile)
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(STAND_IN + 'print("ERROR: Unknown command: 6] cpu")\nsys.exit(1)\n')
+    run, _ = stand_in
+    with pytest.raises(RunError, match="ended with code 1 after 3 of 3 taps"):
+        run(tmp_path / "run")
+
+
+def test_every_must_be_a_count_and_a_check_needs_its_deck(stand_in, tmp_path):
+    from tapcell.dem.runner import check_run
+    exe = tmp_path / "bin" / "lmp"
+    with pytest.raises(RunError, match="every must be a whole number of taps >= 1, got True"):
+        run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                 decks=tmp_path / "decks", every=True)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(RunError, match="no deck .*empty/tap_pure.in"):
+        check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                  decks=tmp_path / "empty")
+
+
+def test_a_check_runs_one_lmp_on_one_rank(stand_in, tmp_path):
+    from tapcell.dem.runner import check_run
+    _, commands = stand_in
+    check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(tmp_path / "bin" / "lmp"),
+              decks=tmp_path / "decks")
+    assert len(commands()) == 1 and variables(commands()[0])["check_only"] == "1"
+    assert commands()[0][:2] == ["-log", "none"]
