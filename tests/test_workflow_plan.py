@@ -29,12 +29,13 @@ def test_dry_run_of_the_coupling_study(tmp_path):
 def test_dry_run_of_the_paper_study_in_run_groups(tmp_path):
     # Five widths x 4 seeds to S = 100, pure 0.2, 0.3 and the coupled cell x 3 seeds to 600
     # (their first three S = 100 runs are the same runs), the experimental cell
-    # 0.25 | 0.35 x 3 seeds to 100: 20 + 3 + 3 distinct DEM runs; the nine runs to 600 go
-    # in three stages (to 100, 300, 600): 26 + 2 x 9 DEM jobs.
+    # 0.25 | 0.35 and its pure cells x 3 seeds to 300: 20 + 3 + 3 distinct DEM runs; the
+    # nine runs to 600 go in three stages (to 100, 300, 600), the nine of 0.25 | 0.35 in
+    # two: 26 + 2 x 9 + 9 DEM jobs.
     code, out = snakemake("-n", "-p", "--configfile", "workflow/config/paper_study.yaml",
                           "--config", f"out={tmp_path}")
     assert code == 0, out[-3000:]
-    assert any(line.split()[:2] == ["dem", "44"] for line in out.splitlines()), out[-3000:]
+    assert any(line.split()[:2] == ["dem", "53"] for line in out.splitlines()), out[-3000:]
     assert any(line.split()[:2] == ["run_status", "26"] for line in out.splitlines())
     # a long run goes to 600 taps, a width run to 100
     assert "--cell pure_0.2 --seed 15485863 --dir" in out and "--taps 600" in out
@@ -52,10 +53,10 @@ def test_a_study_that_carries_hands_each_run_its_carry_folder(tmp_path):
     assert f"--carry {tmp_path}/carry/coupled_0.2_0.3 --carry-every 25" in out
 
 
-@pytest.mark.parametrize("S, jobs", [(100, 1), (300, 1 + 26), (600, 1 + 9 + 26)])
+@pytest.mark.parametrize("S, jobs", [(100, 1), (300, 1 + 26), (600, 1 + 18 + 26)])
 def test_the_study_goes_breadth_first(tmp_path, S, jobs):
     # A run's stage to S waits for every run's stage before S: to 300, all 26 runs' first
-    # stage (to 100); to 600, those and the nine runs' stages to 300.
+    # stage (to 100); to 600, those and the 18 runs' stages to 300.
     target = f"{tmp_path}/runs/pure_0.2/seed15485863/status_S{S}.json"
     code, out = snakemake("-n", "--configfile", "workflow/config/paper_study.yaml",
                           "--config", f"out={tmp_path}", "--", target)
@@ -77,7 +78,7 @@ def test_a_study_in_stages_resumes_each_run_where_its_last_stage_ended(tmp_path)
     for cell in ("pure_0.2", "pure_0.3"):
         run = tmp_path / "study" / "runs" / cell / "seed15485863"
         commands = [l for l in (run / "screen.txt").read_text().splitlines()
-                    if l.startswith("# ")]
+                    if l.startswith("# ") and not l.startswith("# deck ")]
         assert len(commands) == 2
         assert "-var taps 1 " in commands[0] and "-var resume 0" in commands[0]
         assert "-var taps 3 " in commands[1] and "-var resume 1" in commands[1]
