@@ -367,6 +367,7 @@ def test_fix_taps_record_of_the_restart_is_read_and_held_against_the_file(tmp_pa
     assert held["bytes"] == (run / "tap.restart").stat().st_size and held["tap"] == "2"
     for bad in ("restart bytes 12 crc32 0badf00d", "checks bytes 12 crc32 0badf00d tap 2",
                 "stored bytes 12 crc32 0badf00d tap 2",
+                "restart bytes 12 crc32 0badf00d tap 2 more",
                 "restart bytes x2 crc32 0badf00d tap 2"):
         (tmp_path / "bad").write_text(bad + "\n")
         assert read_restart_record(tmp_path / "bad") is None
@@ -528,3 +529,41 @@ def test_a_carry_of_another_cell_either_way_is_not_replaced(tmp_path, other):
     (run / "cell.txt").write_text(other)
     with pytest.raises(CarryError, match="is the carry of another run"):
         pack(runs, carry, echo=lambda m: None)
+
+
+@pytest.mark.parametrize("held", ["restart bytes 5 crc32 0badf00d tap 3",
+                                  "restart bytes 99999999 crc32 ffffffff tap 3"])
+def test_fix_taps_record_of_a_smaller_or_larger_restart_than_the_carrys_is_refused(tmp_path, held):
+    from tapcell.dem.carry import CarryError, write_record
+    carry = _two_run_carry(tmp_path)
+    (carry / "b" / "tap.restart.check").write_text(held + "\n")
+    write_record(carry / "b", 3)
+    with pytest.raises(CarryError, match="differs from fix tap's record of it"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_files_beside_a_carry_that_its_record_lacks_are_named_first_by_name(tmp_path):
+    from tapcell.dem.carry import CarryError, check_carried_run
+    carry = _two_run_carry(tmp_path)
+    for name in ("zz.txt", "aa.txt"):
+        (carry / "b" / name).write_text("x")
+    with pytest.raises(CarryError, match="aa.txt is not in the carry's record"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+    (carry / "b" / "aa.txt").unlink()
+    with pytest.raises(CarryError, match="zz.txt is not in the carry's record"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+    (carry / "b" / "zz.txt").unlink()
+    (carry / "b" / "record.json").unlink()
+    with pytest.raises(CarryError, match="no record.json"):
+        check_carried_run(carry / "b")              # a record is asked for unless told
+
+
+def test_an_unpack_names_the_first_of_another_runs_files(tmp_path):
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    stale = tmp_path / "back" / "b"
+    stale.mkdir(parents=True)
+    for name in ("log.liggghts", "jammed.dump"):
+        (stale / name).write_text("x")
+    with pytest.raises(CarryError, match="holds jammed.dump of another run"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
