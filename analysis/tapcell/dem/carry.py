@@ -217,7 +217,7 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
     holds the runs' DEM_LOCK itself, between two parts of the run (tapcell dem
     --carry-every); lmp's lock must still be free."""
     carry = Path(carry)
-    done, series = {}, {}
+    done, contents = {}, {}
     runs = [Path(run) for run in runs]
     if carry.is_dir():
         finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
@@ -239,11 +239,11 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
         _check_replaceable(run, carry / run.name)
         folder = RunFolder(run)
         try:                 # what the carry holds of the run, read before any is written
-            series[run] = folder.taps_done, folder.series(folder.taps_done)
+            contents[run] = folder.taps_done, folder.series(folder.taps_done)
         except (RunFolderError, TapTableError) as err:
             raise CarryError(f"{run} cannot be read ({err}): nothing was packed") from None
     for run in runs:
-        taps, series_of_run = series[run]
+        taps, series = contents[run]
         target = carry / run.name
         staged = carry / f".{run.name}.packing"
         if staged.exists():             # left by a pack that was killed
@@ -252,7 +252,7 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
         try:
             for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
                 _copy(run / name, staged / name)
-            write_rows(staged / ROWS, series_of_run.row_tap, series_of_run.columns)
+            write_rows(staged / ROWS, series.row_tap, series.columns)
             _compress(run / RESTART, staged / (RESTART + ".xz"))
             write_record(staged, taps)
             replace_folder(staged, target)
