@@ -31,7 +31,7 @@ def test_a_killed_run_keeps_its_last_carry_and_goes_on(tmp_path):
         deadline = time.time() + 600
         # killed while its second part runs: after the first carry, before the second
         while time.time() < deadline and proc.poll() is None:
-            if record.exists() and json.loads(record.read_text())["taps"] == 2 and \
+            if record.exists() and json.loads(record.read_text())["taps"] in (2, 4) and \
                     len(_rows(folder / "taps.txt")) >= 4:
                 break
             time.sleep(0.05)
