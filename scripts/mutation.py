@@ -69,9 +69,14 @@ def scratch_copy(target: Path) -> None:
             shutil.copy2(source, target / name)
 
 
+def tests_command(tests: list[str], timeout: float) -> str:
+    """The command every mutant of a module is tested with: its tests, first failure ends."""
+    return (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
+            f"--timeout {int(timeout)} " + " ".join(tests))
+
+
 def config_text(module: str, tests: list[str], timeout: float) -> str:
-    test_command = (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
-                    f"--timeout {int(timeout)} " + " ".join(tests))
+    test_command = tests_command(tests, timeout)
     excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
     return (f"[cosmic-ray]\n"
             f"module-path = \"analysis/tapcell/{module}\"\n"
@@ -159,8 +164,7 @@ def retest(module: str, out: Path, timeout: float) -> str:
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     bin_dir = Path(PYTHON).parent
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
-    test_command = (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
-                    f"--timeout {int(timeout)} " + " ".join(MODULES[module]))
+    test_command = tests_command(MODULES[module], timeout)
     baseline = run(test_command.split(), tree, env)
     if baseline.returncode != 0:
         raise SystemExit(f"mutation: {module}: its tests fail unmutated:\n"
