@@ -14,6 +14,7 @@ from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 from .paper_study_analysis import AGREE_SIGMAS
 from .paper_study_figures import plot_figures
+from .study import int_windows
 
 NO_ERROR = "one realisation: no error to judge by"
 NOT_JUDGED = "not judged (R = 1)"            # the same, in a table cell
@@ -294,8 +295,7 @@ def read_result(text: str) -> dict:
     coupled cells as ints, as analyse gives them."""
     result = json.loads(text)
     for section in ("pure", "coupled"):
-        result[section] = {name: {int(S): entry for S, entry in per_S.items()}
-                           for name, per_S in result[section].items()}
+        result[section] = {name: int_windows(per_S) for name, per_S in result[section].items()}
     return result
 
 

@@ -235,7 +235,8 @@ def _windows_of(runs) -> list[int]:
     return sorted({S for r in runs for S in r["stats"]})
 
 
-def _int_windows(per_S: dict) -> dict:
+def int_windows(per_S: dict) -> dict:
+    """A mapping of windows S read from JSON, its keys as ints again."""
     return {int(S): value for S, value in per_S.items()}
 
 
@@ -244,7 +245,7 @@ def read_record(text: str) -> dict:
     a window is an int inside the package, and text only in the JSON files."""
     record = json.loads(text)
     if "stats" in record:
-        record["stats"] = _int_windows(record["stats"])
+        record["stats"] = int_windows(record["stats"])
     return record
 
 
@@ -252,7 +253,7 @@ def read_aggregate(text: str) -> dict:
     """aggregate.json (aggregate), its windows S as ints."""
     agg = json.loads(text)
     for cell in agg.values():
-        cell["windows"] = _int_windows(cell["windows"])
+        cell["windows"] = int_windows(cell["windows"])
     return agg
 
 
@@ -260,7 +261,7 @@ def read_predictions(text: str) -> dict:
     """predictions.json (predictions), its windows S as ints."""
     pred = json.loads(text)
     for section in ("pure", "coupled"):
-        pred[section] = {name: entry if "error" in entry else _int_windows(entry)
+        pred[section] = {name: entry if "error" in entry else int_windows(entry)
                          for name, entry in pred[section].items()}
     return pred
 
