@@ -16,8 +16,13 @@ const char *const kRunVariables[] = {"taps", "out", "resume", "overwrite", "rest
 // Part of cell.txt and compared on a resume of the run, but free to differ when a new
 // run branches off another run's restart file (the same grains under other physics).
 const char *const kPhysicsVariables[] = {"dt", "youngs", "poisson", "restitution",
-                                         "friction", "density", "threshold", "hold_time",
-                                         "sample_time", "max_time"};
+                                         "friction", "tangential_damping", "density",
+                                         "threshold", "hold_time", "sample_time",
+                                         "max_time"};
+// A contact switch a run's cell.txt need not name: without it the run had LIGGGHTS'
+// default, and a resume that asks for the default asks for the same physics.
+const std::pair<const char *, const char *> kPhysicsDefaults[] = {
+    {"tangential_damping", "on"}};
 // Which cell and which realisation: compared on every resume, a branch too.
 const char *const kCellVariables[] = {"delta", "delta1", "delta2", "dp", "length",
                                       "ngrains", "energy", "gravity", "seed", "fill"};
@@ -171,6 +176,10 @@ void check_cell_values(const CellRequest &request)
     const std::string rule = "a number >= 0";
     require(number_of(request, "friction", rule) >= 0.0, request, "friction", rule);
   }
+  if (!request.value("tangential_damping").empty()) {
+    const std::string value = request.value("tangential_damping");
+    require(value == "on" || value == "off", request, "tangential_damping", "on or off");
+  }
   check_timestep_margin(request);
   const long long length = whole_number(request, "length", "a whole number >= 4 (d_p)");
   require(length >= 4, request, "length", "a whole number >= 4 (d_p)");
@@ -214,7 +223,9 @@ std::string cell_mismatch(const std::string &cell_file_text, const CellRequest &
     if (is_run_variable(pair.first)) continue;
     if (branch && is_one_of(pair.first, kPhysicsVariables)) continue;
     auto it = run.find(pair.first);
-    const std::string held = it == run.end() ? "nothing" : it->second;
+    std::string held = it == run.end() ? "nothing" : it->second;
+    for (const auto &known : kPhysicsDefaults)
+      if (it == run.end() && pair.first == known.first) held = known.second;
     // Numbers compare as numbers: 0.30 is 0.3.
     bool same = held == pair.second;
     if (!same) {

@@ -28,8 +28,8 @@ CellRequest parse_cell_request(const std::vector<std::string> &args);
 
 // Checks every value against its allowed range (delta, delta1 < delta2, dp, length,
 // ngrains, energy, gravity, seed: a prime > 10000, fill, taps, dt, resume, overwrite,
-// and where given youngs, poisson, restitution, friction, density and the jam test's
-// threshold, hold_time, sample_time, max_time).
+// and where given youngs, poisson, restitution, friction, tangential_damping (on | off),
+// density and the jam test's threshold, hold_time, sample_time, max_time).
 // Throws ArgumentError: "deck variable 'seed' must be a prime > 10000, got 4".
 void check_cell_values(const CellRequest &request);
 
@@ -52,7 +52,8 @@ void check_timestep_margin(const CellRequest &request);
 
 // "" if the folder's cell.txt (its text) describes the requested run, else what
 // differs ("delta 0.3 in the run, 0.2 asked"; "nothing in the run" for a variable its
-// cell.txt does not record).  A branch (a new run from another run's restart file)
+// cell.txt does not record, but for tangential_damping: not recorded is LIGGGHTS'
+// default, on).  A branch (a new run from another run's restart file)
 // compares the cell and the realisation only: its physics may differ.
 std::string cell_mismatch(const std::string &cell_file_text, const CellRequest &request,
                           bool branch = false);

@@ -10,7 +10,10 @@ from the other seeds.  Runs are resumable: run the same command again.
 
     python3 scripts/timestep_study.py [--dir out/timestep] [--grains 3036] [--taps 50] \\
         [--dts 6e-6 1e-5 1.5e-5 2e-5] [--seeds P ...] [--jobs 2] [--analyse-only] \\
-        [--out docs/timestep]
+        [--var NAME VALUE ...] [--carry DIR --carry-every N] [--out docs/timestep]
+
+--var sets a deck variable of every run (a contact setting: `--var tangential_damping
+off`, `--var friction 0`); --carry packs each run into DIR every N taps (tapcell carry).
 
 Writes OUT/timestep_study.md, .json and .png: per dt, steps and core-seconds per tap,
 the largest overlaps, rho_a(S) and the height with their spread over seeds, and the group
@@ -24,6 +27,7 @@ import json
 import shlex
 import subprocess
 import sys
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -31,6 +35,7 @@ import numpy as np
 
 from tapcell.dem.runfolder import RunFolder, table_statistics
 from tapcell.dem.cell import Cell
+from tapcell.dem.carry import pack_runs
 from tapcell.dem.runner import run_cell
 from tapcell.dem.taptable import read_tap_table
 from tapcell.files import save_figure
@@ -44,8 +49,9 @@ def run_folder(root: Path, dt: float, seed: int) -> Path:
     return root / f"dt{dt:g}_seed{seed}"
 
 
-def protocol(dt: float, seed: int, grains: int, measure_overlaps: bool) -> dict:
-    variables = {"dt": dt, "seed": seed, "ngrains": grains,
+def protocol(dt: float, seed: int, grains: int, measure_overlaps: bool,
+             contact: dict | None = None) -> dict:
+    variables = {**(contact or {}), "dt": dt, "seed": seed, "ngrains": grains,
                  "restart_every": 1}                          # a stop loses one tap
     if measure_overlaps:
         variables["overlap_every"] = max(1, round(OVERLAP_SAMPLE / dt))
@@ -59,14 +65,24 @@ def run_all(args) -> None:
         for dt in args.dts:                          # still compares every dt
             jobs.append((dt, seed, k == 0))
 
+    packing = threading.Lock()      # one pack at a time into the shared carry folder
+
     def one(job):
         dt, seed, overlaps = job
         folder = run_folder(args.dir, dt, seed)
         name = f"dt {dt:g} seed {seed}"
+        echo = lambda line: print(f"{name}: {line}", flush=True)
+
+        def after_every(done):           # between two parts, the run's lock held
+            update_overlap_max(folder)
+            with packing:
+                pack_runs([folder], args.carry, echo=echo, own_lock=True)
+
         update_overlap_max(folder)       # before a resumed part overwrites overlap.txt
-        return run_cell(cell, folder, args.taps, protocol(dt, seed, args.grains, overlaps),
-                        ranks=1, echo=lambda line: print(f"{name}: {line}", flush=True),
-                        decks=args.decks)
+        return run_cell(cell, folder, args.taps,
+                        protocol(dt, seed, args.grains, overlaps, dict(args.var)),
+                        ranks=1, echo=echo, decks=args.decks, every=args.carry_every,
+                        after_every=after_every if args.carry else None)
 
     with ThreadPoolExecutor(args.jobs) as pool:
         for result in pool.map(one, jobs):
@@ -293,9 +309,20 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--decks", type=Path, default=None,
                         help="folder of tap_pure.in (default: the checkout's inputs/)")
+    parser.add_argument("--var", nargs=2, action="append", default=[],
+                        metavar=("NAME", "VALUE"),
+                        help="a deck variable of every run: the contact setting under "
+                             "study (tangential_damping off, friction 0)")
+    parser.add_argument("--carry", type=Path, default=None,
+                        help="carry folder the runs are packed into every --carry-every taps")
+    parser.add_argument("--carry-every", type=int, default=None)
     parser.add_argument("--analyse-only", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("docs/timestep"))
     args = parser.parse_args()
+    if (args.carry is None) != (args.carry_every is None):
+        parser.error("--carry and --carry-every go together")
+    if args.carry_every is not None and args.carry_every < 1:
+        parser.error(f"--carry-every must be >= 1, got {args.carry_every}")
     if not args.analyse_only:
         run_all(args)
     per_dt = analyse(args)

@@ -65,6 +65,9 @@ def test_fit_per_tap_windows(capsys, tmp_path):
     (["fit", "--delta", "0.3", "--rho-a", "0.01"], "outside the model's range"),
     (["fit", "--delta", "0.3", "/no/such/table"], "No such file"),
     (["edwards", "--delta", "0.3", "--X", "0.2", "--M", "0"], "--M"),
+    (["impact", "--var", "tangential_damping", "0"], "--var tangential_damping: on or off"),
+    (["impact", "--var", "friction", "high"], "--var friction: not a number"),
+    (["impact", "--var", "seed", "15485863"], "--var seed: the impact deck's material"),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
     code, out, err = run(capsys, *argv)

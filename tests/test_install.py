@@ -119,6 +119,8 @@ def test_the_workflow_of_another_checkout_uses_its_own_decks_and_lmp(tmp_path):
     statuses = [json.loads(p.read_text()) for p in other.glob("results/runs/*/*/status.json")]
     assert len(statuses) == 6 and all(s["status"] == "ok" for s in statuses)
     for status in statuses:
-        command = (other / status["dir"] / "screen.txt").read_text().splitlines()[0]
-        assert f"{other}/build/lmp" in command and f"{other}/inputs/tap_" in command
+        # screen.txt opens with the deck lmp was given a copy of, then the command
+        deck_line, command = (other / status["dir"] / "screen.txt").read_text().splitlines()[:2]
+        assert deck_line.startswith(f"# deck {other}/inputs/tap_"), deck_line
+        assert f"{other}/build/lmp" in command, command
     assert (other / "results" / "report" / "report.md").exists()

@@ -317,6 +317,26 @@ def test_a_run_at_another_timestep_is_not_the_studys(tmp_path):
     assert len(wrong) == 1 and "seed 15485863: dt 2e-05" in wrong[0]
 
 
+def test_a_run_without_the_tangential_dashpot_is_not_the_studys(tmp_path):
+    """A run of the contact study (tangential_damping off) is refused; a run whose
+    cell.txt does not name the switch had the deck's default and is taken."""
+    from tapcell.pipeline.paper_study_analysis import study_mismatches
+    physics = ("dt 2e-5 youngs 5e6 poisson 0.45 restitution 0.5 friction 0.1 density 2500 "
+               "threshold 1e-5 hold_time 3e-3 sample_time 6e-5 max_time 2.4")
+    runs = [("pure_0.3", 15485863), ("pure_0.3", 32452843), ("pure_0.3", 49979687)]
+    for (_, seed), switch in zip(runs, ("", " tangential_damping on",
+                                        " tangential_damping off")):
+        run = tmp_path / "runs" / "pure_0.3" / f"seed{seed}"
+        run.mkdir(parents=True)
+        (run / "taps.txt").write_text("tap step\n")
+        (run / "cell.txt").write_text(f"cell pure delta 0.3 dp 0.002 length 69 ngrains 6003 "
+                                      f"seed {seed} fill random {physics}{switch}\n")
+    missing, wrong = study_mismatches(tmp_path, {"grains": 6000, "deck": {"length": 69}}, runs)
+    assert missing == [] and len(wrong) == 1
+    assert "seed 49979687: tangential_damping off in" in wrong[0]
+    assert "on the deck's default" in wrong[0]
+
+
 def test_the_drift_is_the_mean_slope_over_realisations_of_the_last_100_taps():
     from tapcell.pipeline.paper_study_analysis import drift
     taps = np.arange(0, 301)

@@ -148,8 +148,8 @@ TEST(CellChecks, AValueWithASpaceCannotAddAKeywordPair)
 TEST(CellChecks, ThePhysicsVariablesHaveRanges)
 {
   const std::string base = kPure + " youngs 5e6 poisson 0.45 restitution 0.5 friction 0.1 "
-                                   "density 2500 threshold 1e-5 hold_time 3e-3 "
-                                   "sample_time 6e-5 max_time 2.4";
+                                   "tangential_damping on density 2500 threshold 1e-5 "
+                                   "hold_time 3e-3 sample_time 6e-5 max_time 2.4";
   EXPECT_EQ(message_with("friction", "0", base), "");
   EXPECT_EQ(message_with("restitution", "1", base), "");
   EXPECT_NE(message_with("friction", "-0.1", base).find("'friction' must be a number >= 0"),
@@ -159,6 +159,11 @@ TEST(CellChecks, ThePhysicsVariablesHaveRanges)
   EXPECT_NE(message_with("restitution", "1.2", base).find("'restitution' must be"),
             std::string::npos);
   EXPECT_NE(message_with("poisson", "0.5", base).find("'poisson' must be"), std::string::npos);
+  EXPECT_EQ(message_with("tangential_damping", "off", base), "");
+  EXPECT_EQ(message_with("tangential_damping", "on", base), "");
+  EXPECT_NE(message_with("tangential_damping", "0", base)
+                .find("'tangential_damping' must be on or off, got 0"),
+            std::string::npos);
   for (const char *name : {"youngs", "density", "hold_time", "sample_time", "max_time"})
     EXPECT_NE(message_with(name, "0", base).find(std::string("'") + name + "' must be a number > 0"),
               std::string::npos) << name;
@@ -180,6 +185,25 @@ TEST(CellChecks, AResumeComparesThePhysicsABranchDoesNot)
     if (pair.first == "seed") pair.second = "32452843";
   EXPECT_EQ(tapcell::cell_mismatch(held, request, true),
             "seed 15485863 in the run, 32452843 asked");
+}
+
+TEST(CellChecks, ARunThatDoesNotNameTangentialDampingHadItOn)
+{
+  const std::string held =
+      "cell pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 gravity 9.81 "
+      "seed 15485863 fill random dt 2e-5\n";
+  const std::string asked = "pure delta 0.3 dp 0.002 length 69 ngrains 6000 energy 3 "
+                            "gravity 9.81 seed 15485863 fill random taps 10 dt 2e-5 out o "
+                            "resume 1 overwrite 0 tangential_damping ";
+  EXPECT_EQ(tapcell::cell_mismatch(held, tapcell::parse_cell_request(words(asked + "on"))), "");
+  EXPECT_EQ(tapcell::cell_mismatch(held, tapcell::parse_cell_request(words(asked + "off"))),
+            "tangential_damping on in the run, off asked");
+  EXPECT_EQ(tapcell::cell_mismatch(held, tapcell::parse_cell_request(words(asked + "off")),
+                                   true),
+            "");
+  const std::string off = held.substr(0, held.size() - 1) + " tangential_damping off\n";
+  EXPECT_EQ(tapcell::cell_mismatch(off, tapcell::parse_cell_request(words(asked + "on"))),
+            "tangential_damping off in the run, on asked");
 }
 
 TEST(CellChecks, AResumedRunMustAskForItsOwnCell)

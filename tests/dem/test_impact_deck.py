@@ -1,6 +1,7 @@
 """The impact deck (inputs/impact.in) at the decks' contact settings: restitution as
 set, the contact as long as Hertz's elastic one and a little longer (damping), and the
-limits: no friction, no spin; no damping, no loss."""
+limits: no friction, no spin; no damping, no loss; and the part of the contact that
+depends on the step: LIGGGHTS' tangential dashpot."""
 
 import os
 
@@ -31,3 +32,20 @@ def test_without_friction_an_oblique_impact_keeps_its_tangential_speed(tmp_path)
 def test_without_damping_nothing_is_lost(tmp_path):
     r = run_impact(tmp_path, "grain", speed=0.34, angle=0, dt=6e-6, lmp=LMP, restitution=1)
     assert r["normal_restitution"] == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize("target", ["wall", "grain"])
+def test_only_the_tangential_dashpot_makes_the_spin_depend_on_the_step(target, tmp_path):
+    """The dashpot acts uncapped in a contact's first microseconds (a force over mu F_n):
+    a step of 1e-6 s resolves it, 2e-5 s steps over it.  Without it the spin after a
+    45-degree impact is the same at every step; with it 1e-6 s gives about 10 % more,
+    and at 2e-5 s the switch changes nothing."""
+    def spin(dt, damping):
+        folder = tmp_path / f"{damping}_{dt:g}"
+        return run_impact(folder, target, speed=0.34, angle=45, dt=dt, lmp=LMP,
+                          tangential_damping=damping)["spin_ratio"]
+    off_fine, off_coarse = spin(1e-6, "off"), spin(2e-5, "off")
+    on_fine, on_coarse = spin(1e-6, "on"), spin(2e-5, "on")
+    assert off_fine == pytest.approx(off_coarse, rel=0.01)
+    assert on_fine > 1.05 * on_coarse
+    assert on_coarse == pytest.approx(off_coarse, rel=1e-3)

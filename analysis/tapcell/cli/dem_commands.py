@@ -154,6 +154,7 @@ def cmd_carry(args) -> dict:
 
 
 IMPACT_MATERIAL = ("dp", "youngs", "poisson", "restitution", "friction", "density")
+IMPACT_SWITCHES = ("tangential_damping",)      # on | off
 
 
 def cmd_impact(args) -> dict:
@@ -162,8 +163,12 @@ def cmd_impact(args) -> dict:
     from ..dem.impact import run_impact
     material = {}
     for name, value in args.var or []:
-        require(name in IMPACT_MATERIAL, f"--var {name}: the impact deck's material "
-                f"variables are {', '.join(IMPACT_MATERIAL)}")
+        require(name in IMPACT_MATERIAL + IMPACT_SWITCHES, f"--var {name}: the impact "
+                f"deck's material variables are {', '.join(IMPACT_MATERIAL + IMPACT_SWITCHES)}")
+        if name in IMPACT_SWITCHES:
+            require(value in ("on", "off"), f"--var {name}: on or off, got {value!r}")
+            material[name] = value
+            continue
         try:
             material[name] = float(value)
         except ValueError:
@@ -179,8 +184,9 @@ def cmd_impact(args) -> dict:
 
 
 def print_impacts(result: dict) -> None:
-    print(f"impacts at dt = {result['dt']:g} s "
-          f"({', '.join(f'{k} {v:g}' for k, v in result['material'].items()) or 'the deck defaults'})")
+    material = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                         for k, v in result["material"].items())
+    print(f"impacts at dt = {result['dt']:g} s ({material or 'the deck defaults'})")
     print("target  speed  angle  steps  t_c/t_Hertz  overlap/d_p  e_n     v't/v_t  r w/v_t")
     for r in result["impacts"]:
         print(f"{r['target']:6} {r['speed']:6.3f} {r['angle']:6.1f} {r['contact_steps']:6d} "
@@ -376,7 +382,8 @@ def add_parsers(sub) -> None:
                    help="angles from the contact normal, degrees (0 30 45 60)")
     p.add_argument("--dt", type=finite_float, default=2e-5, help="timestep, s (2e-5)")
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
-                   help="material: dp, youngs, poisson, restitution, friction, density")
+                   help="material: dp, youngs, poisson, restitution, friction, density; "
+                   "tangential_damping on|off")
     p.add_argument("--dir", default="out/impact", help="folder of the impact runs")
     p.add_argument("--lmp", default="lmp")
     p.add_argument("--decks", default=None, help="folder of impact.in (default: inputs/)")

@@ -88,8 +88,8 @@ def run_impact(folder: Path, target: str = "wall", speed: float = 0.34, angle: f
                **material) -> dict:
     """Runs inputs/impact.in for one case in folder (made if need be) and returns its
     impact_measures with the case, the Hertz contact time and dt's share of it.
-    material: dp, youngs, poisson, restitution, friction, density (the deck's defaults
-    where not given)."""
+    material: dp, youngs, poisson, restitution, friction, density, tangential_damping
+    (on | off) (the deck's defaults where not given)."""
     if target not in TARGETS:
         raise ValueError(f"target must be one of {', '.join(TARGETS)}, got {target!r}")
     if not (speed > 0 and math.isfinite(speed)):

@@ -30,8 +30,8 @@ from .study import (aggregate, fit_each, fit_or_nan, predictions, read_record,
 
 # The physics a run's cell.txt records (check_cell): compared with the config's deck
 # values, or the deck's defaults.
-PHYSICS = ("dt", "youngs", "poisson", "restitution", "friction", "density", "threshold",
-           "hold_time", "sample_time", "max_time")
+PHYSICS = ("dt", "youngs", "poisson", "restitution", "friction", "tangential_damping",
+           "density", "threshold", "hold_time", "sample_time", "max_time")
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
 
