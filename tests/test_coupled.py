@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from tapcell.cli import main
-from tapcell.theory.joint_ensemble import (COUPLINGS, VISIBLE_SHARE, CoupledEnsemble, composition_step,
-                             constraint_scales, height_loss)
+from tapcell.theory.joint_ensemble import (COUPLINGS, FIXED_GRAINS, VISIBLE_SHARE,
+                                           CoupledEnsemble, composition_step,
+                                           constraint_scales, height_loss)
 from tapcell.theory.edwards import EdwardsEnsemble
 from tapcell.theory.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
                                      fast_joint)
@@ -20,7 +21,7 @@ from tapcell.theory.partition import compositions_of
 HALF_L = 34.5
 
 
-@pytest.mark.parametrize("coupling", COUPLINGS)
+@pytest.mark.parametrize("coupling", FIXED_GRAINS)      # exchanging: test_joint_exchange
 def test_equal_widths_give_the_pure_ensemble_of_a_half(coupling):
     X = 0.3
     pure = EdwardsEnsemble(0.3, M=3000, L=HALF_L).compute(X).rho
@@ -68,7 +69,7 @@ def test_exact_and_fast_joint_sums_agree(coupling, tolerance):
 
 
 def test_swapping_the_halves_swaps_the_results():
-    for coupling in COUPLINGS:
+    for coupling in FIXED_GRAINS:
         a = CoupledEnsemble(0.2, 0.3, coupling=coupling).compute(0.3).results
         b = CoupledEnsemble(0.3, 0.2, coupling=coupling).compute(0.3).results
         np.testing.assert_allclose(a.halves["1"].rho, b.halves["2"].rho, atol=1e-9)
@@ -143,10 +144,23 @@ def test_mean_compactivity_is_used(capsys):
 
 
 def test_all_couplings_in_one_call(capsys):
+    """One X: every coupling but own-x, which takes each half's X; X1 and X2: all."""
     assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X", "0.3",
                  "--coupling", "all", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out["couplings"]) == set(COUPLINGS)
+    assert set(out["couplings"]) == set(COUPLINGS) - {"own-x"}
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X1", "0.1", "--X2",
+                 "0.25", "--coupling", "all", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)["couplings"]
+    assert set(out) == set(COUPLINGS)
+    assert out["own-x"]["X_half"] == {"1": 0.1, "2": 0.25}
+    assert out["exchange"]["X_half"] == {"1": 0.175, "2": 0.175}
+    for r in out.values():
+        assert r["grains"]["1"] + r["grains"]["2"] == pytest.approx(6000, abs=2)
+        assert r["grains_per_half_row"] == {"1": 34.5, "2": 34.5}
+    for name in ("exchange", "own-x"):
+        assert out[name]["top"]["1"] == pytest.approx(out[name]["top"]["2"], abs=1e-9)
+        assert out[name]["grains"]["2"] > out[name]["grains"]["1"]
 
 
 @pytest.mark.parametrize("args,message", [
@@ -158,6 +172,10 @@ def test_all_couplings_in_one_call(capsys):
     (["--delta1", "0.2", "--delta2", "0.3", "--X", "1", "--M", "1"], "--M"),
     (["--delta1", "0.2", "--delta2", "0.3", "--X", "1", "--M", "6000", "--method", "exact"],
      "small M"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "0.2", "--coupling", "own-x"],
+     "coupling own-x takes each half's own compactivity: give --X1 and --X2, not --X"),
+    (["--delta1", "0.2", "--delta2", "0.3", "--X", "0.2", "--coupling", "exchange",
+      "--method", "exact"], "the exact exchange sum is for small cells"),
 ])
 def test_bad_input_is_named(args, message, capsys):
     assert main(["coupled"] + args) == 2

@@ -172,23 +172,32 @@ def test_a_bad_study_config_is_named(change, message):
 def test_coupled_predictions_are_made_once_per_distinct_pair_in_any_number_of_processes(
         monkeypatch):
     import tapcell.pipeline.study as study
-    rho2, rho3 = (EdwardsEnsemble(d).compute(X).results.rho[0] for d, X in ((0.2, 0.15),
-                                                                             (0.3, 0.25)))
-    pairs = [(rho2, rho3), (rho2 + 0.01, rho3), (rho2, rho3), (rho2 + 0.01, rho3 + 1e-15)]
-    model = {"couplings": ("independent",), "M": 6000, "L": 69, "model": "paper"}
-    calls, real = [], study.joint_rho
-    monkeypatch.setattr(study, "joint_rho",
+    pairs = [(0.15, 0.25), (0.16, 0.25), (0.15, 0.25), (0.16, 0.25 + 1e-15)]
+    model = {"couplings": ("independent", "exchange"), "M": 6000, "L": 69, "model": "paper",
+             "method": "saddle"}
+    calls, real = [], study.joint_at
+    monkeypatch.setattr(study, "joint_at",
                         lambda *a, **m: calls.append(a) or real(*a, **m))
     serial = study.predict_each(0.2, 0.3, pairs, **model)
     assert len(calls) == 2 and len(serial) == 4
     monkeypatch.undo()
     parallel = study.predict_each(0.2, 0.3, pairs, jobs=2, **model)
-    for (X, rho), (X2, rho2_) in zip(serial, parallel):
-        assert X == X2 and np.array_equal(rho["independent"], rho2_["independent"])
-    assert serial[0][0] == serial[2][0] and serial[1][0] == serial[3][0]
-    exact = real(0.2, rho2 + 0.01, 0.3, rho3, **model)
-    assert serial[1][0] == exact[0]
-    assert np.array_equal(serial[1][1]["independent"], exact[1]["independent"])
+    for one, two in zip(serial, parallel):
+        for coupling in model["couplings"]:
+            for quantity in study.PREDICTED:
+                assert np.array_equal(one[coupling][quantity], two[coupling][quantity])
+    assert serial[0] is serial[2] or all(np.array_equal(serial[0][c]["rho"], serial[2][c]["rho"])
+                                        for c in model["couplings"])
+    exact = real(0.2, 0.16, 0.3, 0.25, **model)
+    assert np.array_equal(serial[1]["exchange"]["top"], exact["exchange"]["top"])
+    assert serial[1]["exchange"]["top"][0] == pytest.approx(serial[1]["exchange"]["top"][1])
+
+
+def test_a_failed_fit_predicts_nothing_for_every_coupling():
+    import tapcell.pipeline.study as study
+    out = study.joint_at(0.2, float("nan"), 0.3, 0.25, couplings=("independent", "own-x"))
+    for c in ("independent", "own-x"):
+        assert np.isnan(out[c]["rho"]).all() and np.isnan(out[c]["top"]).all()
 
 
 def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_processes(

@@ -11,7 +11,7 @@ from ..theory.calibrate import calibrate, read_triples, write_preset
 from ..theory.configurations import CONFIGURATIONS, GROUPS
 from ..theory.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError, fit_compactivity,
                               grand_canonical, rho_dict)
-from ..theory.joint_ensemble import COUPLINGS, CoupledEnsemble, mean_compactivity, paper_effect
+from ..theory.joint_ensemble import COUPLINGS, METHODS, CoupledEnsemble, paper_effect
 from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
 from ..theory.pair_counts import pair_counts
@@ -54,9 +54,14 @@ def _coupled_result(res) -> dict:
            "rho": {k: rho_dict(h.rho) for k, h in halves.items()},
            "A": {k: rho_dict(h.mean_areas) for k, h in halves.items()},
            "height_loss": {k: h.height_loss for k, h in halves.items()},
-           "V_f": {k: h.free_volume for k, h in halves.items()}}
-    if "constraint_step" in res:
-        out["constraint_step"] = res.constraint_step
+           "V_f": {k: h.free_volume for k, h in halves.items()},
+           "X_half": {k: h.X for k, h in halves.items()},
+           "grains": {k: h.grains for k, h in halves.items()},
+           "grains_per_half_row": {k: h.grains_per_half_row for k, h in halves.items()},
+           "top": {k: h.top for k, h in halves.items()}}
+    for extra in ("constraint_step", "tension"):
+        if extra in res:
+            out[extra] = res[extra]
     return out
 
 
@@ -67,17 +72,20 @@ def cmd_coupled(args) -> dict:
     for name in ("X", "X1", "X2"):
         value = getattr(args, name)
         require(value is None or value > 0, f"--{name} must be > 0, got {value}")
-    try:
-        X = mean_compactivity(args.X, args.X1, args.X2)
-    except ParameterError as err:
-        raise UsageError(err.named(lambda field: f"--{field}")) from None
-    couplings = COUPLINGS if args.coupling == "all" else (args.coupling,)
+    if args.coupling == "all":
+        # own-x needs each half's X: with one X given it is left out
+        couplings = tuple(c for c in COUPLINGS if c != "own-x" or args.X1 is not None)
+    else:
+        couplings = (args.coupling,)
     results, ensembles = {}, {}
     for coupling in couplings:
         try:
             ens = CoupledEnsemble(args.delta1, args.delta2, M=args.M, L=args.L,
                                   model=args.model, coupling=coupling,
-                                  method=args.method).compute(X)
+                                  method=args.method).compute(X=args.X, X1=args.X1,
+                                                              X2=args.X2)
+        except ParameterError as err:
+            raise UsageError(err.named(lambda field: f"--{field}")) from None
         except (ArithmeticError, ValueError) as err:
             raise UsageError(f"coupling {coupling}: {err}") from None
         results[coupling] = _coupled_result(ens.results)
@@ -99,7 +107,8 @@ def print_coupled(result: dict) -> None:
         for half in ("1", "2"):
             rho = r["rho"][half]
             print(f"  half {half}: " + "  ".join(f"rho_{g}={rho[g]:.4f}" for g in "abcde") +
-                  f"  height loss {r['height_loss'][half]:.4f} d_p")
+                  f"  height loss {r['height_loss'][half]:.4f} d_p  grains "
+                  f"{r['grains'][half]:.1f}  top {r['top'][half]:.3f} d_p")
         if "effect" in r:
             e = r["effect"]
             print(f"  alone (pure halves at X1, X2): rho_a {e['alone']['1']:.4f} | "
@@ -272,11 +281,16 @@ def add_parsers(sub) -> None:
     p.add_argument("--delta1", type=finite_float, required=True, help="delta of half 1")
     p.add_argument("--delta2", type=finite_float, required=True, help="delta of half 2")
     p.add_argument("--X", type=finite_float, help="compactivity")
-    p.add_argument("--X1", type=finite_float, help="pure compactivity of half 1 (with --X2: mean)")
+    p.add_argument("--X1", type=finite_float,
+                   help="pure compactivity of half 1 (with --X2: their mean; own-x: each "
+                        "half's own)")
     p.add_argument("--X2", type=finite_float, help="pure compactivity of half 2")
-    p.add_argument("--coupling", default="equal-height", choices=[*COUPLINGS, "all"])
-    p.add_argument("--method", choices=["fast", "exact"], default="fast",
-                   help="fast (saddle point and quadrature) or exact (small M)")
+    p.add_argument("--coupling", default="equal-height", choices=[*COUPLINGS, "all"],
+                   help="exchange and own-x let grains move between the halves "
+                        "(docs/methods.md); all: every coupling (own-x with --X1, --X2)")
+    p.add_argument("--method", choices=list(METHODS), default="fast",
+                   help="fast (saddle point and quadrature; exchange, own-x: the saddle "
+                        "point), exact (small M) or saddle (the constrained maximum)")
     p.set_defaults(func=cmd_coupled, printer=print_coupled)
 
     p = sub.add_parser("fit", parents=[model, areas, json_],

@@ -238,6 +238,15 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
         predicted[coupling] = {k: rho_dict(c["rho"][k]) for k in ("1", "2")}
         errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
         predicted_err[coupling] = {k: rho_dict(errors[k]) for k in ("1", "2")}
+        for quantity in ("grains_per_half_row", "top"):
+            if quantity in c:            # predictions made before the halves' shapes: none
+                err = c[quantity + "_stderr"] or {"1": math.nan, "2": math.nan}
+                for k in ("1", "2"):
+                    predicted[coupling][k][quantity] = c[quantity][k]
+                    predicted_err[coupling][k][quantity] = err[k]
+        if "top_difference" in c:
+            predicted[coupling]["top_difference"] = c["top_difference"]
+            predicted_err[coupling]["top_difference"] = c["top_difference_stderr"]
         diffs, ok = [], True
         for k in ("1", "2"):
             for i, g in enumerate(GROUPS):
@@ -258,15 +267,46 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
                             for k in ("1", "2")}
     halves = [e["grains_per_row"] for e in extras]
     entry["grains_per_row"] = {k: float(np.mean([h[k] for h in halves])) for k in ("1", "2")}
+    entry["grains_per_row_err"] = {k: float(mean_and_error([h[k] for h in halves])[1])
+                                   for k in ("1", "2")}
     triangles = [e["triangle_rho"] for e in extras if "triangle_rho" in e]
     if triangles:
         mean, err = mean_and_error(triangles)
         entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
         # a run whose rows.txt has no triangle counts has none for that window
         entry["triangle_realisations"] = len(triangles)
-        tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
+    tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
+    if tops:
         entry["wide_minus_narrow_top"] = float(np.mean(tops))
+        entry["wide_minus_narrow_top_err"] = float(mean_and_error(tops)[1])
+    entry["shape"] = {c: judge_shape(entry, c) if judged else None for c in predicted}
     return entry
+
+
+GRAINS_PER_ROW_TOLERANCE = 0.1     # a half's predicted grains per half row, at most this off
+
+
+def judge_shape(entry: dict, coupling: str) -> dict:
+    """Does a coupling's shape of the halves match the DEM's: every half's grains per
+    half row within GRAINS_PER_ROW_TOLERANCE, and the wide minus narrow top of the
+    same sign and within AGREE_SIGMAS combined errors?  Each None where the prediction
+    or the measurement has no such number."""
+    pred = entry["predicted"][coupling]
+    out = {"grains_per_half_row": None, "top_difference": None,
+           "predicted_top_difference": None}
+    if "grains_per_half_row" in pred["1"]:
+        out["grains_per_half_row"] = all(
+            abs(pred[k]["grains_per_half_row"] - entry["grains_per_row"][k])
+            <= GRAINS_PER_ROW_TOLERANCE for k in ("1", "2"))
+    if "top_difference" in pred and "wide_minus_narrow_top" in entry:
+        predicted = pred["top_difference"]
+        measured = entry["wide_minus_narrow_top"]
+        sigma = math.hypot(np.nan_to_num(entry["predicted_err"][coupling]["top_difference"]),
+                           np.nan_to_num(entry["wide_minus_narrow_top_err"]))
+        out["predicted_top_difference"] = float(predicted)
+        out["top_difference"] = bool(np.sign(predicted) == np.sign(measured)
+                                     and abs(predicted - measured) <= AGREE_SIGMAS * sigma)
+    return out
 
 
 def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,

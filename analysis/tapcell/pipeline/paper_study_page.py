@@ -168,10 +168,39 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                              f"grains per half row {e['grains_per_row']['1']:.2f} (narrow), "
                              f"{e['grains_per_row']['2']:.2f} (wide); wide minus narrow top "
                              f"{e['wide_minus_narrow_top']:+.2f} d_p.")
+            lines += shape_lines(e)
             lines.append("")
         if f"fig6 {pair}" in figures:
             lines += [f"![Fig. 6, {pair}]({figures[f'fig6 {pair}']})", ""]
     return lines + drift_lines(result) + realisation_lines(result)
+
+
+def shape_lines(e: dict) -> list[str]:
+    """The halves' shape per coupling against the DEM: grains per half row of each half
+    (within 0.1) and the wide minus narrow top (same sign, within 2 combined errors)."""
+    shapes = e.get("shape") or {}
+    if not any("grains_per_half_row" in e["predicted"][c]["1"] for c in e["predicted"]):
+        return []
+    rows_err = e.get("grains_per_row_err", {"1": math.nan, "2": math.nan})
+    top = e.get("wide_minus_narrow_top")
+    top_text = (_pm(top, e.get("wide_minus_narrow_top_err", math.nan), 2)
+                if top is not None else "-")
+    lines = ["", "| source | grains per half row, narrow | wide | wide minus narrow top (d_p) "
+             "| rows agree | top agrees |", "|---|---|---|---|---|---|",
+             f"| DEM | {_pm(e['grains_per_row']['1'], rows_err['1'], 2)} | "
+             f"{_pm(e['grains_per_row']['2'], rows_err['2'], 2)} | {top_text} | | |"]
+    for c, pred in e["predicted"].items():
+        if "grains_per_half_row" not in pred["1"]:
+            continue
+        shape = shapes.get(c) or {}
+        diff = pred.get("top_difference")
+        diff_text = (_pm(diff, e["predicted_err"][c].get("top_difference", math.nan), 2)
+                     if diff is not None else "-")
+        lines.append(f"| {c} | {pred['1']['grains_per_half_row']:.2f} | "
+                     f"{pred['2']['grains_per_half_row']:.2f} | {diff_text} | "
+                     f"{_verdict(shape.get('grains_per_half_row'))} | "
+                     f"{_verdict(shape.get('top_difference'))} |")
+    return lines
 
 
 def area_lines(result: dict) -> list[str]:

@@ -25,7 +25,7 @@ from ..files import save_figure
 from ..stats import bootstrap_means, mean_and_error, spread, summary
 from ..theory.configurations import GROUPS
 from ..theory.edwards import fit_compactivity
-from ..theory.joint_ensemble import COUPLINGS, joint_prediction
+from ..theory.joint_ensemble import COUPLINGS, joint_prediction_at
 from ..theory.model import check_delta
 
 __all__ = ["run_statistics", "aggregate", "predictions", "report_lines", "plot_study",
@@ -346,12 +346,15 @@ def once_each(items, compute_all) -> list:
 
 def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: int = 50,
                 seed: int = SEED, M: int = GRAINS, L: float = LENGTH, model: str = "paper",
-                couplings=None, jobs: int = 1) -> dict:
+                couplings=None, jobs: int = 1, method: str = "fast",
+                resample_method: str = "saddle") -> dict:
     """Per window: X of each pure cell fitted to the realisation mean of rho_a, with a
-    bootstrap over realisations; for each coupled cell joint_prediction from the mean
-    rho_a of its pure cells, with the same bootstrap resamples carried through (each
-    distinct mean and pair of means once, in jobs processes: the same numbers for any
-    jobs)."""
+    bootstrap over realisations; for each coupled cell every coupling at the X of its
+    pure cells (joint_prediction_at), with the same bootstrap resamples carried
+    through: each distinct pair of X once, in jobs processes (the same numbers for any
+    jobs).  The central prediction uses `method`, the resamples `resample_method`
+    (CoupledEnsemble's; the saddle point is milliseconds, and its offset from the
+    histogram sums, under 1e-3 in rho at M = 6000, cancels in the spread)."""
     couplings = list(couplings or COUPLINGS)
     rng = np.random.default_rng(seed)
     ok = [r for r in runs if r.get("status") == "ok"]
@@ -364,66 +367,96 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
         rho_a[delta] = {S: np.array([s[S]["rho"][0] for s in per_run if S in s])
                         for S in _windows_of([{"stats": s} for s in per_run])}
     out = {"pure": {}, "coupled": {}}
-    samples = {}         # delta -> window -> (mean rho_a, bootstrap means of rho_a)
+    fits = {}            # delta -> window -> (X of the mean rho_a, X of each resample)
     for delta, per_window in rho_a.items():
         entry = {}
         for S, values in per_window.items():
             mean, boot = np.nanmean(values), bootstrap_means(values, resamples, rng)
-            samples.setdefault(delta, {})[S] = (mean, boot)
             X_boot = fit_each(delta, boot, jobs=jobs, M=M, L=L, model=model)
-            entry[S] = {"X": fit_or_nan(delta, mean, M=M, L=L, model=model), **spread(X_boot)}
+            X = fit_or_nan(delta, mean, M=M, L=L, model=model)
+            fits.setdefault(delta, {})[S] = (X, X_boot)
+            entry[S] = {"X": X, **spread(X_boot)}
         out["pure"][Cell.pure(delta).name] = entry
 
+    model_args = dict(M=M, L=L, model=model, couplings=tuple(couplings))
     for d1, d2 in coupled:
         name = Cell.coupled(d1, d2).name
-        if d1 not in samples or d2 not in samples:
+        if d1 not in fits or d2 not in fits:
             out["coupled"][name] = {"error": f"needs the pure cells {d1:g} and {d2:g}"}
             continue
         entry = {}
-        for S in samples[d1]:
-            if S not in samples[d2]:
+        for S in fits[d1]:
+            if S not in fits[d2]:
                 continue
-            (mean1, boot1), (mean2, boot2) = samples[d1][S], samples[d2][S]
-            (X, central), *resampled = predict_each(
-                d1, d2, [(mean1, mean2), *zip(boot1, boot2)], jobs=jobs,
-                M=M, L=L, model=model, couplings=tuple(couplings))
-            w = {"X": X, "X_spread": spread([x for x, _ in resampled]), "couplings": {}}
+            (X1, boot1), (X2, boot2) = fits[d1][S], fits[d2][S]
+            central = joint_at(d1, X1, d2, X2, method=method, **model_args)
+            resampled = predict_each(d1, d2, list(zip(boot1, boot2)), jobs=jobs,
+                                     method=resample_method, **model_args)
+            w = {"X": 0.5 * (X1 + X2), "X_spread": spread([0.5 * (a + b) for a, b in
+                                                          zip(boot1, boot2)]),
+                 "couplings": {}}
             for coupling in couplings:
-                spread_rho = spread(np.array([rho[coupling] for _, rho in resampled]))
-                w["couplings"][coupling] = {
-                    "rho": {"1": central[coupling][0].tolist(),
-                            "2": central[coupling][1].tolist()},
-                    "stderr": ({"1": spread_rho["stderr"][0], "2": spread_rho["stderr"][1]}
-                               if isinstance(spread_rho["stderr"], list) else None)}
+                c = {}
+                for quantity in PREDICTED:
+                    value = central[coupling][quantity]
+                    err = spread(np.array([r[coupling][quantity] for r in resampled]))["stderr"]
+                    c[quantity] = {"1": value[0].tolist(), "2": value[1].tolist()}
+                    c[quantity + "_stderr"] = ({"1": err[0], "2": err[1]}
+                                               if isinstance(err, list) else None)
+                c["stderr"] = c.pop("rho_stderr")        # the rho_i errors, as read before
+                # the wide minus narrow top, with the spread of the difference itself
+                # (the two tops move together)
+                top = central[coupling]["top"]
+                c["top_difference"] = float(top[1] - top[0])
+                c["top_difference_stderr"] = spread(np.array(
+                    [r[coupling]["top"][1] - r[coupling]["top"][0] for r in resampled]))["stderr"]
+                w["couplings"][coupling] = c
             entry[S] = w
         out["coupled"][name] = entry
     return out
 
 
-def joint_rho(d1: float, rho1: float, d2: float, rho2: float, couplings, **model):
-    """(mean X, rho_i per coupling as a (half, group) array) of joint_prediction; NaN
-    where a fit fails."""
-    try:
-        res = joint_prediction(d1, rho1, d2, rho2, couplings=list(couplings), **model)
-    except ValueError:          # FitError is one
-        return math.nan, {c: np.full((2, 5), np.nan) for c in couplings}
-    return res.X, {c: np.array([r.halves["1"].rho, r.halves["2"].rho])
-                   for c, r in res.couplings.items()}
+#: what a coupling predicts per half, as study.predictions carries it
+PREDICTED = ("rho", "grains_per_half_row", "top")
 
 
-def _joint_rho_of(job):
-    d1, rho1, d2, rho2, model = job
-    return joint_rho(d1, rho1, d2, rho2, **model)
+def joint_at(d1: float, X1: float, d2: float, X2: float, couplings, method: str = "fast",
+             **model) -> dict:
+    """Per coupling, of joint_prediction_at: "rho" (half, group), "grains_per_half_row"
+    and "top" (half,) arrays; NaN where an X is NaN (a failed fit) or a coupling has
+    no answer."""
+    nan = {c: {"rho": np.full((2, 5), np.nan), "grains_per_half_row": np.full(2, np.nan),
+               "top": np.full(2, np.nan)} for c in couplings}
+    if not (math.isfinite(X1) and math.isfinite(X2)):
+        return nan
+    out = {}
+    for coupling in couplings:
+        try:
+            res = joint_prediction_at(d1, X1, d2, X2, couplings=[coupling], method=method,
+                                      **model).couplings[coupling]
+        except (ArithmeticError, ValueError):
+            out[coupling] = nan[coupling]
+            continue
+        halves = (res.halves["1"], res.halves["2"])
+        out[coupling] = {"rho": np.array([h.rho for h in halves]),
+                         "grains_per_half_row": np.array([h.grains_per_half_row
+                                                          for h in halves]),
+                         "top": np.array([h.top for h in halves])}
+    return out
+
+
+def _joint_at_of(job):
+    d1, X1, d2, X2, model = job
+    return joint_at(d1, X1, d2, X2, **model)
 
 
 def predict_each(d1: float, d2: float, pairs, jobs: int = 1, **model) -> list:
-    """joint_rho of every (rho_a 1, rho_a 2) pair.  As fit_each, a bootstrap over a few
+    """joint_at of every (X1, X2) pair.  As fit_each, a bootstrap over a few
     realisations draws the same pair again and again: each distinct pair is predicted
-    once (once_each), in jobs worker processes when jobs > 1 (each prediction is seconds
-    of the saddle-point solver)."""
+    once (once_each), in jobs worker processes when jobs > 1."""
     def compute_all(distinct):
-        return map_jobs(_joint_rho_of, [(d1, float(a), d2, float(b), model)
-                                        for a, b in distinct], jobs)
+        return map_jobs(_joint_at_of, [(d1, float(a), d2, float(b), model)
+                                       for a, b in distinct], jobs)
     return once_each([(float(a), float(b)) for a, b in pairs], compute_all)
 
 

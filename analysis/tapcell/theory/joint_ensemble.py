@@ -17,6 +17,22 @@ factor is e^{lambda (V_f^1 + V_f^2)/X}.  A coupling restricts the pairs:
 "Agree" means: in the same bin of width one composition step, the largest change of
 u when one grain of either half changes to a neighbouring group (1.5 (A1 - A2) of the
 wider half with the paper's c_i).  The sums are in joint_partition.
+
+Grains free to move between the halves (M_1 + M_2 = M, each half row-canonical in
+rows of L/2 grains, M_s / (L/2) rows; joint_saddle):
+
+- exchange: one X; the sum over M_1 makes the halves' chemical potentials equal, and
+  the common surface is held per microstate by a multiplier of H_1 - H_2 (a load on
+  one half, a tension on the other) that makes the mean tops equal;
+- own-x: each half at its own pure compactivity X_s (compactivity need not equalise
+  between unlike subsystems); grains flow until mu_1 / X_1 = mu_2 / X_2 under the same
+  common surface.  Without the surface the flow has no end: ln Z of a row-canonical
+  half is linear in its grain number, so mu_s / X_s does not depend on it, and the
+  split is either undetermined (equal mu/X, as for two pure X fitted to one rho_a) or
+  empties a half (docs/methods.md).
+
+Their fast sum is the saddle point (method "saddle"), which every coupling also has:
+at M = 6000 it is the mean to O(1/M).
 """
 
 from __future__ import annotations
@@ -30,11 +46,18 @@ from ..errors import ParameterError
 from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
+from .joint_saddle import (OpenWeight, exact_exchange, feasible_start, joint_saddle,
+                           pure_saddle, top_coefficients)
 from .partition import exact_sum, fast_sum
 from ..results import HasResults, Results
 from .edwards import FitError, fit_compactivity
 
-COUPLINGS = ("independent", "equal-height", "equal-c")
+COUPLINGS = ("independent", "equal-height", "equal-c", "exchange", "own-x")
+#: couplings in which grains move between the halves (M_1 + M_2 = M)
+EXCHANGING = ("exchange", "own-x")
+#: couplings of M/2 grains a half, summed by joint_partition
+FIXED_GRAINS = tuple(c for c in COUPLINGS if c not in EXCHANGING)
+METHODS = ("fast", "exact", "saddle")
 
 #: visible share of the free volume: V_g = V_f / (1 + sqrt3/2) (paper, "Edwards volume ensemble")
 VISIBLE_SHARE = 1.0 / (1.0 + math.sqrt(3.0) / 2.0)
@@ -60,6 +83,18 @@ def composition_step(kappas, coefficients=AREA_COEFFICIENTS) -> float:
     """One composition step of u: a grain of either half to a neighbouring group."""
     c = np.asarray(coefficients, dtype=float)
     return float(max(kappas) * np.abs(np.diff(c)).max())
+
+
+def half_compactivities(coupling: str, X=None, X1=None, X2=None) -> tuple[float, float]:
+    """The X of each half: own-x keeps the pure cells' X1 and X2; the others have one
+    X, or the mean of X1 and X2."""
+    if coupling == "own-x":
+        if X is not None or X1 is None or X2 is None:
+            raise ParameterError("coupling own-x takes each half's own compactivity: "
+                                 "give {X1} and {X2}, not {X}", "X1", "X2", "X")
+        return float(X1), float(X2)
+    X = mean_compactivity(X, X1, X2)
+    return X, X
 
 
 def mean_compactivity(X=None, X1=None, X2=None) -> float:
@@ -89,16 +124,22 @@ class CoupledEnsemble(HasResults):
     model : str
         "paper" or "text" conventions (as EdwardsEnsemble).
     coupling : str
-        "independent", "equal-height" or "equal-c".
+        "independent", "equal-height", "equal-c" (M/2 grains a half), or "exchange",
+        "own-x" (grains move between the halves; module docstring).
     method : str
-        "fast" or "exact".
+        "fast", "exact" (small M) or "saddle" (the constrained maximum; the fast sum of
+        exchange and own-x).
 
-    Results (after ``compute(X)``, or ``compute(X1=, X2=)`` for their mean)
+    Results (after ``compute(X)``, or ``compute(X1=, X2=)``: their mean, or for own-x
+    each half's own)
     --------------------------------------------------------------------
     halves : dict
         "1" and "2": ``rho`` (<rho_a..rho_e>), ``mean_areas`` (d_p^2), ``height_loss``
-        (d_p), ``free_volume`` (d_p^2).
-    X, coupling, deltas, ln_z
+        (d_p), ``free_volume`` (d_p^2), ``grains`` (<M_s>), ``grains_per_half_row``
+        (L/2: the halves are row-canonical), ``top`` (d_p above the rows' base:
+        joint_saddle.top_coefficients), ``X``.
+    X (the mean of the halves'), coupling, deltas, ln_z (None for the saddle point),
+    tension (exchange: the multiplier tau of e^{tau (H_1 - H_2)})
 
     Examples
     --------
@@ -112,8 +153,8 @@ class CoupledEnsemble(HasResults):
         self.deltas = (check_delta(delta1), check_delta(delta2))
         if coupling not in COUPLINGS:
             raise ValueError(f"unknown coupling '{coupling}' (choose {', '.join(COUPLINGS)})")
-        if method not in ("fast", "exact"):
-            raise ValueError(f"method must be fast or exact, got '{method}'")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got '{method}'")
         if int(M) != M or M < 2:
             raise ValueError(f"M must be an integer >= 2, got {M}")
         if not L > 0:
@@ -133,32 +174,78 @@ class CoupledEnsemble(HasResults):
         return tuple(w.at(X) for w in self._weights)
 
     def compute(self, X=None, X1=None, X2=None) -> "CoupledEnsemble":
-        X = mean_compactivity(X, X1, X2)
-        w1, w2 = self.weights(X)
+        Xs = half_compactivities(self.coupling, X, X1, X2)
         extra = {}
-        if self.coupling == "independent":
-            summed = [exact_sum(w) if self.method == "exact" else fast_sum(w) for w in (w1, w2)]
-            mean_n = tuple(s.mean_n for s in summed)
-            ln_z = summed[0].ln_z + summed[1].ln_z
+        if self.coupling in EXCHANGING:
+            mean_n, ln_z, extra = self._exchanging(Xs)
+        elif self.method == "saddle":
+            mean_n, ln_z, extra = self._saddle(Xs)
         else:
-            k1, k2 = constraint_scales(self.coupling, self.deltas)
-            step = composition_step((k1, k2))
-            joint = (exact_joint if self.method == "exact" else fast_joint)(w1, k1, w2, k2, step)
-            mean_n, ln_z = joint.mean_n, joint.ln_z
-            extra = dict(constraint_step=step, tilt=joint.tau)
+            w1, w2 = self.weights(Xs[0])
+            if self.coupling == "independent":
+                summed = [exact_sum(w) if self.method == "exact" else fast_sum(w)
+                          for w in (w1, w2)]
+                mean_n = tuple(s.mean_n for s in summed)
+                ln_z = summed[0].ln_z + summed[1].ln_z
+            else:
+                k1, k2 = constraint_scales(self.coupling, self.deltas)
+                step = composition_step((k1, k2))
+                joint = (exact_joint if self.method == "exact" else fast_joint)(w1, k1, w2, k2, step)
+                mean_n, ln_z = joint.mean_n, joint.ln_z
+                extra = dict(constraint_step=step, tilt=joint.tau)
         halves = {}
-        for key, delta, n in zip(("1", "2"), self.deltas, mean_n):
-            rho = np.asarray(n, dtype=float) / self.half_M
+        for key, delta, n, x in zip(("1", "2"), self.deltas, mean_n, Xs):
+            n = np.asarray(n, dtype=float)
+            grains = float(n.sum())
+            rho = n / grains
             halves[key] = Results(
-                delta=delta, rho=rho, mean_areas=mean_areas(rho, delta),
+                delta=delta, X=x, rho=rho, mean_areas=mean_areas(rho, delta),
                 minimal_areas=minimal_areas(delta),
                 free_volume=float(free_volume(n, delta)),
-                height_loss=float(height_loss(n, delta, self.half_L)))
-        self._results = Results(X=X, deltas=self.deltas, M=self.M, L=self.L,
-                                half_M=self.half_M, coupling=self.coupling,
+                height_loss=float(height_loss(n, delta, self.half_L)),
+                grains=grains, grains_per_half_row=self.half_L,
+                top=float(n @ top_coefficients(delta, self.half_L)))
+        self._results = Results(X=0.5 * (Xs[0] + Xs[1]), deltas=self.deltas, M=self.M,
+                                L=self.L, half_M=self.half_M, coupling=self.coupling,
                                 method=self.method, model=self.convention.name,
-                                halves=halves, ln_z=float(ln_z), **extra)
+                                halves=halves, ln_z=None if ln_z is None else float(ln_z),
+                                **extra)
         return self
+
+    def _open_weights(self, Xs):
+        return tuple(OpenWeight(d, x, self.half_L, model=self.convention)
+                     for d, x in zip(self.deltas, Xs))
+
+    def _start(self, Xs, grains):
+        return np.concatenate([pure_saddle(d, x, m, self.half_L, model=self.convention)
+                               for d, x, m in zip(self.deltas, Xs, grains)])
+
+    def _saddle(self, Xs):
+        """The fixed-grain couplings' constrained maximum (M/2 grains a half)."""
+        zero, one = np.zeros(5), np.ones(5)
+        rows = [np.concatenate([one, zero]), np.concatenate([zero, one])]
+        values = [self.half_M, self.half_M]
+        if self.coupling != "independent":
+            k1, k2 = constraint_scales(self.coupling, self.deltas)
+            c = np.asarray(AREA_COEFFICIENTS, float)
+            rows.append(np.concatenate([k1 * c, -k2 * c]))
+            values.append(0.0)
+        B, b = np.array(rows), np.array(values, float)
+        start = feasible_start(B, b, self._start(Xs, (self.half_M, self.half_M)))
+        found = joint_saddle(self._open_weights(Xs), B, b, start)
+        return found.n, None, {}
+
+    def _exchanging(self, Xs):
+        if self.method == "exact":
+            found = exact_exchange(self.deltas, Xs, self.M, self.L, model=self.convention)
+            return found.mean_n, found.ln_z, dict(tension=found.tension)
+        tops = [top_coefficients(d, self.half_L) for d in self.deltas]
+        B = np.array([np.ones(10), np.concatenate([tops[0], -tops[1]])])
+        b = np.array([float(self.M), 0.0])
+        start = feasible_start(B, b, self._start(Xs, (self.half_M, self.M - self.half_M)))
+        found = joint_saddle(self._open_weights(Xs), B, b, start)
+        # grad ln w = B^T mu: the tops' multiplier, as tau of e^{tau (H_1 - H_2)}, is -mu
+        return found.n, None, dict(tension=float(-found.multipliers[1]))
 
 
 def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
@@ -179,9 +266,9 @@ def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
 
 def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
                      M: int = GRAINS, L: float = LENGTH, model: str = "paper",
-                     couplings=None) -> Results:
-    """The paper's prediction for the coupled cell from its two pure cells: X fitted to
-    each pure cell's rho_a, their mean X, and the joint ensemble at X per coupling.
+                     couplings=None, method: str = "fast") -> Results:
+    """The prediction for the coupled cell from its two pure cells: X fitted to each
+    pure cell's rho_a, and every coupling at those X (joint_prediction_at).
 
     Parameters
     ----------
@@ -195,12 +282,15 @@ def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
         Model conventions ("paper": calibrated preset; "text": literal).
     couplings : sequence of str, optional
         Couplings to evaluate (default: all of COUPLINGS).
+    method : str
+        CoupledEnsemble's method ("saddle": every coupling in milliseconds).
 
     Returns
     -------
     Results
         ``X1``, ``X2`` (the pure fits), ``X`` (their mean) and ``couplings``: per
-        coupling the CoupledEnsemble results at X (``halves["1"|"2"].rho``, ``.area``).
+        coupling the CoupledEnsemble results (``halves["1"|"2"].rho``, ``.grains``,
+        ``.top``, ...).
 
     Raises
     ------
@@ -213,9 +303,18 @@ def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
             X[key] = fit_compactivity(delta, float(rho_a), M=M, L=L, model=model)
         except FitError as err:
             raise FitError(f"pure delta = {delta}: {err}") from None
-    X_mean = 0.5 * (X["1"] + X["2"])
-    out = Results(X1=X["1"], X2=X["2"], X=X_mean, couplings={})
+    return joint_prediction_at(delta1, X["1"], delta2, X["2"], M=M, L=L, model=model,
+                               couplings=couplings, method=method)
+
+
+def joint_prediction_at(delta1: float, X1: float, delta2: float, X2: float,
+                        M: int = GRAINS, L: float = LENGTH, model: str = "paper",
+                        couplings=None, method: str = "fast") -> Results:
+    """Every coupling of the coupled cell at the pure cells' compactivities X1, X2: own-x
+    at each half's own, the others at their mean (the paper's choice)."""
+    out = Results(X1=float(X1), X2=float(X2), X=0.5 * (float(X1) + float(X2)), couplings={})
     for coupling in couplings or COUPLINGS:
-        out.couplings[coupling] = CoupledEnsemble(delta1, delta2, M=M, L=L, model=model,
-                                                  coupling=coupling).compute(X_mean).results
+        out.couplings[coupling] = CoupledEnsemble(
+            delta1, delta2, M=M, L=L, model=model, coupling=coupling,
+            method=method).compute(X1=X1, X2=X2).results
     return out
