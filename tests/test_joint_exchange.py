@@ -23,8 +23,9 @@ def test_the_open_weight_is_the_pure_weight_at_its_grain_number(model):
     assert open_value == pytest.approx(fixed, rel=1e-13)
 
 
-def test_the_open_weights_derivatives_are_its_finite_differences():
-    weight = OpenWeight(0.2, 0.12, 34.5)
+@pytest.mark.parametrize("model", ["paper", "text"])     # g_s's exponent M, or fixed
+def test_the_open_weights_derivatives_are_its_finite_differences(model):
+    weight = OpenWeight(0.2, 0.12, 34.5, model=model)
     n = np.array([1500.0, 700.0, 500.0, 200.0, 100.3])     # M not an integer
     _, grad, hess = weight(n)
     eps = 1e-3
@@ -150,3 +151,24 @@ def test_the_saddle_refuses_an_infeasible_start():
         joint_saddle(weights, B, b, np.full(10, 5.0))          # sums to 50
     with pytest.raises(SaddleError, match="no composition"):
         feasible_start(np.vstack([B, np.eye(10)[:1]]), np.array([100.0, -5.0]), np.ones(10))
+
+
+def test_a_repeated_constraint_changes_nothing():
+    """The null space is taken of the constraints' rank: the sum of grains written twice
+    is one constraint, not two."""
+    weights = (OpenWeight(0.2, 0.1, 34.5), OpenWeight(0.3, 0.25, 34.5))
+    tops = np.concatenate([top_coefficients(0.2, 34.5), -top_coefficients(0.3, 34.5)])
+    B = np.array([np.ones(10), tops])
+    b = np.array([6000.0, 0.0])
+    start = feasible_start(B, b, np.full(10, 600.0))
+    once = joint_saddle(weights, B, b, start)
+    twice = joint_saddle(weights, np.vstack([B, B[:1]]), np.append(b, 6000.0), start)
+    for one, two in zip(once.n, twice.n):
+        assert np.abs(one - two).max() < 1e-6
+
+
+@pytest.mark.parametrize("M", [1, 49])
+def test_the_exact_exchange_sum_is_for_small_cells_of_two_grains_or_more(M):
+    from tapcell.theory.joint_saddle import exact_exchange
+    with pytest.raises(ValueError, match="small cells"):
+        exact_exchange((0.2, 0.3), (0.1, 0.2), M, 4.0)

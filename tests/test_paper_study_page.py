@@ -373,3 +373,41 @@ def test_a_slope_is_exact_on_a_line_and_needs_two_x():
     assert slope([1, 2, 4], [3, 5, 9]) == pytest.approx(2.0)
     with pytest.raises(ValueError, match="two distinct x"):
         slope([2, 2], [1, 3])
+
+
+def _coupled_entry_for_shape(predicted_rows, predicted_top):
+    from tapcell.pipeline.paper_study_analysis import judge_shape
+    rho = {g: 0.2 for g in "abcde"}
+    entry = {"realisations": 3, "grains_per_row": {"1": 34.55, "2": 35.26},
+             "grains_per_row_err": {"1": 0.1, "2": 0.05},
+             "wide_minus_narrow_top": 0.96, "wide_minus_narrow_top_err": 0.39,
+             "half_grains": {"1": 2950.0, "2": 3053.0}, "half_grains_err": {"1": 8.0, "2": 8.0},
+             "agree": {"c": True},
+             "predicted": {"c": {k: {**rho, "grains": 3001.5, "grains_per_half_row": n,
+                                     "top": 73.0}
+                                 for k, n in zip(("1", "2"), predicted_rows)}},
+             "predicted_err": {"c": {"1": {}, "2": {}, "top_difference": 0.1}}}
+    entry["predicted"]["c"]["top_difference"] = predicted_top
+    entry["shape"] = {"c": judge_shape(entry, "c")}
+    return entry
+
+
+def test_a_coupling_matches_the_halves_shape_only_with_its_rows_and_its_top():
+    """Grains per half row within 0.1 in both halves; the top difference of the DEM's
+    sign and within 2 combined errors; a difference that is 0 by construction has no
+    sign and does not agree."""
+    from tapcell.pipeline.paper_study_page import shape_lines
+    good = _coupled_entry_for_shape((34.6, 35.2), 0.5)["shape"]["c"]
+    assert good["grains_per_half_row"] is True and good["top_difference"] is True
+    rows = _coupled_entry_for_shape((34.5, 34.5), 0.5)["shape"]["c"]
+    assert rows["grains_per_half_row"] is False and rows["top_difference"] is True
+    for top in (0.0, -0.5, 2.0):        # no sign; the wrong sign; 2.6 errors off
+        assert _coupled_entry_for_shape((34.6, 35.2), top)["shape"]["c"]["top_difference"] \
+            is False
+    text = "\n".join(shape_lines(_coupled_entry_for_shape((34.5, 34.5), 0.0)))
+    assert "| c | 3002 | 3002 | 34.50 | 34.50 | 0.00 ± 0.10 | no | no |" in text
+    assert "| DEM | 2950 ± 8 | 3053 ± 8 | 34.55 ± 0.10 | 35.26 ± 0.05 | 0.96 ± 0.39 | | |" in text
+    assert "No coupling describes the halves. Fails, and where: c (grains per half row, " \
+        "top)." in text
+    text = "\n".join(shape_lines(_coupled_entry_for_shape((34.6, 35.2), 0.5)))
+    assert "Describes the halves: c." in text

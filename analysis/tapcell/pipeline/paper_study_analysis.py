@@ -124,6 +124,7 @@ def run_extras(run, windows, window: int) -> dict:
                 tri = triangle_window(series.row_tap, series.columns, w)
                 entry["triangle_rho"] = tri.rho.tolist()
                 entry["top"] = tri.top
+                entry["half_grains"] = tri.half_grains
             except RunFolderError:     # a rows.txt without the triangle counts (tri_ columns)
                 pass
         out[w.end] = entry
@@ -238,7 +239,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
         predicted[coupling] = {k: rho_dict(c["rho"][k]) for k in ("1", "2")}
         errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
         predicted_err[coupling] = {k: rho_dict(errors[k]) for k in ("1", "2")}
-        for quantity in ("grains_per_half_row", "top"):
+        for quantity in ("grains", "grains_per_half_row", "top"):
             if quantity in c:            # predictions made before the halves' shapes: none
                 err = c[quantity + "_stderr"] or {"1": math.nan, "2": math.nan}
                 for k in ("1", "2"):
@@ -275,6 +276,11 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
         entry["triangle_rho"], entry["triangle_rho_err"] = rho_dict(mean), rho_dict(err)
         # a run whose rows.txt has no triangle counts has none for that window
         entry["triangle_realisations"] = len(triangles)
+    grains = [[e["half_grains"][k] for k in ("1", "2")] for e in extras if "half_grains" in e]
+    if grains:           # NaN for the taps of a rows.txt without the halves' grain counts
+        mean, err = mean_and_error(grains)
+        entry["half_grains"] = {"1": float(mean[0]), "2": float(mean[1])}
+        entry["half_grains_err"] = {"1": float(err[0]), "2": float(err[1])}
     tops = [e["top"]["2"] - e["top"]["1"] for e in extras if "top" in e]
     if tops:
         entry["wide_minus_narrow_top"] = float(np.mean(tops))
@@ -284,6 +290,7 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
 
 
 GRAINS_PER_ROW_TOLERANCE = 0.1     # a half's predicted grains per half row, at most this off
+TOP_ZERO = 1e-6                    # d_p: a predicted top difference below this has no sign
 
 
 def judge_shape(entry: dict, coupling: str) -> dict:
@@ -304,7 +311,9 @@ def judge_shape(entry: dict, coupling: str) -> dict:
         sigma = math.hypot(np.nan_to_num(entry["predicted_err"][coupling]["top_difference"]),
                            np.nan_to_num(entry["wide_minus_narrow_top_err"]))
         out["predicted_top_difference"] = float(predicted)
-        out["top_difference"] = bool(np.sign(predicted) == np.sign(measured)
+        # a difference that is 0 by construction (equal tops) has no sign to agree with
+        signed = abs(predicted) > TOP_ZERO
+        out["top_difference"] = bool(signed and np.sign(predicted) == np.sign(measured)
                                      and abs(predicted - measured) <= AGREE_SIGMAS * sigma)
     return out
 

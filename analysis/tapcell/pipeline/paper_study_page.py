@@ -185,22 +185,52 @@ def shape_lines(e: dict) -> list[str]:
     top = e.get("wide_minus_narrow_top")
     top_text = (_pm(top, e.get("wide_minus_narrow_top_err", math.nan), 2)
                 if top is not None else "-")
-    lines = ["", "| source | grains per half row, narrow | wide | wide minus narrow top (d_p) "
-             "| rows agree | top agrees |", "|---|---|---|---|---|---|",
-             f"| DEM | {_pm(e['grains_per_row']['1'], rows_err['1'], 2)} | "
+    grains = e.get("half_grains")
+    grains_err = e.get("half_grains_err", {"1": math.nan, "2": math.nan})
+    grains_text = (f"{_pm(grains['1'], grains_err['1'], 0)} | {_pm(grains['2'], grains_err['2'], 0)}"
+                   if grains else "- | -")
+    lines = ["", "The halves' shape: grains in each half, grains per half row (agrees: "
+             "both within 0.1) and the wide minus narrow top (agrees: same sign and within "
+             f"{AGREE_SIGMAS:g} combined errors).", "",
+             "| source | grains, narrow | wide | grains per half row, narrow | wide "
+             "| wide minus narrow top (d_p) | rows agree | top agrees |",
+             "|---|---|---|---|---|---|---|---|",
+             f"| DEM | {grains_text} | {_pm(e['grains_per_row']['1'], rows_err['1'], 2)} | "
              f"{_pm(e['grains_per_row']['2'], rows_err['2'], 2)} | {top_text} | | |"]
     for c, pred in e["predicted"].items():
         if "grains_per_half_row" not in pred["1"]:
             continue
         shape = shapes.get(c) or {}
         diff = pred.get("top_difference")
-        diff_text = (_pm(diff, e["predicted_err"][c].get("top_difference", math.nan), 2)
+        diff_text = (_pm(diff + 0.0, e["predicted_err"][c].get("top_difference", math.nan), 2)
                      if diff is not None else "-")
-        lines.append(f"| {c} | {pred['1']['grains_per_half_row']:.2f} | "
+        if diff is not None and abs(diff) < 5e-3:     # no "-0.00"
+            diff_text = diff_text.replace("-0.00", "0.00")
+        grains_pred = (f"{pred['1']['grains']:.0f} | {pred['2']['grains']:.0f}"
+                       if "grains" in pred["1"] else "- | -")
+        lines.append(f"| {c} | {grains_pred} | {pred['1']['grains_per_half_row']:.2f} | "
                      f"{pred['2']['grains_per_half_row']:.2f} | {diff_text} | "
                      f"{_verdict(shape.get('grains_per_half_row'))} | "
                      f"{_verdict(shape.get('top_difference'))} |")
-    return lines
+    return lines + [""] + verdict_lines(e)
+
+
+def verdict_lines(e: dict) -> list[str]:
+    """Which coupling describes the halves (rho_i, grains per half row and top all
+    agree), and for each that fails, where."""
+    if e["realisations"] < 2:
+        return [f"Not judged: {NO_ERROR}."]
+    fails, passes = [], []
+    for c in e["predicted"]:
+        shape = (e.get("shape") or {}).get(c) or {}
+        where = [what for what, ok in (("rho_i", e["agree"][c]),
+                                       ("grains per half row", shape.get("grains_per_half_row")),
+                                       ("top", shape.get("top_difference")))
+                 if ok is False]
+        (fails.append(f"{c} ({', '.join(where)})") if where else passes.append(c))
+    text = (f"Describes the halves: {', '.join(passes)}. " if passes
+            else "No coupling describes the halves. ")
+    return [text + (f"Fails, and where: {'; '.join(fails)}." if fails else "")]
 
 
 def area_lines(result: dict) -> list[str]:
