@@ -172,3 +172,9 @@ def test_the_exact_exchange_sum_is_for_small_cells_of_two_grains_or_more(M):
     from tapcell.theory.joint_saddle import exact_exchange
     with pytest.raises(ValueError, match="small cells"):
         exact_exchange((0.2, 0.3), (0.1, 0.2), M, 4.0)
+
+
+def test_an_empty_half_has_no_weight():
+    value, grad, hess = OpenWeight(0.3, 0.2, 34.5)(np.zeros(5))
+    assert value == -math.inf and grad.shape == (5,) and hess.shape == (5, 5)
+    assert np.isnan(grad).all() and np.isnan(hess).all()

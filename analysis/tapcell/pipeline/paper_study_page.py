@@ -142,7 +142,16 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
     for key in ("fig4", "series", "stripes"):
         if key in figures:
             lines += ["", f"![{key}]({figures[key]})"]
-    lines += ["", "## Coupled cells", ""]
+    lines += ["", "## Coupled cells", "",
+              "Couplings `independent`, `equal-height`, `equal-c` keep M/2 grains in each "
+              "half; `exchange` (one X) and `own-x` (each half its pure X) let grains move "
+              "between the halves under a common surface "
+              "([methods](../methods.md#grains-between-the-halves-exchange-and-own-x)).  "
+              "Every coupling's halves are row-canonical, in rows of L/2 grains: their "
+              "grains per half row are L/2 by construction.  In `exchange` and `own-x` the "
+              "grain split absorbs the surface (a grain moved changes a top by 0.025 d_p, a "
+              "change of group at most 2e-4 d_p), so their compositions are those of the "
+              "independent halves at the mean X and of the pure cells.", ""]
     for pair, per_S in sorted(result["coupled"].items()):
         for S, e in sorted(per_S.items()):
             count = e["realisations"]
