@@ -201,3 +201,11 @@ def test_results_before_compute_say_what_is_missing():
     from tapcell.results import NotComputedError
     with pytest.raises(NotComputedError, match="compute"):
         CoupledEnsemble(0.2, 0.3).results
+
+
+def test_the_printed_exchanging_couplings_name_their_x_and_tension(capsys):
+    assert main(["coupled", "--delta1", "0.2", "--delta2", "0.3", "--X1", "0.1",
+                 "--X2", "0.25", "--coupling", "own-x"]) == 0
+    out = capsys.readouterr().out
+    assert "coupling own-x: delta1 0.2 | delta2 0.3, X 0.1 | 0.25 (each half its own)" in out
+    assert "common surface held by tau = " in out and " grains 29" in out and " top 73." in out

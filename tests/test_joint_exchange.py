@@ -178,3 +178,26 @@ def test_an_empty_half_has_no_weight():
     value, grad, hess = OpenWeight(0.3, 0.2, 34.5)(np.zeros(5))
     assert value == -math.inf and grad.shape == (5,) and hess.shape == (5, 5)
     assert np.isnan(grad).all() and np.isnan(hess).all()
+
+
+def test_the_maximum_is_the_same_from_far_away_starts():
+    """Far from the peak the pair factor can outweigh the curvature of ln n! (the
+    constrained Hessian has directions of positive curvature): the search takes gradient
+    steps there and ends at the one maximum from any feasible start."""
+    weights = (OpenWeight(0.2, 0.1, 34.5), OpenWeight(0.3, 0.25, 34.5))
+    tops = np.concatenate([top_coefficients(0.2, 34.5), -top_coefficients(0.3, 34.5)])
+    B, b = np.array([np.ones(10), tops]), np.array([6000.0, 0.0])
+    guesses = [np.full(10, 600.0),
+               np.array([3.4, 3063.5, 0.0, 10.8, 2863.0, 4.8, 2.1, 5.1, 22.6, 24.6]),
+               np.array([2900, 40, 30, 20, 10, 50, 50, 50, 1000, 1850], dtype=float)]
+    starts = [feasible_start(B, b, g) for g in guesses]
+    found = [joint_saddle(weights, B, b, x) for x in starts]
+    hess = np.zeros((10, 10))
+    x = starts[1]                      # half 1 in b and e, half 2 nearly empty
+    hess[:5, :5], hess[5:, 5:] = weights[0](x[:5])[2], weights[1](x[5:])[2]
+    _, sv, vt = np.linalg.svd(B)
+    Z = vt[2:].T
+    assert np.linalg.eigvalsh(Z.T @ hess @ Z).max() > 0       # a far start is not concave
+    for other in found[1:]:
+        for one, two in zip(found[0].n, other.n):
+            assert np.abs(one - two).max() < 1e-3      # grains: the decrement stops at 1e-10

@@ -103,12 +103,17 @@ def cmd_coupled(args) -> dict:
 def print_coupled(result: dict) -> None:
     rows = result["couplings"] if "couplings" in result else {result["coupling"]: result}
     for name, r in rows.items():
-        print(f"coupling {name}: delta1 {r['delta1']} | delta2 {r['delta2']}, X {r['X']:.6g}")
+        X = r["X_half"]
+        X_text = (f"X {r['X']:.6g}" if X["1"] == X["2"]
+                  else f"X {X['1']:.6g} | {X['2']:.6g} (each half its own)")
+        print(f"coupling {name}: delta1 {r['delta1']} | delta2 {r['delta2']}, {X_text}")
         for half in ("1", "2"):
             rho = r["rho"][half]
             print(f"  half {half}: " + "  ".join(f"rho_{g}={rho[g]:.4f}" for g in "abcde") +
                   f"  height loss {r['height_loss'][half]:.4f} d_p  grains "
                   f"{r['grains'][half]:.1f}  top {r['top'][half]:.3f} d_p")
+        if "tension" in r:
+            print(f"  common surface held by tau = {r['tension']:.4g} per d_p of H_1 - H_2")
         if "effect" in r:
             e = r["effect"]
             print(f"  alone (pure halves at X1, X2): rho_a {e['alone']['1']:.4f} | "
