@@ -42,7 +42,9 @@ def test_a_top_is_the_rows_height_less_the_visible_free_volume():
     delta, half, M = 0.3, 34.5, 3000
     n = np.array([M, 0, 0, 0, 0], dtype=float)
     rows = math.sqrt(3) / 2 * M / half
-    sink = VISIBLE_SHARE * area_gap(delta) * 6 * M / half
+    gap = (math.sqrt(3) - math.sqrt(3 - 4 * delta**2)) / 12          # A1 - A2
+    sink = gap * 6 * M / (1 + math.sqrt(3) / 2) / half
+    assert VISIBLE_SHARE == pytest.approx(1 / 1.8660254037844386, rel=1e-15)
     assert n @ top_coefficients(delta, half) == pytest.approx(rows - sink, rel=1e-14)
 
 
@@ -201,3 +203,18 @@ def test_the_maximum_is_the_same_from_far_away_starts():
     for other in found[1:]:
         for one, two in zip(found[0].n, other.n):
             assert np.abs(one - two).max() < 1e-3      # grains: the decrement stops at 1e-10
+
+
+def test_a_disordered_cell_fills_every_group_and_the_maximum_is_interior():
+    """At X = 1 every group holds grains (e about 0.05 of a grain at the maximum): no
+    count at 0, the search ends inside, and the fixed-grain saddle point lies within a
+    mode-to-mean offset of the histogram sum."""
+    X = dict(X1=1.0, X2=1.0)
+    saddle = CoupledEnsemble(0.2, 0.3, M=6000, coupling="equal-c",
+                             method="saddle").compute(**X).results
+    fast = CoupledEnsemble(0.2, 0.3, M=6000, coupling="equal-c").compute(**X).results
+    for k in ("1", "2"):
+        assert saddle.halves[k].rho.min() > 0
+        assert np.abs(saddle.halves[k].rho - fast.halves[k].rho).max() < 1e-3
+    res = CoupledEnsemble(0.2, 0.3, M=6000, coupling="exchange").compute(X=1.0).results
+    assert min(res.halves[k].rho.min() for k in ("1", "2")) > 0
