@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from tapcell.theory.joint_ensemble import COUPLINGS
 from tests.conftest import REPO, mpi_env, snakemake
 
 SMALL = ["--config", "bootstrap=4"]     # the default study: 276 grains, 4 taps
@@ -29,8 +30,12 @@ def test_the_small_study_runs_end_to_end(straight):
     for cell in agg.values():
         assert len(cell["seeds"]) == 2 and not cell["failed"]
     pred = json.loads((straight / "predictions.json").read_text())
-    assert set(pred["coupled"]["coupled_0.2_0.3"]["4"]["couplings"]) == \
-        {"independent", "equal-height", "equal-c"}
+    couplings = pred["coupled"]["coupled_0.2_0.3"]["4"]["couplings"]
+    assert set(couplings) == set(COUPLINGS)
+    for c in couplings.values():          # each half's shape, with bootstrap errors
+        assert set(c["grains_per_half_row"]) == set(c["top"]) == {"1", "2"}
+        # the workflow predicts for the model's default cell (M = 6000), not the DEM's
+        assert c["grains"]["1"] + c["grains"]["2"] == pytest.approx(6000, abs=1)
     report = (straight / "report" / "report.md").read_text()
     assert "± " in report and "No run failed." in report
     assert (straight / "report" / "rho_area.png").stat().st_size > 10000
@@ -58,13 +63,16 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     assert sum(r["rho"]["a"] for r in per.values()) / len(per) == pytest.approx(pure["rho"]["a"])
     coupled = result["coupled"]["0.2|0.3"][4]
     assert set(coupled["measured"]) == {"1", "2"} and "a" in coupled["measured"]["1"]
-    assert set(coupled["predicted"]) == {"independent", "equal-height", "equal-c"}
+    assert set(coupled["predicted"]) == set(COUPLINGS)
+    assert {"grains_per_half_row", "top", "a"} <= set(coupled["predicted"]["exchange"]["1"])
+    assert set(coupled["shape"]) == set(COUPLINGS)
     assert coupled["measured"]["1"]["a"] == \
         agg["coupled_0.2_0.3"]["windows"]["4"]["halves"]["1"]["rho"]["mean"][0]
     assert set(coupled["agree"]) == set(coupled["predicted"])
     files = write_outputs(result, tmp_path, "test", "abc")
     page = (tmp_path / "paper_study.md").read_text()
     assert "| 0.3 | 4 | 2 |" in page and "equal-c" in page and "## Realisations" in page
+    assert "The halves' shape" in page and "| own-x |" in page
     back = json.loads((tmp_path / "paper_study.json").read_text())
     assert back["pure"]["0.2"]["4"]["realisations"] == 2
     assert {"fig4", "series", "stripes", "fig6 0.2|0.3"} <= set(files)
