@@ -32,7 +32,7 @@ rows of L/2 grains, M_s / (L/2) rows; joint_saddle):
   empties a half (docs/methods.md).
 
 Their fast sum is the saddle point (method "saddle"), which every coupling also has:
-at M = 6000 it is the mean to O(1/M).
+at M = 6000 it is the mean to O(1) grains, O(1/M) in rho.
 """
 
 from __future__ import annotations
@@ -139,7 +139,8 @@ class CoupledEnsemble(HasResults):
         (L/2: the halves are row-canonical), ``top`` (d_p above the rows' base:
         joint_saddle.top_coefficients), ``X``.
     X (the mean of the halves'), coupling, deltas, ln_z (None for the saddle point),
-    tension (exchange: the multiplier tau of e^{tau (H_1 - H_2)})
+    tension (exchange, own-x: the multiplier tau of e^{tau (H_1 - H_2)}), method (the
+    sum taken: "saddle" for exchange and own-x unless "exact")
 
     Examples
     --------
@@ -207,7 +208,9 @@ class CoupledEnsemble(HasResults):
                 top=float(n @ top_coefficients(delta, self.half_L)))
         self._results = Results(X=0.5 * (Xs[0] + Xs[1]), deltas=self.deltas, M=self.M,
                                 L=self.L, half_M=self.half_M, coupling=self.coupling,
-                                method=self.method, model=self.convention.name,
+                                method=("saddle" if self.coupling in EXCHANGING
+                                        and self.method == "fast" else self.method),
+                                model=self.convention.name,
                                 halves=halves, ln_z=None if ln_z is None else float(ln_z),
                                 **extra)
         return self
