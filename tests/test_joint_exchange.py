@@ -218,3 +218,36 @@ def test_a_disordered_cell_fills_every_group_and_the_maximum_is_interior():
         assert np.abs(saddle.halves[k].rho - fast.halves[k].rho).max() < 1e-3
     res = CoupledEnsemble(0.2, 0.3, M=6000, coupling="exchange").compute(X=1.0).results
     assert min(res.halves[k].rho.min() for k in ("1", "2")) > 0
+
+
+def _tops_constraints():
+    tops = np.concatenate([top_coefficients(0.2, 34.5), -top_coefficients(0.3, 34.5)])
+    return np.array([np.ones(10), tops]), np.array([6000.0, 0.0])
+
+
+def test_a_start_is_never_below_zero_however_little():
+    """A guess whose projection onto the constraints dips just below 0 (found by
+    bisection between one that stays above and one that does not) gets the linear
+    programme's point instead: every count >= 0, the constraints met."""
+    B, b = _tops_constraints()
+    above = np.array([3, 3, 3, 3, 3, 3, 3, 3, 3, 5970], dtype=float)
+    below = np.array([5000, 900, 50, 30, 15, 1, 1, 1, 1, 1], dtype=float)
+
+    def projected_min(t):
+        g = (1 - t) * above + t * below
+        D = np.diag(g)
+        return (g + D @ B.T @ np.linalg.solve(B @ D @ B.T, b - B @ g)).min()
+    lo, hi = 0.0, 1.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if projected_min(mid) > -0.5 else (lo, mid)
+    assert -1.0 < projected_min(hi) < 0.0
+    x = feasible_start(B, b, (1 - hi) * above + hi * below)
+    assert x.min() >= 0 and np.allclose(B @ x, b)
+
+
+def test_constraints_written_twice_still_give_a_start():
+    """B D B^T is singular then: the linear programme gives the start."""
+    B, b = _tops_constraints()
+    x = feasible_start(np.vstack([B, B]), np.concatenate([b, b]), np.full(10, 600.0))
+    assert x.min() >= 0 and np.allclose(B @ x, b)
