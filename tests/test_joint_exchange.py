@@ -251,3 +251,19 @@ def test_constraints_written_twice_still_give_a_start():
     B, b = _tops_constraints()
     x = feasible_start(np.vstack([B, B]), np.concatenate([b, b]), np.full(10, 600.0))
     assert x.min() >= 0 and np.allclose(B @ x, b)
+
+
+def test_a_fixed_gs_exponent_is_the_pure_weight_too():
+    """A convention whose g_s exponent is a number (neither the text's L nor the
+    paper's M)."""
+    from tapcell.theory.model import Convention
+    conv = Convention("fixed", 3.0, 0.8, 69.0, 8.0)
+    n = np.array([1500.0, 700.0, 500.0, 200.0, 100.0])
+    fixed = LogWeight(0.3, 0.2, M=3000, L=34.5, model=conv)(n[None])[0]
+    assert OpenWeight(0.3, 0.2, 34.5, model=conv)(n)[0] == pytest.approx(fixed, rel=1e-13)
+
+
+def test_the_smallest_exact_exchange_cell_has_one_grain_a_half():
+    from tapcell.theory.joint_saddle import exact_exchange
+    res = exact_exchange((0.2, 0.3), (0.1, 0.2), 2, 4.0)
+    assert [n.sum() for n in res.mean_n] == pytest.approx([1.0, 1.0])
