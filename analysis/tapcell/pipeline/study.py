@@ -423,8 +423,8 @@ PREDICTED = ("rho", "grains", "grains_per_half_row", "top")
 def joint_at(d1: float, X1: float, d2: float, X2: float, couplings, method: str = "fast",
              **model) -> dict:
     """Per coupling, of joint_prediction_at: "rho" (half, group), "grains",
-    "grains_per_half_row" and "top" (half,) arrays; NaN where an X is NaN (a failed fit) or a coupling has
-    no answer."""
+    "grains_per_half_row" and "top" (half,) arrays; NaN where an X is NaN (a failed
+    fit) or a coupling has no answer."""
     nan = {c: {"rho": np.full((2, 5), np.nan), "grains": np.full(2, np.nan),
                "grains_per_half_row": np.full(2, np.nan), "top": np.full(2, np.nan)}
            for c in couplings}
