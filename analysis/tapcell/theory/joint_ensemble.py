@@ -37,8 +37,6 @@ at M = 6000 it is the mean to O(1) grains, O(1/M) in rho.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..defaults import GRAINS, LENGTH
@@ -46,8 +44,8 @@ from ..errors import ParameterError
 from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
                     check_delta, convention, free_volume, mean_areas, minimal_areas)
 from .joint_partition import exact_joint, fast_joint
-from .joint_saddle import (OpenWeight, exact_exchange, feasible_start, joint_saddle,
-                           pure_saddle, top_coefficients)
+from .joint_saddle import (VISIBLE_SHARE, OpenWeight, exact_exchange, feasible_start,
+                           joint_saddle, pure_saddle, top_coefficients)
 from .partition import exact_sum, fast_sum
 from ..results import HasResults, Results
 from .edwards import FitError, fit_compactivity
@@ -59,8 +57,6 @@ EXCHANGING = ("exchange", "own-x")
 FIXED_GRAINS = tuple(c for c in COUPLINGS if c not in EXCHANGING)
 METHODS = ("fast", "exact", "saddle")
 
-#: visible share of the free volume: V_g = V_f / (1 + sqrt3/2) (paper, "Edwards volume ensemble")
-VISIBLE_SHARE = 1.0 / (1.0 + math.sqrt(3.0) / 2.0)
 
 
 def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIENTS):
