@@ -211,10 +211,10 @@ def shape_lines(e: dict) -> list[str]:
             continue
         shape = shapes.get(c) or {}
         diff = pred.get("top_difference")
-        diff_text = (_pm(diff + 0.0, e["predicted_err"][c].get("top_difference", math.nan), 2)
+        if diff is not None and abs(diff) < 5e-3:     # 0 to two digits: no "-0.00"
+            diff = 0.0
+        diff_text = (_pm(diff, e["predicted_err"][c].get("top_difference", math.nan), 2)
                      if diff is not None else "-")
-        if diff is not None and abs(diff) < 5e-3:     # no "-0.00"
-            diff_text = diff_text.replace("-0.00", "0.00")
         grains_pred = (f"{pred['1']['grains']:.0f} | {pred['2']['grains']:.0f}"
                        if "grains" in pred["1"] else "- | -")
         lines.append(f"| {c} | {grains_pred} | {pred['1']['grains_per_half_row']:.2f} | "
