@@ -180,3 +180,115 @@ def test_a_finite_temperature_compactifies_more_than_zero():
     zero = order_parameter_curve(0.3, [0.0], runs=2, size=36)["rho_a"][0]
     assert curve["rho_a"][0] > zero            # a low T orders more than dA = 0 ...
     assert curve["rho_a"][1] < curve["rho_a"][0]   # ... and a huge T randomises
+
+
+def test_the_neighbours_are_the_axial_steps_in_angular_order():
+    # Site (q, r) = (2, 2) of a 5 x 5 rhombus is 2*5 + 2 = 12; its neighbours, worked
+    # out by hand from STEPS (1,0) (0,1) (-1,1) (-1,0) (0,-1) (1,-1): (3,2) (2,3) (1,3)
+    # (1,2) (2,1) (3,1).  Site 0 wraps: (-1,0) is (4,0) = 20, (0,-1) is (0,4) = 4.
+    table = neighbour_table(5)
+    assert list(table[12]) == [17, 13, 8, 7, 11, 16]
+    assert list(table[0]) == [5, 1, 21, 20, 4, 9]
+
+
+def test_the_area_is_exact_from_the_start_for_both_area_tables():
+    # model.area is kept incrementally; it must equal a recount before any flip too,
+    # with the paper's group areas and with per-configuration ones.
+    areas = np.linspace(0.8, 0.87, 13)
+    # Per configuration the areas are rounded to a quantum of 1e-9 (A1 - A2): a half
+    # quantum per grain at most.
+    from tapcell.theory.model import area_gap
+    quantum = 1e-9 * area_gap(0.3)
+    for model in (SpinModel(size=12, delta=0.3, seed=15485863),
+                  SpinModel(size=12, delta=0.3, seed=15485863, per_configuration=areas)):
+        tolerance = 0.5 * quantum * len(model.sides) + 1e-12
+        assert model.area == pytest.approx(model.total_area(), abs=tolerance)
+        model.run(0.5, 3)
+        assert model.area == pytest.approx(model.total_area(), abs=tolerance)
+
+
+def test_per_configuration_flip_changes_are_the_recounted_area_differences():
+    areas = np.linspace(0.8, 0.87, 13)
+    from tapcell.theory.model import area_gap
+    model = SpinModel(size=6, delta=0.3, seed=15485863, per_configuration=areas)
+    assert model.quantum == pytest.approx(1e-9 * area_gap(0.3), rel=1e-12)
+    changes = model.flip_changes() * area_gap(0.3)          # d_p^2
+    for i in (0, 7, 20, 35):
+        flipped = model.sides.copy()
+        flipped[i] ^= 1
+        after = SpinModel(size=6, delta=0.3, sides=flipped, per_configuration=areas)
+        # 14 rounded areas (7 codes before and after), a half quantum each at most
+        assert changes[i] == pytest.approx(after.total_area() - model.total_area(),
+                                           abs=7 * model.quantum + 1e-15)
+
+
+def test_a_threshold_off_the_grid_by_rounding_only_is_the_whole_number():
+    from tapcell.theory.montecarlo import threshold_units
+    # 0.7 * 0.1 / 0.01 is 6.999999999999999 in floating point: 7 quanta.
+    assert threshold_units(0.7, 0.1, 0.01) == 7.0
+    assert threshold_units(1.1, 0.07, 0.007) == 11.0
+    # The tolerance is relative (1e-6): 10000.001 quanta are 10000, 10000.1 are not.
+    assert threshold_units(10000.001, 1.0, 1.0) == 10000.0
+    assert threshold_units(10000.1, 1.0, 1.0) == 10000.1
+
+
+def test_a_negative_dA_is_strict_whatever_the_rule_at_zero():
+    from tapcell.theory.montecarlo import accepts_ties
+    assert not accepts_ties(-0.5, "inclusive")
+    assert accepts_ties(0.5, "strict")
+    # The option compares by value: a name built at run time (a CLI's) is the same.
+    assert accepts_ties(0.0, "".join(["inclu", "sive"]))
+
+
+def test_relax_stops_stationary_only_when_the_window_means_agree():
+    # At a huge threshold every flip is accepted: rho_a stays at its random value
+    # within ~0.01, so a tolerance of 0.02 stops at the second window ...
+    model = SpinModel(size=40, delta=0.3, seed=15485863)
+    out = relax(model, 1e6, window=2.0, tolerance=0.02, max_sweeps=40)
+    assert out["reason"] == "stationary" and out["sweeps"] == 4.0
+    assert model.attempts == 4 * len(model.sides)      # the sweeps counted are run
+    # ... and a tolerance of 0 never does: the run ends at max_sweeps.
+    model = SpinModel(size=40, delta=0.3, seed=15485863)
+    out = relax(model, 1e6, window=2.0, tolerance=0.0, max_sweeps=8)
+    assert out["reason"] == "max_sweeps" and out["sweeps"] == 8.0
+
+
+def test_the_generator_is_xorshift64_star():
+    # Vigna's xorshift64*, written here with Python integers modulo 2^64.
+    from tapcell.theory.montecarlo import _next
+    mask = (1 << 64) - 1
+    state = reference = 88172645463325252
+    for _ in range(5):
+        reference ^= reference >> 12
+        reference ^= (reference << 25) & mask
+        reference ^= reference >> 27
+        expected = (reference * 2685821657736338717) & mask
+        state, out = _next(np.uint64(state))
+        assert int(state) == reference and int(out) == expected
+
+
+def test_flip_statistics_are_per_group_means_of_the_flip_changes():
+    from tapcell.theory.configurations import GROUP_OF_CODE
+    from tapcell.theory.montecarlo import flip_statistics
+    stats = flip_statistics(0.3, size=30, seed=15485863, sweeps=0)
+    model = SpinModel(size=30, delta=0.3, seed=15485863)        # the same random start
+    groups = GROUP_OF_CODE[model.codes]
+    assert stats["count"] == list(np.bincount(groups, minlength=5))
+    change = model.flip_changes()
+    for g in range(5):
+        assert stats["mean_change"][g] == pytest.approx(change[groups == g].mean())
+    # The paper: in states relaxed at dA = 0, flipping a group-c grain costs area.
+    assert flip_statistics(0.3, size=60, sweeps=50)["mean_change"][2] > 0
+
+
+def test_the_temperature_curves_axis_is_logarithmic_and_named(monkeypatch):
+    import tapcell.theory.montecarlo as mc
+    figures = []
+    monkeypatch.setattr(mc, "save_figure", lambda fig, path: figures.append(fig))
+    common = {"delta": 0.3, "rho_a": [0.5, 0.6], "rho_a_std": [0.01, 0.01], "size": 12,
+              "runs": 1}
+    mc.plot_curves([{**common, "T": [0.5, 5.0]}], "unused.png")
+    mc.plot_curves([{**common, "dA": [-1.0, 1.0]}], "unused.png")
+    temperature, threshold = (fig.axes[0] for fig in figures)
+    assert temperature.get_xscale() == "log" and "T /" in temperature.get_xlabel()
+    assert threshold.get_xscale() == "linear" and "dA /" in threshold.get_xlabel()
