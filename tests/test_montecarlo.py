@@ -230,6 +230,9 @@ def test_a_threshold_off_the_grid_by_rounding_only_is_the_whole_number():
     # The tolerance is relative (1e-6): 10000.001 quanta are 10000, 10000.1 are not.
     assert threshold_units(10000.001, 1.0, 1.0) == 10000.0
     assert threshold_units(10000.1, 1.0, 1.0) == 10000.1
+    # ... and absolute (1e-6) below 1 quantum: 1e-7 is 0, 1.0000015 is not 1.
+    assert threshold_units(1e-7, 1.0, 1.0) == 0.0
+    assert threshold_units(1.0000015, 1.0, 1.0) == 1.0000015
 
 
 def test_a_negative_dA_is_strict_whatever_the_rule_at_zero():
@@ -288,7 +291,58 @@ def test_the_temperature_curves_axis_is_logarithmic_and_named(monkeypatch):
     common = {"delta": 0.3, "rho_a": [0.5, 0.6], "rho_a_std": [0.01, 0.01], "size": 12,
               "runs": 1}
     mc.plot_curves([{**common, "T": [0.5, 5.0]}], "unused.png")
-    mc.plot_curves([{**common, "dA": [-1.0, 1.0]}], "unused.png")
+    mc.plot_curves([{**common, "dA": [-1.0, 1.0]}, {**common, "dA": [0.0, 2.0]}],
+                   "unused.png")
     temperature, threshold = (fig.axes[0] for fig in figures)
+    assert len(temperature.containers) == 1 and len(threshold.containers) == 2
     assert temperature.get_xscale() == "log" and "T /" in temperature.get_xlabel()
     assert threshold.get_xscale() == "linear" and "dA /" in threshold.get_xlabel()
+
+
+def test_metropolis_keeps_the_area_and_counts_only_accepted_flips():
+    model = SpinModel(size=30, delta=0.3, seed=15485863)
+    accepted = model.run(0.0, 5, temperature=2.0) + model.run(0.0, 5, temperature=0.5)
+    assert accepted == model.accepted > 0
+    assert model.attempts == 10 * len(model.sides)
+    np.testing.assert_array_equal(model.codes, ring_codes(model.sides, model.table))
+    assert model.area == pytest.approx(model.total_area(), abs=1e-9)
+    # In the stripe ground state every flip costs 13.4 (A1 - A2): at T = 0.01 none goes.
+    frozen = SpinModel(size=20, delta=0.3, sides=stripes())
+    assert frozen.run(0.0, 5, temperature=0.01) == 0 and frozen.accepted == 0
+
+
+def test_stationary_means_the_next_sweeps_stay_there():
+    # relax's default stopping rule at dA = 1 (flips go on): the mean rho_a of the next
+    # 40 sweeps is within 0.01 of the value it stopped at (a stop after two windows,
+    # before the state is stationary, is 0.02 to 0.03 short).
+    for seed in (15485863, 32452843, 49979687):
+        model = SpinModel(size=48, delta=0.3, seed=seed)
+        out = relax(model, 1.0)
+        assert out["reason"] == "stationary"
+        later = []
+        for _ in range(40):
+            model.run(1.0, 1)
+            later.append(model.order_parameter())
+        assert abs(np.mean(later) - out["rho_a"]) < 0.01, seed
+
+
+def test_without_numba_the_kernel_runs_as_python_with_the_same_flips():
+    import json
+    import subprocess
+    import sys
+    script = ("import sys, json\n"
+              "sys.modules['numba'] = None\n"          # import numba now fails
+              "from tapcell.theory.montecarlo import SpinModel\n"
+              "m = SpinModel(size=12, delta=0.3, seed=15485863)\n"
+              "a = m.run(0.5, 5); b = m.run(0.0, 2, temperature=1.0)\n"
+              "print(json.dumps({'sides': m.sides.tolist(), 'accepted': [a, b],"
+              " 'area': m.area_quanta}))\n")
+    # numpy warns of the uint64 product's wrap-around, which xorshift64* relies on
+    done = subprocess.run([sys.executable, "-W", "ignore::RuntimeWarning", "-c", script],
+                          capture_output=True, text=True, check=True)
+    plain = json.loads(done.stdout)
+    model = SpinModel(size=12, delta=0.3, seed=15485863)
+    accepted = [model.run(0.5, 5), model.run(0.0, 2, temperature=1.0)]
+    assert plain == {"sides": model.sides.tolist(), "accepted": accepted,
+                     "area": model.area_quanta}
+    assert min(accepted) > 0
