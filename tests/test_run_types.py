@@ -288,3 +288,49 @@ def test_a_coupled_series_reads_each_halfs_rows_tops_and_grains_from_the_frames(
     np.testing.assert_array_equal(grains, [60, 60])
     assert series.columns["grains1"][0] == 30              # x in 5..15 d_p of 0..20
     np.testing.assert_allclose(series.top["1"], series.top["2"])
+
+
+def test_a_window_takes_whole_numbers_of_any_type_and_is_a_value():
+    # A config's numbers come as floats or numpy integers: 300.0 and np.int64(300) are
+    # whole numbers of taps.
+    assert Window(300.0, 10.0) == Window(np.int64(300), np.int64(10)) == Window(300, 10)
+    assert isinstance(Window(300.0, 10).end, int)
+    assert {Window(300, 10): "S = 300"}[Window(300.0, 10)] == "S = 300"     # hashable
+    with pytest.raises(AttributeError):
+        Window(300, 10).end = 200                                              # frozen
+
+
+def test_a_cell_line_that_is_not_one_says_which_file(tmp_path):
+    from tapcell.dem.runfolder import read_cell
+    (tmp_path / "cell.txt").write_text("pure delta 0.3 dp\n")
+    with pytest.raises(ValueError, match=r"cell\.txt: expected 'cell KIND key value"):
+        read_cell(tmp_path)
+
+
+def test_the_counted_parts_are_the_manuals_halves():
+    # docs/manual.md: the narrow half is the middle L/4 <= x < 3L/4, the wide half the
+    # rest (periodic: from 3L/4 round to L/4).
+    from tapcell.dem.runfolder import frame_columns, row_parts
+    assert row_parts({"cell": "pure", "length": 69}) == {"cell": (0.0, 69)}
+    assert row_parts({"cell": "coupled", "length": 68}) == {"1": (17.0, 51.0),
+                                                             "2": (51.0, 17.0)}
+    # A pure cell's columns are its rows only (no halves' tops, grains or triangles).
+    x = np.tile(np.arange(20.0), 3) + 0.5 * np.repeat(np.arange(3) % 2, 20)
+    z = np.repeat(0.5 + 0.866 * np.arange(3), 20)
+    pos = np.column_stack([x, np.full_like(x, 0.5), z]) * 0.002
+    columns = frame_columns({"cell": "pure", "length": 20, "dp": 0.002},
+                            [(1, pos, np.ones(len(x), dtype=int))])
+    assert list(columns) == ["cell"]
+    assert columns["cell"][0] == pytest.approx(20.0)
+
+
+def test_a_table_with_no_rows_yet_has_no_taps_done(tmp_path):
+    # fix tap writes its header at the start: a run stopped before the settled filling
+    # has a table without rows, and no tap done
+    from tapcell.dem.runfolder import taps_done
+    _write_compute_table(tmp_path, 2)
+    lines = (tmp_path / "taps.txt").read_text().splitlines(keepends=True)
+    (tmp_path / "taps.txt").write_text("".join(lines[:2]))
+    assert taps_done(tmp_path) == 0
+    _write_compute_table(tmp_path, 2)
+    assert taps_done(tmp_path) == 2
