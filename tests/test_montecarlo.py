@@ -64,6 +64,8 @@ def test_per_configuration_areas_are_accepted_and_checked():
     assert model.total_area() == pytest.approx(areas[CONFIG_OF_CODE[model.codes] - 1].sum())
     with pytest.raises(ValueError):
         SpinModel(size=12, per_configuration=areas[:5])
+    with pytest.raises(ValueError, match="13 values"):
+        SpinModel(size=12, per_configuration=np.append(areas, 0.9))
 
 
 def stripes(size=20):
@@ -280,6 +282,10 @@ def test_flip_statistics_are_per_group_means_of_the_flip_changes():
     change = model.flip_changes()
     for g in range(5):
         assert stats["mean_change"][g] == pytest.approx(change[groups == g].mean())
+    # tapcell mc --flips labels its relaxed states "relaxed dA=0": the default dA.
+    default, zero = (repr(flip_statistics(0.3, size=30, seed=15485863, sweeps=5, **dA))
+                     for dA in ({}, {"dA": 0.0}))                  # repr: NaN == NaN
+    assert default == zero
     # The paper: in states relaxed at dA = 0, flipping a group-c grain costs area.
     assert flip_statistics(0.3, size=60, sweeps=50)["mean_change"][2] > 0
 
