@@ -223,10 +223,11 @@ def test_a_table_without_its_layout_or_with_another_one_says_so(tmp_path):
 DP_ROWS = 0.002
 
 
-def _row_dump(path, frames, length):
+def _row_dump(path, frames, length, origin=(0.0, 0.0, 0.0)):
     """A jammed.dump of 3 rows of 20 grains (x, z in m; y on the front wall): per frame
     its step and the in-row spacing in d_p (20 grains at 20/N d_p: N grains per row, the
-    gap left at the end too wide to count as a neighbour)."""
+    gap left at the end too wide to count as a neighbour).  origin (m): the box's lower
+    corner, every position written shifted by it."""
     lines = []
     for step, per_row in frames:
         spacing = length / per_row
@@ -236,9 +237,13 @@ def _row_dump(path, frames, length):
                 atoms.append((len(atoms) + 1, DP_ROWS * spacing * (i + 0.5 * (j % 2)),
                               0.5 * DP_ROWS, DP_ROWS * (0.5 + 0.87 * j), 1 + (i % 5)))
         lines += ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(atoms)),
-                  "ITEM: BOX BOUNDS pp ff ff", f"0 {length * DP_ROWS}", f"0 {1.3 * DP_ROWS}",
-                  f"0 {10 * DP_ROWS}", "ITEM: ATOMS id type x y z radius c_cg[2]"]
-        lines += [f"{a} 1 {x:.12g} {y:.12g} {z:.12g} 0.001 {g}" for a, x, y, z, g in atoms]
+                  "ITEM: BOX BOUNDS pp ff ff",
+                  f"{origin[0]:.12g} {origin[0] + length * DP_ROWS:.12g}",
+                  f"{origin[1]:.12g} {origin[1] + 1.3 * DP_ROWS:.12g}",
+                  f"{origin[2]:.12g} {origin[2] + 10 * DP_ROWS:.12g}",
+                  "ITEM: ATOMS id type x y z radius c_cg[2]"]
+        lines += [f"{a} 1 {x + origin[0]:.12g} {y + origin[1]:.12g} {z + origin[2]:.12g} "
+                  f"0.001 {g}" for a, x, y, z, g in atoms]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -258,6 +263,8 @@ def test_a_series_counts_grains_per_row_from_the_dump_frames_of_its_taps(tmp_pat
     np.testing.assert_allclose(series.row_grains["cell"], [20.0, 21.0, 22.0], rtol=1e-6)  # float32
     assert list(series.row_tap) == [0, 1, 2]
     assert [tap for tap, _, _ in run.frames(Window(2, 2))] == [1, 2]
+    assert [tap for tap, _, _ in run.frames(Window(1, 2))] == [0, 1]   # not tap 2
+    np.testing.assert_allclose(series.rho_a["cell"], [0.5] * 3)        # rho_a, not rho_b
     groups = run.frames(Window(1, 1))[0][2]
     assert sorted(set(groups)) == [1, 2, 3, 4, 5]
     (folder / "taps.txt").write_text((folder / "taps.txt").read_text()
@@ -334,3 +341,61 @@ def test_a_table_with_no_rows_yet_has_no_taps_done(tmp_path):
     assert taps_done(tmp_path) == 0
     _write_compute_table(tmp_path, 2)
     assert taps_done(tmp_path) == 2
+
+
+def test_frames_are_in_the_boxs_coordinates_whatever_its_origin(tmp_path):
+    # The dump's positions are absolute; a box whose corner is not at 0 gives the same
+    # rows and the positions as written.
+    length, origin = 20, (-5 * DP_ROWS, 0.1 * DP_ROWS, 2 * DP_ROWS)
+    runs = {}
+    for name, corner in (("zero", (0.0, 0.0, 0.0)), ("shifted", origin)):
+        folder = _table(tmp_path / name, "pure", [[0.5, 0.2, 0.2, 0.1, 0.0]] * 3,
+                        [[1.0, 2.0, 3.0, 4.0, 0.0]] * 3)
+        (folder / "cell.txt").write_text(f"cell pure delta 0.3 dp {DP_ROWS} length {length}\n")
+        _row_dump(folder / "jammed.dump", [(1000, 20), (2000, 21), (3000, 22)], length,
+                  corner)
+        runs[name] = RunFolder(folder)
+    zero, shifted = (runs[k].frames(Window(2, 3)) for k in ("zero", "shifted"))
+    for (_, at_zero, _), (_, moved, _) in zip(zero, shifted):
+        np.testing.assert_allclose(moved - at_zero, np.tile(origin, (len(moved), 1)),
+                                   atol=1e-8)                     # float32 positions
+    np.testing.assert_allclose(runs["shifted"].series(2).row_grains["cell"],
+                               [20.0, 21.0, 22.0], rtol=1e-6)
+
+
+def test_a_window_before_the_filling_is_refused():
+    with pytest.raises(ValueError, match="whole number"):
+        Window(-0.5, 1)
+
+
+@pytest.mark.parametrize("text", ["box delta 0.3 dp 0.002\n", "cell pure delta\n"])
+def test_a_cell_line_of_another_kind_or_odd_length_is_refused(tmp_path, text):
+    from tapcell.dem.runfolder import read_cell
+    (tmp_path / "cell.txt").write_text(text)
+    with pytest.raises(ValueError, match="expected 'cell KIND"):
+        read_cell(tmp_path)
+
+
+def test_carried_rows_need_their_header_and_the_cells_parts(tmp_path):
+    from tapcell.dem.runfolder import merge_rows, read_rows
+    (tmp_path / "rows.txt").write_text("width cell\n0 69\n")
+    with pytest.raises(RunFolderError, match="expected a header line 'tap PART"):
+        read_rows(tmp_path / "rows.txt")
+    frame = {"cell": np.array([69.0])}
+    extra = (np.array([0, 1]), {"cell": np.array([69.0, 69.0]), "1": np.array([34.0, 34.0])})
+    with pytest.raises(RunFolderError, match="rows.txt has parts"):
+        merge_rows([2], frame, extra, 2)
+    carried = (np.array([0, 3]), {"cell": np.array([69.0, 69.0])})
+    with pytest.raises(RunFolderError, match="of 2 taps of 0..4, the first 1"):
+        merge_rows([2], frame, carried, 4)                 # taps 1 and 4 have no state
+
+
+def test_a_coupled_table_without_its_halves_ranges_is_refused(tmp_path):
+    length = 20
+    folder = _table(tmp_path / "run", "coupled", [[0.5, 0.2, 0.2, 0.1, 0.0]] * 3,
+                    [[1.0] * 5] * 3, ranges=([([0.6, 0.2, 0.1, 0.1, 0.0], [1.0] * 5)] * 3,))
+    (folder / "cell.txt").write_text(f"cell coupled delta1 0.2 delta2 0.3 dp {DP_ROWS} "
+                                     f"length {length}\n")
+    (folder / "rows.txt").write_text("tap 1 2\n" + "".join(f"{t} 10 10\n" for t in range(3)))
+    with pytest.raises(RunFolderError, match="no per-half x-ranges"):
+        RunFolder(folder).series(2)
