@@ -352,3 +352,51 @@ def test_without_numba_the_kernel_runs_as_python_with_the_same_flips():
     assert plain == {"sides": model.sides.tolist(), "accepted": accepted,
                      "area": model.area_quanta}
     assert min(accepted) > 0
+
+
+def test_one_quantum_uphill_is_refused_at_a_huge_beta():
+    # All grains on one wall: every code is 63.  With an area table that is 0 except
+    # for code 0 (1 quantum), flipping any grain costs exactly +1 quantum (its own code
+    # becomes 0, each neighbour loses one bit: 0 to 0).  At beta = 1000 per quantum the
+    # Metropolis probability is e^-1000: nothing flips; the energy rule at limit 0 agrees.
+    from tapcell.theory.montecarlo import _sweep_energy, _sweep_metropolis, reverse_slot
+    table = neighbour_table(6)
+    slot = reverse_slot(table)
+    units = np.zeros(64, dtype=np.int64)
+    units[0] = 1
+    for sweep, parameter in ((_sweep_metropolis, 1000.0), (_sweep_energy, 0)):
+        sides = np.zeros(36, dtype=np.int64)
+        codes = ring_codes(sides, table)
+        state = np.array([np.uint64(88172645463325252)], dtype=np.uint64)
+        accepted, change = sweep(sides, codes, table, slot, units, parameter, 200, state)
+        assert (accepted, change) == (0, 0) and not sides.any()
+        # at limit 1 (energy) or beta ~ 0 (Metropolis) every attempt goes
+        sides = np.zeros(36, dtype=np.int64)
+        codes = ring_codes(sides, table)
+        easy = 1e-12 if sweep is _sweep_metropolis else 1
+        accepted, _ = sweep(sides, codes, table, slot, units, easy, 1, state)
+        assert accepted == 1
+
+
+def test_the_random_state_goes_on_from_run_to_run():
+    for temperature in (None, 1.0):
+        model = SpinModel(size=12, delta=0.3, seed=15485863)
+        before = int(model.seed_state[0])
+        model.run(0.5, 1, temperature)
+        after = int(model.seed_state[0])
+        model.run(0.5, 1, temperature)
+        assert before != after != int(model.seed_state[0])
+
+
+def test_five_group_fractions_even_when_groups_are_absent():
+    model = SpinModel(size=20, delta=0.3, sides=stripes())
+    np.testing.assert_array_equal(model.group_fractions(), [1, 0, 0, 0, 0])
+    from tapcell.theory.montecarlo import flip_statistics
+    assert len(flip_statistics(0.3, size=12, sweeps=0)["mean_change"]) == 5
+
+
+def test_relax_stops_at_max_sweeps_between_two_windows():
+    # max_sweeps need not be a multiple of the window: 7 stops after the fourth of 2.
+    out = relax(SpinModel(size=12, delta=0.3), 1e6, window=2.0, tolerance=0.0,
+                max_sweeps=7)
+    assert out == {**out, "reason": "max_sweeps", "sweeps": 8.0}
