@@ -368,7 +368,8 @@ def test_a_window_before_the_filling_is_refused():
         Window(-0.5, 1)
 
 
-@pytest.mark.parametrize("text", ["box delta 0.3 dp 0.002\n", "cell pure delta\n"])
+@pytest.mark.parametrize("text", ["box delta 0.3 dp\n", "pure delta 0.3 dp\n",
+                                  "cell pure delta\n"])
 def test_a_cell_line_of_another_kind_or_odd_length_is_refused(tmp_path, text):
     from tapcell.dem.runfolder import read_cell
     (tmp_path / "cell.txt").write_text(text)
@@ -399,3 +400,15 @@ def test_a_coupled_table_without_its_halves_ranges_is_refused(tmp_path):
     (folder / "rows.txt").write_text("tap 1 2\n" + "".join(f"{t} 10 10\n" for t in range(3)))
     with pytest.raises(RunFolderError, match="no per-half x-ranges"):
         RunFolder(folder).series(2)
+
+
+def test_a_window_of_hundreds_of_taps_finds_all_its_frames(tmp_path):
+    # 300 taps (S = 300 from the filling): lengths past the small integers CPython
+    # keeps once, compared by value.
+    length, taps = 20, 301
+    folder = _table(tmp_path / "run", "pure", [[0.5, 0.2, 0.2, 0.1, 0.0]] * taps,
+                    [[1.0, 2.0, 3.0, 4.0, 0.0]] * taps)
+    (folder / "cell.txt").write_text(f"cell pure delta 0.3 dp {DP_ROWS} length {length}\n")
+    _row_dump(folder / "jammed.dump", [(1000 * (t + 1), 20) for t in range(taps)], length)
+    frames = RunFolder(folder).frames(Window.upto(300))
+    assert [tap for tap, _, _ in frames] == list(range(301))
