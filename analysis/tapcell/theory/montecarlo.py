@@ -96,7 +96,8 @@ def area_units(delta: float, per_configuration=None) -> tuple[np.ndarray, float]
 
 def threshold_units(dA: float, unit: float, quantum: float) -> float:
     """dA (units of A1 - A2) in quanta; a whole number of quanta up to rounding is
-    that whole number (0.3 is 3 tenths, not 3.0000000000000004)."""
+    that whole number (0.3 is 3 tenths, not 3.0000000000000004): within 1e-6 of it,
+    relative to the value above 1."""
     value = dA * unit / quantum
     nearest = round(value)
     return float(nearest) if abs(value - nearest) <= 1e-6 * max(1.0, abs(value)) else value
