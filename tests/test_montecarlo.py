@@ -245,6 +245,7 @@ def test_a_negative_dA_is_strict_whatever_the_rule_at_zero():
     assert accepts_ties(0.0, "".join(["inclu", "sive"]))
 
 
+@pytest.mark.timeout(60)
 def test_relax_stops_stationary_only_when_the_window_means_agree():
     # At a huge threshold every flip is accepted: rho_a stays at its random value
     # within ~0.01, so a tolerance of 0.02 stops at the second window ...
@@ -395,6 +396,7 @@ def test_five_group_fractions_even_when_groups_are_absent():
     assert len(flip_statistics(0.3, size=12, sweeps=0)["mean_change"]) == 5
 
 
+@pytest.mark.timeout(60)        # a stopping rule that misses max_sweeps loops for ever
 def test_relax_stops_at_max_sweeps_between_two_windows():
     # max_sweeps need not be a multiple of the window: 7 stops after the fourth of 2.
     out = relax(SpinModel(size=12, delta=0.3), 1e6, window=2.0, tolerance=0.0,
