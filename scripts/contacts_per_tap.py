@@ -66,8 +66,9 @@ def measurement_deck(kind: str) -> str:
 
 
 def branch(run: Path, work: Path, lmp: str) -> tuple[Path, list]:
-    if not (run / "tap.restart").is_file():
-        raise SystemExit(f"contacts_per_tap: {run} has no tap.restart (--run: a run folder)")
+    for name in ("tap.restart", "cell.txt", "taps.txt"):
+        if not (run / name).is_file():
+            raise SystemExit(f"contacts_per_tap: {run} has no {name} (--run: a run folder)")
     cell = read_cell(run)
     kind = cell.pop("cell")
     deck_text = measurement_deck(kind)
