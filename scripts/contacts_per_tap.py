@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from tapcell.dem.runfolder import read_cell, taps_done
+from tapcell.dem.runner import checkout_commit
 from tapcell.files import save_figure, write_text_atomic
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,12 +48,6 @@ fix          contacts all ave/time 1 1 1 v_pair_contacts c_touching_sum v_mean_h
 
 def relative(word: str) -> str:
     return word.replace(str(REPO) + "/", "")
-
-
-def commit() -> str:
-    done = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-                          capture_output=True, text=True)
-    return done.stdout.strip() or "unknown"
 
 
 def measurement_deck(kind: str) -> str:
@@ -135,7 +130,7 @@ def main() -> int:
                    command=shlex.join([".venv/bin/python", "scripts/contacts_per_tap.py"]
                                       + sys.argv[1:]),
                    lmp_command=shlex.join(relative(word) for word in command),
-                   commit=commit())
+                   commit=checkout_commit())
     args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "contacts_per_tap.json", json.dumps(summary, indent=1) + "\n")
 

@@ -18,13 +18,13 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from tapcell.dem.runfolder import RunFolder, Window
+from tapcell.dem.runner import checkout_commit
 from tapcell.files import save_figure, write_text_atomic
 
 REPO = Path(__file__).resolve().parents[1]
@@ -190,8 +190,7 @@ def main() -> int:
     args = parser.parse_args()
     sourced = sources(args.timestep_runs)
     result = analyse(sourced)
-    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-                            capture_output=True, text=True).stdout.strip() or "unknown"
+    commit = checkout_commit()
     command = ".venv/bin/python scripts/long_runs.py " + shlex.join(sys.argv[1:])
     result.update(command=command, commit=commit)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
 import yaml
 
+from tapcell.dem.runner import checkout_commit
 from tapcell.files import write_text_atomic
 from tapcell.pipeline.paper_study import PaperStudy
 from tapcell.pipeline.paper_study_analysis import study_mismatches
@@ -104,8 +104,7 @@ def main() -> None:
                        resamples=args.bootstrap or config.get("bootstrap", 200),
                        model=config.get("model", "paper"), jobs=args.jobs).compute()
     result = study.results
-    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-                            capture_output=True, text=True).stdout.strip() or "unknown"
+    commit = checkout_commit()
     python = (".venv/bin/python" if Path(sys.prefix).resolve() == (REPO / ".venv").resolve()
               else "python3")
     files = study.report(args.out, f"{python} scripts/paper_study.py " +

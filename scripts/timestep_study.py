@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import subprocess
 import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -36,7 +35,7 @@ import numpy as np
 from tapcell.dem.runfolder import RunFolder, table_statistics
 from tapcell.dem.cell import Cell
 from tapcell.dem.carry import pack_runs
-from tapcell.dem.runner import run_cell
+from tapcell.dem.runner import checkout_commit, run_cell
 from tapcell.dem.taptable import read_tap_table
 from tapcell.files import save_figure
 
@@ -331,8 +330,7 @@ def main() -> None:
     agree = agreement(per_dt, f"{args.dts[0]:g}") if f"{args.dts[0]:g}" in per_dt else {}
     args.out.mkdir(parents=True, exist_ok=True)
     command = shlex.join(["python3", "scripts/timestep_study.py"] + sys.argv[1:])
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip() or "unknown"
+    commit = checkout_commit()
     (args.out / "timestep_study.json").write_text(json.dumps(
         {"command": command, "commit": commit, "grains": args.grains, "taps": args.taps,
          "window": args.window, "per_dt": per_dt, "agreement": agree}, indent=1) + "\n")

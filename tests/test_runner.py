@@ -469,3 +469,12 @@ def test_a_check_runs_one_lmp_on_one_rank(stand_in, tmp_path):
               decks=tmp_path / "decks")
     assert len(commands()) == 1 and variables(commands()[0])["check_only"] == "1"
     assert commands()[0][:2] == ["-log", "none"]
+
+
+def test_the_checkout_commit_is_gits_or_unknown(tmp_path):
+    import subprocess
+    from tapcell.dem.runner import REPO, checkout_commit
+    expected = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True).stdout.strip() or "unknown"
+    assert checkout_commit() == expected
+    assert checkout_commit(tmp_path) == "unknown"       # not a git checkout

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import os
 import shlex
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -19,7 +18,7 @@ from ..dem.classify import CellWalls, classify_state
 from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..dem.runfolder import taps_done
 from ..dem.cell import Cell
-from ..dem.runner import REPO, RunBusy, RunError, RunKilled, run_cell
+from ..dem.runner import REPO, RunBusy, RunError, RunKilled, checkout_commit, run_cell
 from ..dem.taptable import read_tap_table, summarize_taps
 from ..errors import TapcellError
 from ..files import write_text_atomic
@@ -116,8 +115,7 @@ def cmd_experiment(args) -> dict:
         return {"dem": exp.results.actions, "dem_seconds": exp.results.dem_seconds}
     if args.out is None:      # never the committed docs/results unless asked for
         args.out = str(Path(args.dir) / "results")
-    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-                            capture_output=True, text=True).stdout.strip() or "unknown"
+    commit = checkout_commit()
     files = write_outputs(exp, args.out, "tapcell experiment " + shlex.join(args.argv),
                           commit, prefix=args.prefix)
     if args.compare_with:

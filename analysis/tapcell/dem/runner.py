@@ -22,6 +22,14 @@ REPO = Path(__file__).resolve().parents[3]
 # The decks of the checkout this package is installed from; `--decks` (and the
 # workflow, which passes its own) says otherwise.
 DECKS = REPO / "inputs"
+
+
+def checkout_commit(repo: Path = REPO) -> str:
+    """The short commit of the checkout at repo, that a result names beside its command;
+    "unknown" outside a git checkout."""
+    done = subprocess.run(["git", "-C", str(repo), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True)
+    return done.stdout.strip() or "unknown"
 DECK_COPY = ".deck.in"      # the copy of its deck that a run's lmp reads
 
 
