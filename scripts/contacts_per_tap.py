@@ -60,12 +60,12 @@ def measurement_deck(kind: str) -> str:
     return deck.replace(MARKER, MEASUREMENT + MARKER)
 
 
-def branch(run: Path, work: Path, lmp: str) -> tuple[Path, list]:
+def branch(run: Path, work: Path, lmp: str) -> tuple[Path, list, dict]:
     for name in ("tap.restart", "cell.txt", "taps.txt"):
         if not (run / name).is_file():
             raise SystemExit(f"contacts_per_tap: {run} has no {name} (--run: a run folder)")
     cell = read_cell(run)
-    kind = cell.pop("cell")
+    kind = cell["cell"]
     deck_text = measurement_deck(kind)
     done = taps_done(run)
     target = work / "run"
@@ -76,7 +76,7 @@ def branch(run: Path, work: Path, lmp: str) -> tuple[Path, list]:
     deck = work / "deck.in"
     write_text_atomic(deck, deck_text)
     variables = {key: (f"{value:.10g}" if isinstance(value, float) else value)
-                 for key, value in cell.items()}
+                 for key, value in cell.items() if key != "cell"}
     variables.update(out=str(target), resume=1, restart_from=str(run / "tap.restart"),
                      taps=done + 1, restart_every=0)
     command = [lmp, "-log", "none", "-in", str(deck)]
@@ -87,7 +87,7 @@ def branch(run: Path, work: Path, lmp: str) -> tuple[Path, list]:
     if finished.returncode != 0:
         tail = "\n".join((finished.stdout + finished.stderr).splitlines()[-15:])
         raise SystemExit(f"contacts_per_tap: lmp failed ({finished.returncode}):\n{tail}")
-    return target / "contacts.txt", command
+    return target / "contacts.txt", command, cell
 
 
 def phases(step, pairs, touching, height) -> dict:
@@ -116,10 +116,9 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "timestep")
     parser.add_argument("--lmp", default="lmp")
     args = parser.parse_args()
-    record, command = branch(args.run.absolute(), args.work.absolute(), args.lmp)
+    record, command, cell = branch(args.run.absolute(), args.work.absolute(), args.lmp)
 
     step, pairs, touching, height = np.loadtxt(record, comments="#", ndmin=2).T
-    cell = read_cell(args.run)
     dump = (args.work / "run" / "jammed.dump").read_text().splitlines()
     grains = int(dump[dump.index("ITEM: NUMBER OF ATOMS") + 1])
     summary = phases(step, pairs, touching, height)

@@ -58,7 +58,6 @@ FIXED_GRAINS = tuple(c for c in COUPLINGS if c not in EXCHANGING)
 METHODS = ("fast", "exact", "saddle")
 
 
-
 def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIENTS):
     """Height (d_p) a half of length half_length loses to its visible free volume,
     V_f / (1 + sqrt3/2) over the top area (1 + delta) half_length."""
