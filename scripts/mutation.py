@@ -10,7 +10,9 @@ MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...
 without one, every module of MODULES.  Per module it prints and writes to
 OUT/scores.txt `MODULE: mutation score: K killed of M (S survived, T timeouts)`,
 and the surviving mutants' diffs to OUT/MODULE/survivors.txt.  A session is kept in
-OUT/MODULE/session.sqlite: run the command again to go on where a stopped one ended.
+OUT/MODULE/session.sqlite: run the command again to go on where a stopped one ended
+(against the tests as they are then; the module itself must be unchanged).  Each mutant
+runs its module's tests quickest first, stopping at the first failure.
 Needs the `mutation` extra (pip install -e 'analysis[mutation]').  Not part of CI: a
 tool to run before a change to the core lands (docs/testing.md).
 """
@@ -19,6 +21,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -53,6 +57,8 @@ EXCLUDED_OPERATORS = [
     r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|Pow)",
 ]
 
+DURATION_LINE = re.compile(r"^(\d+(?:\.\d+)?)s (setup|call|teardown)\s+(\S.*)$")
+
 COPIED = ("analysis", "tests", "inputs", "workflow", "scripts", "pytest.ini")
 
 
@@ -73,7 +79,35 @@ def scratch_copy(target: Path) -> None:
 def tests_command(tests: list[str], timeout: float) -> str:
     """The command every mutant of a module is tested with: its tests, first failure ends."""
     return (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
-            f"--timeout {int(timeout)} " + " ".join(tests))
+            f"--timeout {int(timeout)} " + " ".join(shlex.quote(t) for t in tests))
+
+
+def parse_durations(report: str) -> dict[str, float]:
+    """Seconds per test (setup, call and teardown summed) from pytest's
+    `--durations=0 -vv` lines such as `1.23s call     tests/test_x.py::test_y[a]`."""
+    seconds: dict[str, float] = {}
+    for line in report.splitlines():
+        match = DURATION_LINE.match(line.strip())
+        if match:
+            node = match.group(3)
+            seconds[node] = seconds.get(node, 0.0) + float(match.group(1))
+    return seconds
+
+
+def fastest_first(tests: list[str], tree: Path, env: dict, timeout: float) -> list[str]:
+    """Every test id of `tests`, quickest first (timed once, unmutated): with -x a killed
+    mutant stops at its first failing test, so the quick tests kill most mutants in
+    seconds and only a survivor pays for the slow ones.  Fails if the tests fail
+    unmutated."""
+    command = shlex.split(tests_command(tests, timeout))
+    collected = run(command + ["--collect-only"], tree, env)      # -q: one id a line
+    nodes = [line for line in collected.stdout.splitlines() if "::" in line]
+    baseline = run(command + ["--durations=0", "--durations-min=0", "-vv"], tree, env)
+    if collected.returncode != 0 or baseline.returncode != 0 or not nodes:
+        raise SystemExit(f"mutation: the tests fail unmutated ({' '.join(tests)}):\n"
+                         f"{collected.stdout[-1000:]}{baseline.stdout[-2000:]}")
+    seconds = parse_durations(baseline.stdout)
+    return sorted(nodes, key=lambda node: (seconds.get(node, 0.0), nodes.index(node)))
 
 
 def config_text(module: str, tests: list[str], timeout: float) -> str:
@@ -109,19 +143,33 @@ def score(dump: str) -> tuple[int, int, int, int]:
     return killed + timeouts, killed + timeouts + survived, survived, timeouts
 
 
+def check_unchanged(module: str, work: Path) -> None:
+    """A session's mutants are positions in the module as it was: valid only while the
+    module is unchanged (everything else, the tests above all, is taken as it is now)."""
+    kept = work / "module.txt"
+    if not kept.exists() or \
+            kept.read_text() != (REPO / "analysis" / "tapcell" / module).read_text():
+        raise SystemExit(f"mutation: {module} changed since its session: run it again "
+                         f"(remove {work})")
+
+
 def mutate(module: str, out: Path, timeout: float) -> str:
     import os
     work = out / module.replace("/", "_").removesuffix(".py")
     tree = work / "tree"
     session = work / "session.sqlite"
     fresh = not session.exists()
-    if fresh or not tree.exists():
-        scratch_copy(tree)
     if fresh:      # the module its mutants are positions in (retest checks it is unchanged)
         (work / "module.txt").write_text((REPO / "analysis" / "tapcell" / module).read_text())
+    else:
+        check_unchanged(module, work)
+    # Copied afresh each time: a stopped session can leave its last mutant in the copy,
+    # and a resumed one runs the tests as they are now, quickest first.
+    scratch_copy(tree)
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     config = work / "config.toml"
-    config.write_text(config_text(module, MODULES[module], timeout))
+    config.write_text(config_text(module, fastest_first(MODULES[module], tree, env, timeout),
+                                  timeout))
     bin_dir = Path(PYTHON).parent
     steps = []
     if fresh:
@@ -154,22 +202,13 @@ def retest(module: str, out: Path, timeout: float) -> str:
     tree, session = work / "tree", work / "session.sqlite"
     if not session.exists():
         raise SystemExit(f"mutation: {module}: no session to retest (run it first)")
-    # The session's mutants are positions in the module as it was: valid only if the
-    # module is unchanged; everything else (the tests above all) is taken as it is now.
-    source = f"analysis/tapcell/{module}"
-    if not (work / "module.txt").exists() or \
-            (work / "module.txt").read_text() != (REPO / source).read_text():
-        raise SystemExit(f"mutation: {module} changed since its session: run it again "
-                         f"(remove {work})")
+    check_unchanged(module, work)
     scratch_copy(tree)
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     bin_dir = Path(PYTHON).parent
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
-    test_command = tests_command(MODULES[module], timeout)
-    baseline = run(test_command.split(), tree, env)
-    if baseline.returncode != 0:
-        raise SystemExit(f"mutation: {module}: its tests fail unmutated:\n"
-                         f"{baseline.stdout[-2000:]}")
+    test_command = tests_command(fastest_first(MODULES[module], tree, env, timeout),
+                                 timeout)
     lines, killed, total = [], 0, 0
     for row in dump.splitlines():
         job, result = json.loads(row)

@@ -1,0 +1,80 @@
+"""scripts/mutation.py: the score read from cosmic-ray's dump, and the tests ordered
+quickest first without losing one (a test left out would let its mutants survive)."""
+
+import importlib.util
+import json
+import os
+import shlex
+
+import pytest
+
+from tests.conftest import REPO
+
+spec = importlib.util.spec_from_file_location("mutation", REPO / "scripts" / "mutation.py")
+mutation = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(mutation)
+
+
+def test_durations_are_summed_over_setup_call_and_teardown():
+    report = "\n".join([
+        "============ slowest durations ============",
+        "2.50s call     tests/test_a.py::test_slow[x-1]",
+        "0.25s setup    tests/test_a.py::test_slow[x-1]",
+        "0.00s teardown tests/test_a.py::test_quick",
+        "0.01s call     tests/test_a.py::test_quick",
+        "3 passed in 2.80s",
+    ])
+    seconds = mutation.parse_durations(report)
+    assert seconds == pytest.approx({"tests/test_a.py::test_slow[x-1]": 2.75,
+                                     "tests/test_a.py::test_quick": 0.01})
+
+
+def test_the_score_counts_run_mutants_and_a_timeout_as_killed():
+    rows = [({"id": 1}, {"worker_outcome": "normal", "test_outcome": "killed"}),
+            ({"id": 2}, {"worker_outcome": "normal", "test_outcome": "survived"}),
+            ({"id": 3}, {"worker_outcome": "timeout", "test_outcome": "killed"}),
+            ({"id": 4}, {"worker_outcome": "skipped"}),
+            ({"id": 5}, None)]
+    dump = "\n".join(json.dumps(row) for row in rows)
+    assert mutation.score(dump) == (2, 3, 1, 1)
+
+
+def test_every_test_is_kept_and_the_quick_ones_come_first(tmp_path):
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_toy.py").write_text(
+        "import time\nimport pytest\n\n"
+        "def test_slow():\n    time.sleep(0.6)\n\n"
+        "@pytest.mark.parametrize('case', ['a b', 'c'])\n"
+        "def test_quick(case):\n    pass\n\n"
+        "def test_middle():\n    time.sleep(0.2)\n")
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    order = mutation.fastest_first(["tests/test_toy.py"], tmp_path, env, timeout=60)
+    assert order[-2:] == ["tests/test_toy.py::test_middle", "tests/test_toy.py::test_slow"]
+    assert sorted(order[:2]) == ["tests/test_toy.py::test_quick[a b]",
+                                 "tests/test_toy.py::test_quick[c]"]
+    # The command cosmic-ray splits with shlex runs exactly these tests, in this order.
+    command = shlex.split(mutation.tests_command(order, 60))
+    assert command[-4:] == order
+
+
+def test_tests_that_fail_unmutated_stop_the_run_with_their_output(tmp_path):
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_bad.py").write_text("def test_bad():\n    assert 1 == 2\n")
+    with pytest.raises(SystemExit, match="fail unmutated.*test_bad"):
+        mutation.fastest_first(["tests/test_bad.py"], tmp_path, dict(os.environ), timeout=60)
+
+
+def test_a_session_goes_on_only_while_its_module_is_unchanged(tmp_path, monkeypatch):
+    module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("X = 1\n")
+    work = tmp_path / "out"
+    work.mkdir()
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    with pytest.raises(SystemExit, match="theory/toy.py changed since its session"):
+        mutation.check_unchanged("theory/toy.py", work)          # no record of it
+    (work / "module.txt").write_text("X = 1\n")
+    mutation.check_unchanged("theory/toy.py", work)
+    module.write_text("X = 2\n")
+    with pytest.raises(SystemExit, match="changed since its session"):
+        mutation.check_unchanged("theory/toy.py", work)
