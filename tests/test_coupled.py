@@ -16,7 +16,7 @@ from tapcell.theory.edwards import EdwardsEnsemble
 from tapcell.theory.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
                                      fast_joint)
 from tapcell.theory.model import LogWeight
-from tapcell.theory.partition import compositions_of
+from tapcell.theory.partition import compositions_of, fast_sum
 
 HALF_L = 34.5
 
@@ -209,3 +209,83 @@ def test_the_printed_exchanging_couplings_name_their_x_and_tension(capsys):
     out = capsys.readouterr().out
     assert "coupling own-x: delta1 0.2 | delta2 0.3, X 0.1 | 0.25 (each half its own)" in out
     assert "common surface held by tau = " in out and " grains 29" in out and " top 73." in out
+
+
+def test_independent_halves_multiply_their_sums():
+    """ln Z of independent halves is the sum of the two halves' ln Z (different widths,
+    so a half counted twice shows)."""
+    res = CoupledEnsemble(0.2, 0.3, M=6000, coupling="independent").compute(0.3).results
+    halves = [fast_sum(LogWeight(d, 0.3, M=3000, L=HALF_L)).ln_z for d in (0.2, 0.3)]
+    assert halves[0] != pytest.approx(halves[1], rel=1e-3)
+    assert res.ln_z == pytest.approx(halves[0] + halves[1], rel=1e-12)
+
+
+def test_a_method_named_at_run_time_is_the_same_method():
+    # names built at run time, as argparse gives them: compared by value, not identity
+    exact, fast = "".join(["ex", "act"]), "".join(["fa", "st"])
+    by_name = CoupledEnsemble(0.2, 0.3, M=6, L=4.0, coupling="exchange", method=exact)
+    literal = CoupledEnsemble(0.2, 0.3, M=6, L=4.0, coupling="exchange", method="exact")
+    a, b = by_name.compute(X=0.2).results, literal.compute(X=0.2).results
+    assert a.method == "exact" and a.tension == b.tension and a.ln_z == b.ln_z
+    saddle = CoupledEnsemble(0.2, 0.3, coupling="exchange", method=fast).compute(X=0.2)
+    assert saddle.results.method == "saddle"             # fast, for an exchanging coupling
+    independent = CoupledEnsemble(0.2, 0.3, coupling="independent", method=fast)
+    assert independent.compute(0.2).results.method == "fast"
+
+
+def test_the_prediction_at_two_compactivities_uses_their_mean_except_own_x():
+    from tapcell.theory.joint_ensemble import joint_prediction_at
+    out = joint_prediction_at(0.2, 0.1, 0.3, 0.3, couplings=["independent", "own-x"])
+    assert (out.X1, out.X2) == (0.1, 0.3) and out.X == pytest.approx(0.2, rel=1e-15)
+    assert list(out.couplings) == ["independent", "own-x"]         # those asked for
+    independent = out.couplings["independent"]
+    assert independent.X == out.X
+    assert [independent.halves[k].X for k in "12"] == [out.X, out.X]
+    own = out.couplings["own-x"]
+    assert [own.halves[k].X for k in "12"] == [0.1, 0.3]
+    assert own.X == pytest.approx(0.2, rel=1e-15)             # the mean of the halves' X
+
+
+def test_the_paper_effect_compares_each_half_with_its_pure_ensemble_of_half_size():
+    from tapcell.theory.joint_ensemble import paper_effect
+    result = CoupledEnsemble(0.2, 0.3, coupling="equal-c").compute(0.2).results
+    effect = paper_effect(result, 0.15, 0.25)
+    for key, delta, X in (("1", 0.2, 0.15), ("2", 0.3, 0.25)):
+        alone = EdwardsEnsemble(delta, M=3000, L=34.5).compute(X).rho[0]
+        assert effect.alone[key] == alone
+        assert effect.coupled[key] == result.halves[key].rho[0]
+    assert effect.narrow == "1"
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_a_coupling_named_at_run_time_is_the_same_coupling(coupling):
+    # as argparse gives it: a string equal to the literal, not the same object
+    named = "".join(list(coupling))
+    for method in ("saddle", "fast"):
+        a = CoupledEnsemble(0.2, 0.3, coupling=named, method=method).compute(X1=0.2, X2=0.25)
+        b = CoupledEnsemble(0.2, 0.3, coupling=coupling, method=method).compute(X1=0.2, X2=0.25)
+        for key in "12":
+            np.testing.assert_array_equal(a.results.halves[key].rho, b.results.halves[key].rho)
+
+
+def test_own_x_takes_both_halves_compactivities_and_nothing_else():
+    from tapcell.theory.joint_ensemble import half_compactivities
+    assert half_compactivities("own-x", X1=0.1, X2=0.3) == (0.1, 0.3)
+    for given in ({"X": 0.2}, {"X": 0.2, "X1": 0.1, "X2": 0.3}, {"X1": 0.1}, {"X2": 0.3},
+                  {"X": 0.2, "X1": 0.1}):
+        with pytest.raises(ValueError, match="own-x takes each half's own compactivity"):
+            half_compactivities("own-x", **given)
+
+
+def test_the_prediction_from_two_pure_cells_fits_each_and_names_a_width_out_of_reach():
+    from tapcell.theory.edwards import FitError, fit_compactivity
+    from tapcell.theory.joint_ensemble import joint_prediction, joint_prediction_at
+    out = joint_prediction(0.2, 0.62, 0.3, 0.55, couplings=["independent"])
+    X1, X2 = fit_compactivity(0.2, 0.62), fit_compactivity(0.3, 0.55)
+    assert (out.X1, out.X2) == (X1, X2)
+    at = joint_prediction_at(0.2, X1, 0.3, X2, couplings=["independent"])
+    np.testing.assert_array_equal(out.couplings["independent"].halves["1"].rho,
+                                  at.couplings["independent"].halves["1"].rho)
+    for bad, width in (((0.2, 0.01, 0.3, 0.55), "0.2"), ((0.2, 0.62, 0.3, 0.01), "0.3")):
+        with pytest.raises(FitError, match=f"pure delta = {width}: rho_a = 0.01 is outside"):
+            joint_prediction(*bad, couplings=["independent"])

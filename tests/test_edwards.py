@@ -205,3 +205,91 @@ def test_a_fit_checks_delta_and_builds_its_weight_once_whatever_its_steps(monkey
     assert len(steps) > 10
     assert calls == {"check": 2, "build": 1}       # the ensemble's and its weight's
     assert EdwardsEnsemble(0.3).compute(X).rho[0] == pytest.approx(0.55, abs=1e-9)
+
+
+@pytest.mark.parametrize("delta", [0.3, 0.4])
+def test_the_grand_canonical_rows_run_from_half_a_row_to_the_last_N_with_free_volume(delta):
+    """By default N runs from ceil(L/2) to the largest N at which any state has free
+    volume: every Z(N) there is positive, and Z(N + 1) beyond the last is an empty sum
+    (ln Z = -inf, which a row beyond the range given explicitly shows too).  At delta =
+    0.4 L / N_max is within 0.2 of a whole number: the bound's coefficients matter."""
+    result = grand_canonical(delta, 0.2)
+    assert result.rows[0] == 35                               # ceil(69 / 2)
+    assert np.all(np.isfinite(result.ln_z))
+    last = result.rows[-1]
+    assert last > 69                                          # more grains than L fit
+    beyond = grand_canonical(delta, 0.2, rows=[last, last + 1, last + 2])
+    assert beyond.ln_z[0] == pytest.approx(result.ln_z[-1], rel=1e-12)
+    assert beyond.ln_z[1] == -np.inf and beyond.ln_z[2] == -np.inf
+    assert beyond.mean_N == last and beyond.most_probable_N == last
+
+
+def test_the_groups_areas_are_the_papers_or_the_computed_minimal_ones():
+    from tapcell.theory.minimal_areas import group_area_coefficients
+    from tapcell.theory.model import AREA_COEFFICIENTS
+    # a name built at run time (as from a command line) is the same name
+    assert EdwardsEnsemble(0.3, areas="".join(["pa", "per"])).coefficients is AREA_COEFFICIENTS
+    computed = EdwardsEnsemble(0.3, areas="computed")
+    np.testing.assert_array_equal(computed.coefficients, group_area_coefficients(0.3))
+    for bad in ("bogus", "average", "Paper"):                  # before and after "computed"
+        with pytest.raises(ValueError, match=f"areas must be paper or computed, got '{bad}'"):
+            EdwardsEnsemble(0.3, areas=bad)
+
+
+def test_the_exact_method_is_the_exact_sum_and_the_fast_one_the_fast_sum():
+    weight = LogWeight(0.3, 0.2, M=40, L=69)
+    exact = EdwardsEnsemble(0.3, M=40, method="exact").compute(0.2).results
+    fast = EdwardsEnsemble(0.3, M=40, method="fast").compute(0.2).results
+    assert exact.ln_z == exact_sum(weight).ln_z and fast.ln_z == fast_sum(weight).ln_z
+    assert exact.ln_z != fast.ln_z                  # the two sums differ in their last digits
+
+
+@pytest.mark.parametrize("delta, X", [(0.01, 1e-4), (0.3, 20.0)])
+def test_fit_inverts_edwards_below_and_above_its_first_bracket(delta, X):
+    """The fit starts from X in (1e-3, 1): at delta = 0.01 rho_a(1e-3) = 0.22 is far from
+    its X -> 0 limit, so a fit of rho_a(1e-4) widens the bracket down; at X = 20 up."""
+    target = rho_a(delta, X)
+    assert 0.05 < target < 0.99
+    assert fit_compactivity(delta, target) == pytest.approx(X, rel=1e-6)
+
+
+def test_targets_outside_zero_to_one_are_refused_as_such():
+    for bad in (0.0, -0.5, 1.0):
+        with pytest.raises(FitError, match=r"rho_a must be in \(0, 1\), got"):
+            fit_compactivity(0.3, bad)
+
+
+def test_the_order_parameter_range_is_the_two_limits_of_X():
+    from tapcell.theory.edwards import X_INFINITE, order_parameter_range
+    low, high = order_parameter_range(0.3)
+    assert low == rho_a(0.3, X_INFINITE)
+    assert high == pytest.approx(rho_a(0.3, 1e-4), abs=1e-12)    # X -> 0: all in group a
+    assert low < rho_a(0.3, 1.0) < high
+
+
+def test_the_paper_fit_tolerance_is_the_papers():
+    # regression pin of a quoted number: "until precision +-0.005 is reached on the order
+    # parameter" (paper, "Calculations according to the canonical ensemble")
+    assert PAPER_FIT_TOLERANCE == 0.005
+
+
+def test_the_grand_canonical_mean_is_the_explicit_average_over_N():
+    """<N> = sum_N N Z(N) / sum_N Z(N), with each Z(N) from the exact sum: a small, loose
+    cell (M = 30, X = 20), where Z(N) falls by only e^2.4 per grain a row, so the
+    average is not just its smallest N."""
+    rows = np.arange(35, 41)
+    result = grand_canonical(0.3, 20.0, M=30, rows=rows)
+    ln_z = np.array([exact_sum(LogWeight(0.3, 20.0, M=30, row_length=n)).ln_z for n in rows])
+    weights = np.exp(ln_z - ln_z.max())
+    explicit = float(rows @ weights / weights.sum())
+    assert 35.05 < explicit < 35.2
+    assert result.mean_N == pytest.approx(explicit, abs=1e-4)
+    assert result.most_probable_N == 35
+
+
+def test_the_free_volume_per_grain_is_the_cells_over_M():
+    res = EdwardsEnsemble(0.3, M=6000).compute(0.2).results
+    assert res.free_volume > 0
+    assert res.free_volume_per_grain == pytest.approx(res.free_volume / 6000, rel=1e-15)
+    small = EdwardsEnsemble(0.3, M=40, method="".join(["ex", "act"])).compute(0.2).results
+    assert small.ln_z == exact_sum(LogWeight(0.3, 0.2, M=40, L=69)).ln_z   # by value
