@@ -16,7 +16,7 @@ from tapcell.theory.edwards import EdwardsEnsemble
 from tapcell.theory.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
                                      fast_joint)
 from tapcell.theory.model import LogWeight
-from tapcell.theory.partition import compositions_of, fast_sum
+from tapcell.theory.partition import compositions_of, exact_sum, fast_sum
 
 HALF_L = 34.5
 
@@ -231,6 +231,17 @@ def test_a_method_named_at_run_time_is_the_same_method():
     assert saddle.results.method == "saddle"             # fast, for an exchanging coupling
     independent = CoupledEnsemble(0.2, 0.3, coupling="independent", method=fast)
     assert independent.compute(0.2).results.method == "fast"
+    saddle_name = "".join(["sad", "dle"])
+    for coupling in ("independent", "equal-c"):
+        a = CoupledEnsemble(0.2, 0.3, coupling=coupling, method=saddle_name).compute(0.2)
+        b = CoupledEnsemble(0.2, 0.3, coupling=coupling, method="saddle").compute(0.2)
+        np.testing.assert_array_equal(a.results.halves["1"].rho, b.results.halves["1"].rho)
+    # M = 40 a half: large enough for the fast sum to differ from the exact one (1e-7)
+    small = dict(M=80, L=69.0, coupling="independent")
+    a = CoupledEnsemble(0.2, 0.3, method=exact, **small).compute(0.2).results
+    weights = [LogWeight(d, 0.2, M=40, L=34.5) for d in (0.2, 0.3)]
+    assert a.ln_z == pytest.approx(sum(exact_sum(w).ln_z for w in weights), rel=1e-14)
+    assert a.ln_z != pytest.approx(sum(fast_sum(w).ln_z for w in weights), rel=1e-9)
 
 
 def test_the_prediction_at_two_compactivities_uses_their_mean_except_own_x():
@@ -289,3 +300,56 @@ def test_the_prediction_from_two_pure_cells_fits_each_and_names_a_width_out_of_r
     for bad, width in (((0.2, 0.01, 0.3, 0.55), "0.2"), ((0.2, 0.62, 0.3, 0.01), "0.3")):
         with pytest.raises(FitError, match=f"pure delta = {width}: rho_a = 0.01 is outside"):
             joint_prediction(*bad, couplings=["independent"])
+
+
+def test_a_composition_step_is_the_largest_change_of_one_grain_to_a_neighbouring_group():
+    from tapcell.theory.model import AREA_COEFFICIENTS
+    for coupling in ("equal-height", "equal-c"):
+        kappas = constraint_scales(coupling, (0.2, 0.3))
+        changes = [abs(k * (AREA_COEFFICIENTS[i + 1] - AREA_COEFFICIENTS[i]))
+                   for k in kappas for i in range(4)]
+        assert composition_step(kappas) == pytest.approx(max(changes), rel=1e-15)
+
+
+def _effect_of(coupled_rho_a, X1=0.15, X2=0.25):
+    """paper_effect on a result whose halves have the given rho_a (a stand-in result)."""
+    from types import SimpleNamespace
+    from tapcell.theory.joint_ensemble import paper_effect
+    halves = {k: SimpleNamespace(rho=np.array([r, 1 - r, 0, 0, 0]))
+              for k, r in zip("12", coupled_rho_a)}
+    result = SimpleNamespace(deltas=(0.2, 0.3), half_M=3000, L=69.0, halves=halves)
+    return paper_effect(result, X1, X2)
+
+
+def test_the_paper_effect_needs_the_narrow_half_more_ordered_and_the_wide_less():
+    alone = [EdwardsEnsemble(d, M=3000, L=34.5).compute(x).rho[0]
+             for d, x in ((0.2, 0.15), (0.3, 0.25))]
+    up, down = 0.01, -0.01
+    cases = {(up, down): True, (up, up): False, (down, down): False, (down, up): False,
+             (0.0, down): False, (up, 0.0): False}            # equal is no effect
+    for (d1, d2), expected in cases.items():
+        effect = _effect_of((alone[0] + d1, alone[1] + d2))
+        assert effect.shows_effect is expected, (d1, d2)
+    # the narrow half is the one of smaller delta, whichever the key
+    assert _effect_of((0.5, 0.5)).narrow == "1"
+
+
+def test_whole_number_cells_and_a_length_of_zero():
+    whole = CoupledEnsemble(0.2, 0.3, M=6000.0, coupling="independent").compute(0.3)
+    assert whole.M == 6000 and whole.half_M == 3000
+    assert CoupledEnsemble(0.2, 0.3, M=2).half_M == 1             # the smallest cell
+    for bad, message in (({"M": 6000.5}, "M must be an integer >= 2, got 6000.5"),
+                         ({"M": 1}, "M must be an integer >= 2, got 1"),
+                         ({"L": 0.0}, "L must be > 0, got 0.0"),
+                         ({"L": -5.0}, "L must be > 0, got -5.0")):
+        with pytest.raises(ValueError, match=message):
+            CoupledEnsemble(0.2, 0.3, **bad)
+
+
+def test_only_the_constrained_couplings_have_constraint_scales():
+    from tapcell.theory.model import area_gap
+    assert constraint_scales("equal-height", (0.2, 0.3)) == (area_gap(0.2), area_gap(0.3))
+    assert constraint_scales("equal-c", (0.2, 0.3)) == (1.0, 1.0)
+    for coupling in ("independent", "exchange", "own-x", "equal"):
+        with pytest.raises(ValueError, match=f"unknown coupling '{coupling}'"):
+            constraint_scales(coupling, (0.2, 0.3))

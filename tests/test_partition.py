@@ -143,3 +143,18 @@ def test_grand_canonical_mean_N_is_the_explicit_sum_over_N():
         p = np.exp(ln_z - ln_z.max())
         assert grand.mean_N == pytest.approx(float(p @ rows / p.sum()), abs=1e-9)
         assert grand.most_probable_N == rows[int(np.argmax(ln_z))]
+
+
+@pytest.mark.parametrize("parts", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("total", [0, 1, 4, 7])
+def test_compositions_are_every_way_to_share_the_grains_once_in_lexicographic_order(total,
+                                                                                     parts):
+    import itertools
+    import math
+
+    from tapcell.theory.partition import compositions, compositions_of
+    brute = [c for c in itertools.product(range(total + 1), repeat=parts) if sum(c) == total]
+    assert len(brute) == math.comb(total + parts - 1, parts - 1)        # stars and bars
+    for made in (compositions(total, parts), compositions_of(total, parts)):
+        assert made.shape == (len(brute), parts) and made.dtype == np.int64
+        assert [tuple(row) for row in made] == brute            # product's order is lexicographic
