@@ -266,6 +266,13 @@ def test_the_paper_effect_compares_each_half_with_its_pure_ensemble_of_half_size
         assert effect.alone[key] == alone
         assert effect.coupled[key] == result.halves[key].rho[0]
     assert effect.narrow == "1"
+    # Under the paper's preset rho_a at fixed M does not depend on L; under the text's
+    # g_s = (V_f / V_f(a))^L it does, so there the halves' length L/2 shows.
+    text = paper_effect(result, 0.15, 0.25, model="text")
+    for key, delta, X in (("1", 0.2, 0.15), ("2", 0.3, 0.25)):
+        half = EdwardsEnsemble(delta, M=3000, L=34.5, model="text").compute(X).rho[0]
+        whole = EdwardsEnsemble(delta, M=3000, L=69.0, model="text").compute(X).rho[0]
+        assert text.alone[key] == half and half != pytest.approx(whole, rel=1e-3)
 
 
 @pytest.mark.parametrize("coupling", COUPLINGS)
@@ -353,3 +360,27 @@ def test_only_the_constrained_couplings_have_constraint_scales():
     for coupling in ("independent", "exchange", "own-x", "equal"):
         with pytest.raises(ValueError, match=f"unknown coupling '{coupling}'"):
             constraint_scales(coupling, (0.2, 0.3))
+
+
+def test_one_compactivity_or_the_two_halves_not_both():
+    from tapcell.theory.joint_ensemble import mean_compactivity
+    assert mean_compactivity(X=0.2) == 0.2
+    assert mean_compactivity(X1=0.1, X2=0.3) == pytest.approx(0.2, rel=1e-15)
+    for given in ({"X": 0.2, "X1": 0.1}, {"X": 0.2, "X2": 0.3},
+                  {"X": 0.2, "X1": 0.1, "X2": 0.3}):
+        with pytest.raises(ValueError, match="give X, or X1 and X2, not both"):
+            mean_compactivity(**given)
+
+
+def test_the_exact_joint_sum_is_chosen_by_its_name_at_run_time():
+    """equal-c with method "exact" (a name built at run time) is the exact joint sum:
+    the combined exact histograms of the two halves (M/2 = 100), not the fast sum."""
+    exact_name = "".join(["ex", "act"])
+    res = CoupledEnsemble(0.2, 0.3, M=200, coupling="equal-c", method=exact_name).compute(1.0)
+    weights, kappas, step, hist = _exact("equal-c", 100, 1.0)
+    exact = combine(*hist)
+    fast = fast_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+    for half, key in enumerate("12"):
+        rho = res.results.halves[key].rho
+        np.testing.assert_allclose(rho, exact.mean_n[half] / 100, rtol=1e-12)
+    assert np.abs(exact.mean_n[0] - fast.mean_n[0]).max() > 1e-6     # the two sums differ

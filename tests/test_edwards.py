@@ -229,9 +229,10 @@ def test_the_groups_areas_are_the_papers_or_the_computed_minimal_ones():
     from tapcell.theory.model import AREA_COEFFICIENTS
     # a name built at run time (as from a command line) is the same name
     assert EdwardsEnsemble(0.3, areas="".join(["pa", "per"])).coefficients is AREA_COEFFICIENTS
-    computed = EdwardsEnsemble(0.3, areas="computed")
+    computed = EdwardsEnsemble(0.3, areas="".join(["com", "puted"]))
     np.testing.assert_array_equal(computed.coefficients, group_area_coefficients(0.3))
-    for bad in ("bogus", "average", "Paper"):                  # before and after "computed"
+    # names sorting before "computed", between it and "paper", and after "paper"
+    for bad in ("bogus", "average", "Paper", "minimal", "text"):
         with pytest.raises(ValueError, match=f"areas must be paper or computed, got '{bad}'"):
             EdwardsEnsemble(0.3, areas=bad)
 
@@ -254,9 +255,29 @@ def test_fit_inverts_edwards_below_and_above_its_first_bracket(delta, X):
 
 
 def test_targets_outside_zero_to_one_are_refused_as_such():
-    for bad in (0.0, -0.5, 1.0):
+    for bad in (0.0, -0.5, 1.0, 1.2):
         with pytest.raises(FitError, match=r"rho_a must be in \(0, 1\), got"):
             fit_compactivity(0.3, bad)
+
+
+def test_the_limits_of_X_are_out_of_a_fits_reach():
+    from tapcell.theory.edwards import X_INFINITE
+    # the X -> infinity limit itself is reached at no finite X
+    with pytest.raises(FitError, match="outside the model's range"):
+        fit_compactivity(0.3, rho_a(0.3, X_INFINITE))
+    # at delta = 1e-6 a grain gains 1e-13 d_p^2 by ordering: 0.99 would need X < 1e-12
+    with pytest.raises(FitError, match="no compactivity gives rho_a = 0.99 at delta = 1e-06"):
+        fit_compactivity(1e-6, 0.99)
+
+
+def test_the_step_refinement_check_runs_only_when_asked():
+    # it repeats the sum at half the step: twice the cost, so not by default
+    assert np.isnan(EdwardsEnsemble(0.3).compute(0.2).results.refinement_change)
+    assert EdwardsEnsemble(0.3).compute(0.2, check=True).results.refinement_change < 1e-6
+
+
+def test_a_cell_two_grains_long_has_rows_of_one_and_two():
+    assert list(grand_canonical(0.3, 0.2, L=2.0).rows) == [1.0, 2.0]
 
 
 def test_the_order_parameter_range_is_the_two_limits_of_X():

@@ -158,3 +158,12 @@ def test_compositions_are_every_way_to_share_the_grains_once_in_lexicographic_or
     for made in (compositions(total, parts), compositions_of(total, parts)):
         assert made.shape == (len(brute), parts) and made.dtype == np.int64
         assert [tuple(row) for row in made] == brute            # product's order is lexicographic
+
+
+def test_integer_grid_keeps_every_point_of_its_box_with_at_most_M_grains():
+    # x* = (1, 1), sigma 0.1, width 1: each group from 0 to 2 (M caps 1 + 0.1 + 2)
+    grid = integer_grid(np.array([1.0, 1.0]), np.array([0.1, 0.1]), [0, 1], 2, 1.0)
+    expected = {(a, b) for a in range(3) for b in range(3) if a + b <= 2}
+    assert {tuple(int(v) for v in row) for row in grid} == expected     # (0, 2) ... kept
+    assert len(grid) == len(expected) == 6
+    assert integer_grid(np.array([1.0]), np.array([0.1]), [], 2, 1.0).shape == (1, 0)
