@@ -159,6 +159,7 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     tree = work / "tree"
     session = work / "session.sqlite"
     fresh = not session.exists()
+    work.mkdir(parents=True, exist_ok=True)
     if fresh:      # the module its mutants are positions in (retest checks it is unchanged)
         (work / "module.txt").write_text((REPO / "analysis" / "tapcell" / module).read_text())
     else:

@@ -318,13 +318,13 @@ def test_a_composition_step_is_the_largest_change_of_one_grain_to_a_neighbouring
         assert composition_step(kappas) == pytest.approx(max(changes), rel=1e-15)
 
 
-def _effect_of(coupled_rho_a, X1=0.15, X2=0.25):
+def _effect_of(coupled_rho_a, X1=0.15, X2=0.25, deltas=(0.2, 0.3)):
     """paper_effect on a result whose halves have the given rho_a (a stand-in result)."""
     from types import SimpleNamespace
     from tapcell.theory.joint_ensemble import paper_effect
     halves = {k: SimpleNamespace(rho=np.array([r, 1 - r, 0, 0, 0]))
               for k, r in zip("12", coupled_rho_a)}
-    result = SimpleNamespace(deltas=(0.2, 0.3), half_M=3000, L=69.0, halves=halves)
+    result = SimpleNamespace(deltas=deltas, half_M=3000, L=69.0, halves=halves)
     return paper_effect(result, X1, X2)
 
 
@@ -339,12 +339,17 @@ def test_the_paper_effect_needs_the_narrow_half_more_ordered_and_the_wide_less()
         assert effect.shows_effect is expected, (d1, d2)
     # the narrow half is the one of smaller delta, whichever the key
     assert _effect_of((0.5, 0.5)).narrow == "1"
+    swapped = _effect_of((0.5, 0.5), X1=0.25, X2=0.15, deltas=(0.3, 0.2))
+    assert swapped.narrow == "2"
+    assert _effect_of((alone[1] - 0.01, alone[0] + 0.01), X1=0.25, X2=0.15,
+                      deltas=(0.3, 0.2)).shows_effect
 
 
 def test_whole_number_cells_and_a_length_of_zero():
     whole = CoupledEnsemble(0.2, 0.3, M=6000.0, coupling="independent").compute(0.3)
     assert whole.M == 6000 and whole.half_M == 3000
     assert CoupledEnsemble(0.2, 0.3, M=2).half_M == 1             # the smallest cell
+    assert CoupledEnsemble(0.2, 0.3, L=1.0).half_L == 0.5          # any length > 0
     for bad, message in (({"M": 6000.5}, "M must be an integer >= 2, got 6000.5"),
                          ({"M": 1}, "M must be an integer >= 2, got 1"),
                          ({"L": 0.0}, "L must be > 0, got 0.0"),
