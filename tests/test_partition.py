@@ -167,3 +167,29 @@ def test_integer_grid_keeps_every_point_of_its_box_with_at_most_M_grains():
     assert {tuple(int(v) for v in row) for row in grid} == expected     # (0, 2) ... kept
     assert len(grid) == len(expected) == 6
     assert integer_grid(np.array([1.0]), np.array([0.1]), [], 2, 1.0).shape == (1, 0)
+
+
+def test_narrow_groups_are_the_narrow_ones_and_those_that_reach_zero():
+    from tapcell.theory.partition import narrow_groups
+    x_star = np.array([100.0, 100.0, 20.0, 100.0])
+    sigma = np.array([2.0, 10.0, 5.0, 4.0])
+    # 0: narrower than 4, far from 0; 2: reaches n = 0 within 5.5 sigma; 3: exactly 4 is wide
+    assert narrow_groups(x_star, sigma, 5.5) == [0, 2]
+    assert narrow_groups(x_star, sigma, 5.5, threshold=4.5) == [0, 2, 3]
+
+
+def test_integer_grid_within_its_limit_is_built():
+    grid = integer_grid(np.array([1.0, 1.0]), np.array([0.1, 0.1]), [0, 1], 2, 1.0,
+                        max_points=10)                         # 9 points in the box, 10 allowed
+    assert len(grid) == 6
+
+
+def test_the_refinement_change_is_the_largest_change_of_rho_at_half_the_step():
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import STEP, fast_sum
+    weight = LogWeight(0.3, 0.2, M=6000)
+    checked = fast_sum(weight, check=True)
+    coarse, finer = fast_sum(weight), fast_sum(weight, step=STEP / 2)
+    expected = np.abs(finer.mean_n - coarse.mean_n).max() / 6000
+    assert 0 < checked.refinement_change == pytest.approx(expected, rel=1e-9)
+    np.testing.assert_array_equal(checked.mean_n, coarse.mean_n)   # the result is the coarse sum
