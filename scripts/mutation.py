@@ -4,7 +4,7 @@ against that module's tests, in a scratch copy of the checkout (the working tree
 never touched, so runs and the workflow beside it are safe).
 
     .venv/bin/python scripts/mutation.py [MODULE ...] [--out out/mutation] [--list]
-        [--retest]
+        [--retest [--only OPERATOR:OCCURRENCE ...]]
 
 MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
 without one, every module of MODULES.  Per module it prints and writes to
@@ -193,11 +193,12 @@ def mutate(module: str, out: Path, timeout: float) -> str:
             f"{timeouts} timeouts)")
 
 
-def retest(module: str, out: Path, timeout: float) -> str:
+def retest(module: str, out: Path, timeout: float, only=None) -> str:
     """The survivors of module's session run again against the tests as they are now
     (each with cosmic-ray mutate-and-test in the scratch tree, its tests copied fresh):
     a test written for a survivor is seen to kill it without running every mutant again.
-    Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now."""
+    Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now.  `only`:
+    the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out)."""
     import os
     work = out / module.replace("/", "_").removesuffix(".py")
     tree, session = work / "tree", work / "session.sqlite"
@@ -216,6 +217,8 @@ def retest(module: str, out: Path, timeout: float) -> str:
         if not result or result.get("test_outcome") != "survived":
             continue
         mutation = job["mutations"][0]
+        if only and f"{mutation['operator_name']}:{mutation['occurrence']}" not in only:
+            continue
         done = run([str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
                     mutation["operator_name"], str(mutation["occurrence"]), test_command],
                    tree, env)
@@ -237,11 +240,15 @@ def main() -> int:
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
     parser.add_argument("--retest", action="store_true",
                         help="run each module's survivors again against the tests of now")
+    parser.add_argument("--only", nargs="+", metavar="OPERATOR:OCCURRENCE",
+                        help="with --retest: only these survivors (as in retested.txt)")
     args = parser.parse_args()
     if args.list:
         for module, tests in MODULES.items():
             print(f"{module}: {' '.join(tests)}")
         return 0
+    if args.only and not args.retest:
+        parser.error("--only goes with --retest")
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"not a module of MODULES: {', '.join(unknown)} (--list)")
@@ -249,7 +256,8 @@ def main() -> int:
         parser.error("cosmic-ray is not installed here (pip install -e 'analysis[mutation]')")
     args.out.mkdir(parents=True, exist_ok=True)
     for module in args.modules or list(MODULES):
-        line = (retest if args.retest else mutate)(module, args.out, args.timeout)
+        line = (retest(module, args.out, args.timeout, args.only) if args.retest
+                else mutate(module, args.out, args.timeout))
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:
             scores.write(line + "\n")
