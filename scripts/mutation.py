@@ -209,14 +209,20 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     bin_dir = Path(PYTHON).parent
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
+    survivors = []
+    for row in dump.splitlines():
+        job, result = json.loads(row)
+        if result and result.get("test_outcome") == "survived":
+            survivors.append(job["mutations"][0])
+    named = {f"{m['operator_name']}:{m['occurrence']}" for m in survivors}
+    unknown = sorted(set(only or ()) - named)
+    if unknown:      # checked before the tests are timed: a typo costs nothing
+        raise SystemExit(f"mutation: {module}: not a survivor of its session: "
+                         f"{', '.join(unknown)}")
     test_command = tests_command(fastest_first(MODULES[module], tree, env, timeout),
                                  timeout)
     lines, killed, total = [], 0, 0
-    for row in dump.splitlines():
-        job, result = json.loads(row)
-        if not result or result.get("test_outcome") != "survived":
-            continue
-        mutation = job["mutations"][0]
+    for mutation in survivors:
         if only and f"{mutation['operator_name']}:{mutation['occurrence']}" not in only:
             continue
         done = run([str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],

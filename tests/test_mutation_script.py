@@ -78,3 +78,22 @@ def test_a_session_goes_on_only_while_its_module_is_unchanged(tmp_path, monkeypa
     module.write_text("X = 2\n")
     with pytest.raises(SystemExit, match="changed since its session"):
         mutation.check_unchanged("theory/toy.py", work)
+
+
+def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+    module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("X = 1\n")
+    work = tmp_path / "out" / "theory_toy"
+    work.mkdir(parents=True)
+    (work / "session.sqlite").write_text("")
+    (work / "module.txt").write_text("X = 1\n")
+    survivor = {"mutations": [{"operator_name": "core/NumberReplacer", "occurrence": 3}]}
+    dump = json.dumps([survivor, {"worker_outcome": "normal", "test_outcome": "survived"}])
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    monkeypatch.setattr(mutation, "scratch_copy", lambda target: None)
+    monkeypatch.setattr(mutation, "run", lambda *a: SimpleNamespace(stdout=dump, returncode=0))
+    with pytest.raises(SystemExit, match="not a survivor of its session: core/Bogus:1$"):
+        mutation.retest("theory/toy.py", tmp_path / "out", 60,
+                        only=["core/NumberReplacer:3", "core/Bogus:1"])
