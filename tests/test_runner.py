@@ -381,9 +381,12 @@ def test_a_run_in_parts_says_which_part_it_runs(stand_in, tmp_path):
 def test_an_lmp_ended_by_any_signal_is_a_killed_run(stand_in, tmp_path, signal_name):
     from tapcell.dem.runner import RunKilled
     exe = tmp_path / "bin" / "lmp"
+    # The default action first: a test run under nohup inherits SIGHUP ignored.
+    default = ("" if signal_name == "SIGKILL"
+               else f"signal.signal(signal.{signal_name}, signal.SIG_DFL)\n")
     exe.write_text(STAND_IN.replace('(out / "tap.restart").write_text("restart")',
                                     '(out / "tap.restart").write_text("restart")\n'
-                                    'import os, signal\n'
+                                    'import os, signal\n' + default +
                                     f'os.kill(os.getpid(), signal.{signal_name})'))
     run, _ = stand_in
     with pytest.raises(RunKilled, match="was killed"):
