@@ -107,7 +107,7 @@ def fastest_first(tests: list[str], tree: Path, env: dict, timeout: float) -> li
         raise SystemExit(f"mutation: the tests fail unmutated ({' '.join(tests)}):\n"
                          f"{collected.stdout[-1000:]}{baseline.stdout[-2000:]}")
     seconds = parse_durations(baseline.stdout)
-    return sorted(nodes, key=lambda node: (seconds.get(node, 0.0), nodes.index(node)))
+    return sorted(nodes, key=lambda node: seconds.get(node, 0.0))   # stable: ties keep order
 
 
 def config_text(module: str, tests: list[str], timeout: float) -> str:
@@ -143,25 +143,38 @@ def score(dump: str) -> tuple[int, int, int, int]:
     return killed + timeouts, killed + timeouts + survived, survived, timeouts
 
 
+def work_folder(out: Path, module: str) -> Path:
+    """OUT/theory_partition for theory/partition.py: the module's session and scratch copy."""
+    return out / module.replace("/", "_").removesuffix(".py")
+
+
+def module_source(module: str) -> Path:
+    return REPO / "analysis" / "tapcell" / module
+
+
+def mutant_name(mutation: dict) -> str:
+    """OPERATOR:OCCURRENCE, as --only takes it."""
+    return f"{mutation['operator_name']}:{mutation['occurrence']}"
+
+
 def check_unchanged(module: str, work: Path) -> None:
     """A session's mutants are positions in the module as it was: valid only while the
     module is unchanged (everything else, the tests above all, is taken as it is now)."""
     kept = work / "module.txt"
-    if not kept.exists() or \
-            kept.read_text() != (REPO / "analysis" / "tapcell" / module).read_text():
+    if not kept.exists() or kept.read_text() != module_source(module).read_text():
         raise SystemExit(f"mutation: {module} changed since its session: run it again "
                          f"(remove {work})")
 
 
 def mutate(module: str, out: Path, timeout: float) -> str:
     import os
-    work = out / module.replace("/", "_").removesuffix(".py")
+    work = work_folder(out, module)
     tree = work / "tree"
     session = work / "session.sqlite"
     fresh = not session.exists()
     work.mkdir(parents=True, exist_ok=True)
     if fresh:      # the module its mutants are positions in (retest checks it is unchanged)
-        (work / "module.txt").write_text((REPO / "analysis" / "tapcell" / module).read_text())
+        (work / "module.txt").write_text(module_source(module).read_text())
     else:
         check_unchanged(module, work)
     # Copied afresh each time: a stopped session can leave its last mutant in the copy,
@@ -200,7 +213,7 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now.  `only`:
     the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out)."""
     import os
-    work = out / module.replace("/", "_").removesuffix(".py")
+    work = work_folder(out, module)
     tree, session = work / "tree", work / "session.sqlite"
     if not session.exists():
         raise SystemExit(f"mutation: {module}: no session to retest (run it first)")
@@ -214,8 +227,7 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
         job, result = json.loads(row)
         if result and result.get("test_outcome") == "survived":
             survivors.append(job["mutations"][0])
-    named = {f"{m['operator_name']}:{m['occurrence']}" for m in survivors}
-    unknown = sorted(set(only or ()) - named)
+    unknown = sorted(set(only or ()) - {mutant_name(m) for m in survivors})
     if unknown:      # checked before the tests are timed: a typo costs nothing
         raise SystemExit(f"mutation: {module}: not a survivor of its session: "
                          f"{', '.join(unknown)}")
@@ -223,7 +235,7 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
                                  timeout)
     lines, killed, total = [], 0, 0
     for mutation in survivors:
-        if only and f"{mutation['operator_name']}:{mutation['occurrence']}" not in only:
+        if only and mutant_name(mutation) not in only:
             continue
         done = run([str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
                     mutation["operator_name"], str(mutation["occurrence"]), test_command],

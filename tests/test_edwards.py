@@ -243,6 +243,8 @@ def test_the_exact_method_is_the_exact_sum_and_the_fast_one_the_fast_sum():
     fast = EdwardsEnsemble(0.3, M=40, method="fast").compute(0.2).results
     assert exact.ln_z == exact_sum(weight).ln_z and fast.ln_z == fast_sum(weight).ln_z
     assert exact.ln_z != fast.ln_z                  # the two sums differ in their last digits
+    by_name = EdwardsEnsemble(0.3, M=40, method="".join(["ex", "act"])).compute(0.2).results
+    assert by_name.ln_z == exact.ln_z           # a name built at run time: compared by value
 
 
 @pytest.mark.parametrize("delta, X", [(0.01, 1e-4), (0.3, 20.0)])
@@ -312,5 +314,3 @@ def test_the_free_volume_per_grain_is_the_cells_over_M():
     res = EdwardsEnsemble(0.3, M=6000).compute(0.2).results
     assert res.free_volume > 0
     assert res.free_volume_per_grain == pytest.approx(res.free_volume / 6000, rel=1e-15)
-    small = EdwardsEnsemble(0.3, M=40, method="".join(["ex", "act"])).compute(0.2).results
-    assert small.ln_z == exact_sum(LogWeight(0.3, 0.2, M=40, L=69)).ln_z   # by value

@@ -23,6 +23,8 @@ REPO = Path(__file__).resolve().parents[3]
 # workflow, which passes its own) says otherwise.
 DECKS = REPO / "inputs"
 
+DECK_COPY = ".deck.in"      # the copy of its deck that a run's lmp reads
+
 
 def checkout_commit(repo: Path = REPO) -> str:
     """The short commit of the checkout at repo, that a result names beside its command;
@@ -30,7 +32,6 @@ def checkout_commit(repo: Path = REPO) -> str:
     done = subprocess.run(["git", "-C", str(repo), "rev-parse", "--short", "HEAD"],
                           capture_output=True, text=True)
     return done.stdout.strip() or "unknown"
-DECK_COPY = ".deck.in"      # the copy of its deck that a run's lmp reads
 
 
 class RunError(TapcellError):
