@@ -59,6 +59,9 @@ EXCLUDED_OPERATORS = [
 
 DURATION_LINE = re.compile(r"^(\d+(?:\.\d+)?)s (setup|call|teardown)\s+(\S.*)$")
 
+BASELINE_TIMEOUT = 600.0   # seconds a test may take unmutated, when it is timed
+PROGRESS_EVERY = 600.0     # seconds between two progress lines of a session
+
 COPIED = ("analysis", "tests", "inputs", "workflow", "scripts", "pytest.ini")
 
 
@@ -94,11 +97,12 @@ def parse_durations(report: str) -> dict[str, float]:
     return seconds
 
 
-def fastest_first(tests: list[str], tree: Path, env: dict, timeout: float) -> list[str]:
-    """Every test id of `tests`, quickest first (timed once, unmutated): with -x a killed
-    mutant stops at its first failing test, so the quick tests kill most mutants in
-    seconds and only a survivor pays for the slow ones.  Fails if the tests fail
-    unmutated."""
+def fastest_first(tests: list[str], tree: Path, env: dict,
+                  timeout: float = BASELINE_TIMEOUT) -> tuple[list[str], dict[str, float]]:
+    """Every test id of `tests`, quickest first (timed once, unmutated), and each one's
+    seconds: with -x a killed mutant stops at its first failing test, so the quick tests
+    kill most mutants in seconds and only a survivor pays for the slow ones.  Fails if
+    the tests fail unmutated."""
     command = shlex.split(tests_command(tests, timeout))
     collected = run(command + ["--collect-only"], tree, env)      # -q: one id a line
     nodes = [line for line in collected.stdout.splitlines() if "::" in line]
@@ -107,15 +111,26 @@ def fastest_first(tests: list[str], tree: Path, env: dict, timeout: float) -> li
         raise SystemExit(f"mutation: the tests fail unmutated ({' '.join(tests)}):\n"
                          f"{collected.stdout[-1000:]}{baseline.stdout[-2000:]}")
     seconds = parse_durations(baseline.stdout)
-    return sorted(nodes, key=lambda node: seconds.get(node, 0.0))   # stable: ties keep order
+    order = sorted(nodes, key=lambda node: seconds.get(node, 0.0))   # stable: ties keep order
+    return order, {node: seconds.get(node, 0.0) for node in order}
 
 
-def config_text(module: str, tests: list[str], timeout: float) -> str:
-    test_command = tests_command(tests, timeout)
+def mutant_timeouts(seconds: dict[str, float]) -> tuple[float, float]:
+    """(seconds a test may take, seconds all of a mutant's tests may take), from the
+    unmutated times: a mutant that loops is stopped (and counted as killed) after ten
+    times the slowest test or four times the whole set, not after a fixed ten minutes
+    (the floors leave room for a machine busy with other work)."""
+    slowest = max(seconds.values(), default=0.0)
+    return max(60.0, 10.0 * slowest), max(120.0, 4.0 * sum(seconds.values()))
+
+
+def config_text(module: str, tests: list[str], test_timeout: float,
+                whole_timeout: float) -> str:
+    test_command = tests_command(tests, test_timeout)
     excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
     return (f"[cosmic-ray]\n"
             f"module-path = \"analysis/tapcell/{module}\"\n"
-            f"timeout = {timeout}\n"
+            f"timeout = {whole_timeout}\n"
             f"excluded-modules = []\n"
             f"test-command = {json.dumps(test_command)}\n\n"
             f"[cosmic-ray.distributor]\nname = \"local\"\n\n"
@@ -124,6 +139,68 @@ def config_text(module: str, tests: list[str], timeout: float) -> str:
 
 def run(command: list, cwd: Path, env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+
+
+def progress(session: Path) -> tuple[int, int]:
+    """(mutants run, mutants to run in all) of a cosmic-ray session: those of the
+    operators left out (recorded as skipped) are in neither."""
+    import sqlite3
+    with sqlite3.connect(f"file:{session}?mode=ro", uri=True) as db:
+        skipped, run_ = db.execute(
+            "SELECT COALESCE(SUM(worker_outcome = 'SKIPPED'), 0), "
+            "COALESCE(SUM(worker_outcome != 'SKIPPED'), 0) FROM work_results").fetchone()
+        items = db.execute("SELECT COUNT(*) FROM work_items").fetchone()[0]
+    return run_, items - skipped
+
+
+def run_with_progress(command: list, cwd: Path, env: dict, session: Path, module: str,
+                      every: float = PROGRESS_EVERY) -> subprocess.CompletedProcess:
+    """run(), printing `MODULE: K of M mutants run` every `every` seconds meanwhile."""
+    with subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True) as process:
+        try:
+            while True:
+                try:
+                    stdout, stderr = process.communicate(timeout=every)
+                    break
+                except subprocess.TimeoutExpired:
+                    done, total = progress(session)
+                    print(f"{module}: {done} of {total} mutants run", flush=True)
+        except BaseException:      # stopped (SIGTERM, SIGHUP, Ctrl-C): no test left running
+            stop_tree(process.pid)
+            raise
+    return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below pid, read from /proc: cosmic-ray starts each mutant's tests in
+    a session of their own, so stopping its process group would leave them running."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            text = stat.read_text()
+        except OSError:            # ended meanwhile
+            continue
+        # "pid (name) state ppid ...": the name may hold spaces and parentheses
+        parents[int(stat.parent.name)] = int(text[text.rindex(")") + 2:].split()[1])
+    found, frontier = [], [pid]
+    while frontier:
+        children = [child for child, parent in parents.items() if parent in frontier]
+        found += children
+        frontier = children
+    return found
+
+
+def stop_tree(pid: int) -> None:
+    """SIGTERM to pid and everything below it, found before any is stopped (a stopped
+    parent's children would pass to init and be lost from the tree)."""
+    import os
+    import signal
+    for member in [pid] + descendants(pid):
+        try:
+            os.kill(member, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
 
 
 def score(dump: str) -> tuple[int, int, int, int]:
@@ -182,19 +259,27 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     scratch_copy(tree)
     env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     config = work / "config.toml"
-    config.write_text(config_text(module, fastest_first(MODULES[module], tree, env, timeout),
-                                  timeout))
+    order, seconds = fastest_first(MODULES[module], tree, env)
+    test_timeout, whole_timeout = (timeout, timeout) if timeout else mutant_timeouts(seconds)
+    config.write_text(config_text(module, order, test_timeout, whole_timeout))
     bin_dir = Path(PYTHON).parent
     steps = []
     if fresh:
         steps += [[str(bin_dir / "cosmic-ray"), "init", str(config), str(session)],
                   [str(bin_dir / "cr-filter-operators"), str(session), str(config)]]
-    steps.append([str(bin_dir / "cosmic-ray"), "exec", str(config), str(session)])
     for step in steps:
         done = run(step, tree, env)
         if done.returncode != 0:
             raise SystemExit(f"mutation: {module}: {' '.join(step[:2])} failed:\n"
                              f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
+    print(f"{module}: {len(order)} tests, {sum(seconds.values()):.0f} s unmutated; a "
+          f"mutant's tests may take {whole_timeout:.0f} s, each {test_timeout:.0f} s",
+          flush=True)
+    execute = [str(bin_dir / "cosmic-ray"), "exec", str(config), str(session)]
+    done = run_with_progress(execute, tree, env, session, module)
+    if done.returncode != 0:
+        raise SystemExit(f"mutation: {module}: cosmic-ray exec failed:\n"
+                         f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
     report = run([str(bin_dir / "cr-report"), str(session)], tree, env).stdout
     (work / "report.txt").write_text(report)
     survivors = run([str(bin_dir / "cr-report"), "--show-diff", "--surviving-only",
@@ -231,8 +316,8 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     if unknown:      # checked before the tests are timed: a typo costs nothing
         raise SystemExit(f"mutation: {module}: not a survivor of its session: "
                          f"{', '.join(unknown)}")
-    test_command = tests_command(fastest_first(MODULES[module], tree, env, timeout),
-                                 timeout)
+    order, seconds = fastest_first(MODULES[module], tree, env)
+    test_command = tests_command(order, timeout or mutant_timeouts(seconds)[0])
     lines, killed, total = [], 0, 0
     for mutation in survivors:
         if only and mutant_name(mutation) not in only:
@@ -253,8 +338,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="paths under analysis/tapcell")
     parser.add_argument("--out", type=Path, default=REPO / "out" / "mutation")
-    parser.add_argument("--timeout", type=float, default=600.0,
-                        help="seconds a mutant's tests may take (a hang is a kill)")
+    parser.add_argument("--timeout", type=float, default=None,
+                        help="seconds a mutant's tests may take (a hang is a kill); "
+                             "default: from the unmutated times (mutant_timeouts)")
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
     parser.add_argument("--retest", action="store_true",
                         help="run each module's survivors again against the tests of now")
@@ -273,6 +359,9 @@ def main() -> int:
     if shutil.which("cosmic-ray", path=str(Path(PYTHON).parent)) is None:
         parser.error("cosmic-ray is not installed here (pip install -e 'analysis[mutation]')")
     args.out.mkdir(parents=True, exist_ok=True)
+    import signal
+    for stop in (signal.SIGTERM, signal.SIGHUP):      # stopped: unwind, stopping the tests
+        signal.signal(stop, lambda number, frame: sys.exit(128 + number))
     for module in args.modules or list(MODULES):
         line = (retest(module, args.out, args.timeout, args.only) if args.retest
                 else mutate(module, args.out, args.timeout))

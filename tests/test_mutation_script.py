@@ -48,13 +48,21 @@ def test_every_test_is_kept_and_the_quick_ones_come_first(tmp_path):
         "def test_quick(case):\n    pass\n\n"
         "def test_middle():\n    time.sleep(0.2)\n")
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
-    order = mutation.fastest_first(["tests/test_toy.py"], tmp_path, env, timeout=60)
+    order, seconds = mutation.fastest_first(["tests/test_toy.py"], tmp_path, env, timeout=60)
+    assert list(seconds) == order and seconds["tests/test_toy.py::test_slow"] >= 0.6
     assert order[-2:] == ["tests/test_toy.py::test_middle", "tests/test_toy.py::test_slow"]
     assert sorted(order[:2]) == ["tests/test_toy.py::test_quick[a b]",
                                  "tests/test_toy.py::test_quick[c]"]
     # The command cosmic-ray splits with shlex runs exactly these tests, in this order.
     command = shlex.split(mutation.tests_command(order, 60))
     assert command[-4:] == order
+
+
+def test_a_mutants_time_is_bounded_by_the_unmutated_times_above_their_floors():
+    # slowest 30 s, all 45 s: a test may take 300 s, the whole set 180 s
+    assert mutation.mutant_timeouts({"a": 30.0, "b": 10.0, "c": 5.0}) == (300.0, 180.0)
+    assert mutation.mutant_timeouts({"a": 0.5, "b": 0.2}) == (60.0, 120.0)   # the floors
+    assert mutation.mutant_timeouts({}) == (60.0, 120.0)
 
 
 def test_tests_that_fail_unmutated_stop_the_run_with_their_output(tmp_path):
@@ -97,3 +105,74 @@ def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monk
     with pytest.raises(SystemExit, match="not a survivor of its session: core/Bogus:1$"):
         mutation.retest("theory/toy.py", tmp_path / "out", 60,
                         only=["core/NumberReplacer:3", "core/Bogus:1"])
+
+
+def _session(path, outcomes, items):
+    """A cosmic-ray session's two tables, as far as progress reads them."""
+    import sqlite3
+    with sqlite3.connect(path) as db:
+        db.execute("CREATE TABLE work_items (job_id VARCHAR PRIMARY KEY)")
+        db.execute("CREATE TABLE work_results (worker_outcome VARCHAR, job_id VARCHAR)")
+        db.executemany("INSERT INTO work_items VALUES (?)", [(str(k),) for k in range(items)])
+        db.executemany("INSERT INTO work_results VALUES (?, ?)",
+                       [(outcome, str(k)) for k, outcome in enumerate(outcomes)])
+
+
+def test_progress_counts_the_mutants_run_of_those_to_run(tmp_path):
+    session = tmp_path / "session.sqlite"
+    _session(session, ["SKIPPED", "NORMAL", "SKIPPED", "TIMEOUT", "NORMAL"], items=9)
+    assert mutation.progress(session) == (3, 7)       # 2 of the 9 left out as skipped
+    empty = tmp_path / "empty.sqlite"
+    _session(empty, [], items=4)
+    assert mutation.progress(empty) == (0, 4)
+
+
+def test_a_long_session_prints_its_progress_while_it_runs(tmp_path, capsys):
+    session = tmp_path / "session.sqlite"
+    _session(session, ["NORMAL"], items=5)
+    command = [mutation.PYTHON, "-c", "import time; time.sleep(1.0); print('ran')"]
+    done = mutation.run_with_progress(command, tmp_path, dict(os.environ), session,
+                                      "theory/toy.py", every=0.2)
+    assert done.returncode == 0 and done.stdout == "ran\n"
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) >= 2 and set(lines) == {"theory/toy.py: 1 of 5 mutants run"}
+
+
+def test_a_stopped_session_leaves_no_test_running(tmp_path):
+    # A stand-in for cosmic-ray exec: it starts a "test" in a session of its own, as
+    # cosmic-ray does, and waits.  Stopping the stand-in must stop that test too.
+    import signal
+    import subprocess
+    import sys
+    import time
+    test_pid = tmp_path / "test.pid"
+    stand_in = (f"import subprocess, sys, time\n"
+                f"test = subprocess.Popen([sys.executable, '-c', 'import time; "
+                f"time.sleep(60)'], start_new_session=True)\n"
+                f"open({str(test_pid)!r}, 'w').write(str(test.pid))\n"
+                f"time.sleep(60)\n")
+    driver = (f"import importlib.util, os, signal, sys\n"
+              f"spec = importlib.util.spec_from_file_location('m', "
+              f"{str(REPO / 'scripts' / 'mutation.py')!r})\n"
+              f"m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)\n"
+              f"signal.signal(signal.SIGTERM, lambda n, f: sys.exit(143))\n"
+              f"m.run_with_progress([sys.executable, '-c', {stand_in!r}], '.', "
+              f"dict(os.environ), None, 'theory/toy.py', every=30)\n")
+    process = subprocess.Popen([sys.executable, "-c", driver], cwd=tmp_path)
+    for _ in range(200):
+        if test_pid.exists() and test_pid.read_text():
+            break
+        time.sleep(0.05)
+    test = int(test_pid.read_text())
+    assert test in mutation.descendants(process.pid)
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=10) == 143
+    for _ in range(100):
+        try:
+            os.kill(test, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(test, signal.SIGKILL)
+        pytest.fail("the mutant's test outlived its stopped session")

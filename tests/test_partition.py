@@ -193,3 +193,36 @@ def test_the_refinement_change_is_the_largest_change_of_rho_at_half_the_step():
     expected = np.abs(finer.mean_n - coarse.mean_n).max() / 6000
     assert 0 < checked.refinement_change == pytest.approx(expected, rel=1e-9)
     np.testing.assert_array_equal(checked.mean_n, coarse.mean_n)   # the result is the coarse sum
+
+
+class _Lorentzians:
+    """A built ln w = sum_i 1 / (1 + t_i^2), t_i = (n_i - c_i) / s: one peak at c, and
+    convex in t_i beyond |t_i| > 1/sqrt(3), where Newton's step leads downhill."""
+
+    def __init__(self, centre, s):
+        self.centre, self.s = np.asarray(centre, float), s
+        self.M = int(round(self.centre.sum()))
+
+    def __call__(self, n):
+        t = (np.atleast_2d(n) - self.centre) / self.s
+        return (1.0 / (1.0 + t ** 2)).sum(axis=1)
+
+    def continuous(self, n):
+        t = (np.asarray(n, float) - self.centre) / self.s
+        grad = -2.0 * t / (1.0 + t ** 2) ** 2 / self.s
+        hess = np.diag((6.0 * t ** 2 - 2.0) / (1.0 + t ** 2) ** 3 / self.s ** 2)
+        return float((1.0 / (1.0 + t ** 2)).sum()), grad, hess
+
+
+def test_the_saddle_point_climbs_where_newtons_step_would_lead_downhill():
+    from tapcell.theory.partition import compositions_of, saddle_point
+    weight = _Lorentzians([9.3, 7.3, 6.7, 8.9, 7.8], s=0.2)      # M = 40
+    # The start, the best point of the grid of step M/20 = 2, is (10, 8, 6, 8, 8): every
+    # |t_i| >= 1 there, so the Hessian is positive definite and Newton's step descends.
+    grid = compositions_of(20, 5) * 2.0
+    start = grid[np.argmax(weight(grid))]
+    np.testing.assert_array_equal(start, [10, 8, 6, 8, 8])
+    value, grad, hess = weight.continuous(start)
+    assert np.linalg.eigvalsh(hess).min() > 0
+    n_star, _ = saddle_point(weight)
+    np.testing.assert_allclose(n_star, weight.centre, atol=1e-6)
