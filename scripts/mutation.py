@@ -12,7 +12,10 @@ OUT/scores.txt `MODULE: mutation score: K killed of M (S survived, T timeouts)`,
 and the surviving mutants' diffs to OUT/MODULE/survivors.txt.  A session is kept in
 OUT/MODULE/session.sqlite: run the command again to go on where a stopped one ended
 (against the tests as they are then; the module itself must be unchanged).  Each mutant
-runs its module's tests quickest first, stopping at the first failure.
+runs its module's tests quickest first, stopping at the first failure; each test may
+take ten times its unmutated time (at least 20 s: scripts/mutation_limits.py), so a
+mutant that loops costs seconds, and counts as killed.  A running session prints its
+progress every ten minutes; stopped (SIGTERM, SIGHUP, Ctrl-C), it stops its tests too.
 Needs the `mutation` extra (pip install -e 'analysis[mutation]').  Not part of CI: a
 tool to run before a change to the core lands (docs/testing.md).
 """
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shlex
 import shutil
@@ -61,6 +65,7 @@ DURATION_LINE = re.compile(r"^(\d+(?:\.\d+)?)s (setup|call|teardown)\s+(\S.*)$")
 
 BASELINE_TIMEOUT = 600.0   # seconds a test may take unmutated, when it is timed
 PROGRESS_EVERY = 600.0     # seconds between two progress lines of a session
+TEST_LIMIT_FLOOR = 20.0    # seconds any one test may take in a mutant (test_limits)
 
 COPIED = ("analysis", "tests", "inputs", "workflow", "scripts", "pytest.ini")
 
@@ -82,7 +87,8 @@ def scratch_copy(target: Path) -> None:
 def tests_command(tests: list[str], timeout: float) -> str:
     """The command every mutant of a module is tested with: its tests, first failure ends."""
     return (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
-            f"--timeout {int(timeout)} " + " ".join(shlex.quote(t) for t in tests))
+            f"-p mutation_limits --timeout {int(timeout)} "
+            + " ".join(shlex.quote(t) for t in tests))
 
 
 def parse_durations(report: str) -> dict[str, float]:
@@ -122,6 +128,21 @@ def mutant_timeouts(seconds: dict[str, float]) -> tuple[float, float]:
     (the floors leave room for a machine busy with other work)."""
     slowest = max(seconds.values(), default=0.0)
     return max(60.0, 10.0 * slowest), max(120.0, 4.0 * sum(seconds.values()))
+
+
+def test_limits(seconds: dict[str, float]) -> dict[str, float]:
+    """Each test's own limit, ten times its unmutated time and at least TEST_LIMIT_FLOOR
+    (scripts/mutation_limits.py applies them)."""
+    return {node: max(TEST_LIMIT_FLOOR, 10.0 * time) for node, time in seconds.items()}
+
+
+def limited_env(tree: Path, work: Path, seconds: dict[str, float]) -> dict:
+    """The environment of a module's mutants: the scratch copy's package and
+    scripts/mutation_limits.py importable, and each test's limit in work/limits.json."""
+    limits = work / "limits.json"
+    limits.write_text(json.dumps(test_limits(seconds), indent=0))
+    return {**os.environ, "MUTATION_TEST_LIMITS": str(limits),
+            "PYTHONPATH": f"{tree / 'analysis'}{os.pathsep}{tree / 'scripts'}"}
 
 
 def config_text(module: str, tests: list[str], test_timeout: float,
@@ -194,7 +215,6 @@ def descendants(pid: int) -> list[int]:
 def stop_tree(pid: int) -> None:
     """SIGTERM to pid and everything below it, found before any is stopped (a stopped
     parent's children would pass to init and be lost from the tree)."""
-    import os
     import signal
     for member in [pid] + descendants(pid):
         try:
@@ -244,7 +264,6 @@ def check_unchanged(module: str, work: Path) -> None:
 
 
 def mutate(module: str, out: Path, timeout: float) -> str:
-    import os
     work = work_folder(out, module)
     tree = work / "tree"
     session = work / "session.sqlite"
@@ -257,9 +276,9 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     # Copied afresh each time: a stopped session can leave its last mutant in the copy,
     # and a resumed one runs the tests as they are now, quickest first.
     scratch_copy(tree)
-    env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
     config = work / "config.toml"
-    order, seconds = fastest_first(MODULES[module], tree, env)
+    order, seconds = fastest_first(MODULES[module], tree, limited_env(tree, work, {}))
+    env = limited_env(tree, work, seconds)
     test_timeout, whole_timeout = (timeout, timeout) if timeout else mutant_timeouts(seconds)
     config.write_text(config_text(module, order, test_timeout, whole_timeout))
     bin_dir = Path(PYTHON).parent
@@ -297,14 +316,13 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     a test written for a survivor is seen to kill it without running every mutant again.
     Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now.  `only`:
     the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out)."""
-    import os
     work = work_folder(out, module)
     tree, session = work / "tree", work / "session.sqlite"
     if not session.exists():
         raise SystemExit(f"mutation: {module}: no session to retest (run it first)")
     check_unchanged(module, work)
     scratch_copy(tree)
-    env = {**os.environ, "PYTHONPATH": str(tree / "analysis")}
+    env = limited_env(tree, work, {})
     bin_dir = Path(PYTHON).parent
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
     survivors = []
@@ -317,6 +335,7 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
         raise SystemExit(f"mutation: {module}: not a survivor of its session: "
                          f"{', '.join(unknown)}")
     order, seconds = fastest_first(MODULES[module], tree, env)
+    env = limited_env(tree, work, seconds)
     test_command = tests_command(order, timeout or mutant_timeouts(seconds)[0])
     lines, killed, total = [], 0, 0
     for mutation in survivors:

@@ -47,7 +47,7 @@ def test_every_test_is_kept_and_the_quick_ones_come_first(tmp_path):
         "@pytest.mark.parametrize('case', ['a b', 'c'])\n"
         "def test_quick(case):\n    pass\n\n"
         "def test_middle():\n    time.sleep(0.2)\n")
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": str(REPO / "scripts")}
     order, seconds = mutation.fastest_first(["tests/test_toy.py"], tmp_path, env, timeout=60)
     assert list(seconds) == order and seconds["tests/test_toy.py::test_slow"] >= 0.6
     assert order[-2:] == ["tests/test_toy.py::test_middle", "tests/test_toy.py::test_slow"]
@@ -65,11 +65,31 @@ def test_a_mutants_time_is_bounded_by_the_unmutated_times_above_their_floors():
     assert mutation.mutant_timeouts({}) == (60.0, 120.0)
 
 
+def test_each_test_is_stopped_at_its_own_limit(tmp_path):
+    # A quick test that loops is stopped at ten times its own time (floor 20 s), not at
+    # the limit of the slowest test: here limits of 0.5 s, as if the floor were lower.
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_toy.py").write_text(
+        "import time\n\n"
+        "def test_loops():\n    time.sleep(30)\n\n"
+        "def test_quick():\n    pass\n")
+    assert mutation.test_limits({"a": 0.1, "b": 3.0}) == {"a": 20.0, "b": 30.0}
+    limits = tmp_path / "limits.json"
+    limits.write_text(json.dumps({"tests/test_toy.py::test_loops": 0.5,
+                                  "tests/test_toy.py::test_quick": 0.5}))
+    env = {**os.environ, "MUTATION_TEST_LIMITS": str(limits),
+           "PYTHONPATH": str(REPO / "scripts")}
+    command = shlex.split(mutation.tests_command(["tests/test_toy.py"], 600))
+    done = mutation.run(command, tmp_path, env)
+    assert done.returncode == 1 and "Timeout (>0.5s" in done.stdout, done.stdout[-2000:]
+
+
 def test_tests_that_fail_unmutated_stop_the_run_with_their_output(tmp_path):
     (tmp_path / "tests").mkdir()
     (tmp_path / "tests" / "test_bad.py").write_text("def test_bad():\n    assert 1 == 2\n")
     with pytest.raises(SystemExit, match="fail unmutated.*test_bad"):
-        mutation.fastest_first(["tests/test_bad.py"], tmp_path, dict(os.environ), timeout=60)
+        mutation.fastest_first(["tests/test_bad.py"], tmp_path,
+                               {**os.environ, "PYTHONPATH": str(REPO / "scripts")}, timeout=60)
 
 
 def test_a_session_goes_on_only_while_its_module_is_unchanged(tmp_path, monkeypatch):

@@ -355,7 +355,9 @@ def test_a_decks_defaults_are_its_index_variables(tmp_path):
                     "variable W equal (1+${delta})*${dp}\n"
                     "fix tap index 3 4                  # not a variable\n"
                     "# variable old index 1\n"
-                    "variable short index\n")
+                    "variable short index\n"
+                    "variable tag string pure         # not an index variable\n"
+                    "velocity all index 1             # not a variable\n")
     assert deck_defaults(deck) == {"dt": "2e-5", "fill": "random", "seed": "15485863",
                                    "widths": "0.2"}
 
@@ -395,7 +397,7 @@ def test_an_lmp_ended_by_any_signal_is_a_killed_run(stand_in, tmp_path, signal_n
 
 @pytest.mark.parametrize("output, error", [
     ("LIGGGHTS (3.8.0)\nSegmentation fault in the last line", "Segmentation fault in the last line"),
-    ("", ""),
+    ("", "the deck's check ended with code 3 and printed nothing"),
 ])
 def test_a_check_that_fails_without_an_error_line_names_its_last_line(tmp_path, output, error):
     from tapcell.dem.runner import check_run
@@ -481,3 +483,120 @@ def test_the_checkout_commit_is_gits_or_unknown(tmp_path):
                               capture_output=True, text=True).stdout.strip() or "unknown"
     assert checkout_commit() == expected
     assert checkout_commit(tmp_path) == "unknown"       # not a git checkout
+
+
+def test_a_run_needs_its_deck(stand_in, tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(RunError, match="no deck .*empty/tap_pure.in \\(--decks\\)"):
+        run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {},
+                 lmp=str(tmp_path / "bin" / "lmp"), decks=tmp_path / "empty")
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("launcher, flag", [
+    ("mpirun", "-np"), ("/usr/bin/mpiexec", "-np"), ("/opt/site/wrapped_mpirun", "-np"),
+    ("srun", "-n"), ("/usr/bin/srun", "-n")])
+def test_ranks_are_counted_with_the_launchers_own_flag(tmp_path, launcher, flag):
+    from tapcell.dem.runner import dem_command
+    cell = Cell.parse("pure_0.3")
+    command = dem_command(cell, tmp_path, 3, {}, 2, False, "lmp", launcher, tmp_path)
+    assert command[:4] == [launcher, flag, "2", "lmp"]
+    assert dem_command(cell, tmp_path, 3, {}, 1, False, "lmp", launcher, tmp_path)[0] == "lmp"
+
+
+@pytest.mark.parametrize("every", [1, 2.0, 4])
+def test_every_whole_number_of_taps_from_one_goes(stand_in, tmp_path, every):
+    run, commands = stand_in
+    exe = tmp_path / "bin" / "lmp"
+    assert run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 4, {}, lmp=str(exe),
+                    decks=tmp_path / "decks", echo=lambda m: None, every=every) == "ran"
+    ends = [variables(command)["taps"] for command in commands()]
+    assert ends == [str(end) for end in range(int(every), 5, int(every))]
+
+
+@pytest.mark.parametrize("every", [0, 2.5, -1.5])
+def test_every_that_is_no_count_of_taps_is_refused(stand_in, tmp_path, every):
+    with pytest.raises(RunError, match=f"every must be a whole number of taps >= 1, "
+                                       f"got {every!r}"):
+        run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 4, {},
+                 lmp=str(tmp_path / "bin" / "lmp"), decks=tmp_path / "decks", every=every)
+
+
+def test_a_run_of_one_tap_and_its_restart_resumes(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1])
+    assert run(tmp_path / "run") == "resumed"
+    assert variables(commands()[0])["resume"] == "1"
+
+
+def test_a_check_whose_lmp_is_killed_fails(tmp_path):
+    from tapcell.dem.runner import check_run
+    exe = tmp_path / "lmp"
+    exe.write_text(f"#!{sys.executable}\nimport os, signal\nprint('LIGGGHTS (3.8.0)')\n"
+                   "os.kill(os.getpid(), signal.SIGKILL)\n")
+    exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
+    (tmp_path / "decks").mkdir()
+    (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
+    with pytest.raises(RunError, match="pure_0.3: the deck's check was killed \\(signal 9\\)"):
+        check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                  decks=tmp_path / "decks")
+
+
+def _lmp_that_taps_and_waits(tmp_path, ignore_sigterm=False):
+    """A stand-in lmp that says one tap, writes its process id and waits a minute."""
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(f"#!{sys.executable}\nimport os, signal, sys, time\n"
+                   + ("signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" if ignore_sigterm
+                      else "signal.signal(signal.SIGTERM, signal.SIG_DFL)\n")
+                   + f"open({str(tmp_path / 'lmp.pid')!r}, 'w').write(str(os.getpid()))\n"
+                   "print('fix tap: tap 1 jammed', flush=True)\ntime.sleep(60)\n")
+    return exe
+
+
+def _ended(pid, seconds=10.0):
+    import os
+    import time
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_a_run_stopped_twice_names_the_signal_that_stopped_it(stand_in, tmp_path):
+    import os
+    import signal
+    from tapcell.dem.runner import RunKilled
+    exe = _lmp_that_taps_and_waits(tmp_path)
+
+    def echo(line):       # SIGTERM, then SIGINT, to this process while lmp runs
+        if "fix tap: tap" in line:
+            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), signal.SIGINT)
+    with pytest.raises(RunKilled, match="stopped by signal 15 after 0 of 3 taps"):
+        run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                 decks=tmp_path / "decks", echo=echo)
+    assert _ended(int((tmp_path / "lmp.pid").read_text()))
+
+
+def test_a_stopped_lmp_that_does_not_end_is_killed_after_the_grace(stand_in, tmp_path,
+                                                                    monkeypatch):
+    # tapcell dem is stopped and then fails (here: its console is gone) while lmp,
+    # which ignores SIGTERM, runs on: lmp is killed once STOP_GRACE has passed.
+    import os
+    import signal
+    from tapcell.dem import runner
+    monkeypatch.setattr(runner, "STOP_GRACE", 0.5)
+    exe = _lmp_that_taps_and_waits(tmp_path, ignore_sigterm=True)
+
+    def echo(line):
+        if "fix tap: tap" in line:
+            os.kill(os.getpid(), signal.SIGTERM)
+            raise BrokenPipeError("the console is gone")
+    with pytest.raises(BrokenPipeError, match="the console is gone"):
+        run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
+                 decks=tmp_path / "decks", echo=echo)
+    assert _ended(int((tmp_path / "lmp.pid").read_text()), seconds=2.0)

@@ -24,6 +24,7 @@ REPO = Path(__file__).resolve().parents[3]
 DECKS = REPO / "inputs"
 
 DECK_COPY = ".deck.in"      # the copy of its deck that a run's lmp reads
+STOP_GRACE = 30.0           # seconds a stopped lmp has to end before it is killed
 
 
 def checkout_commit(repo: Path = REPO) -> str:
@@ -116,6 +117,8 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
     --carry-every packs the run there)."""
     if every is not None and (isinstance(every, bool) or int(every) != every or every < 1):
         raise RunError(f"{cell.name}: every must be a whole number of taps >= 1, got {every!r}")
+    if every is not None:
+        every = int(every)          # 2.0 too: a part ends at tap 2, not at "2.0"
     folder = Path(folder).absolute()
     decks = Path(decks if decks is not None else DECKS).absolute()
     if "/" in lmp:
@@ -171,10 +174,15 @@ def check_run(cell: Cell, folder: Path, taps: int, protocol: dict, lmp: str = "l
                           lmp, "mpirun", decks)
     proc = subprocess.run(command, capture_output=True, text=True, errors="replace",
                           stdin=subprocess.DEVNULL, env=_mpi_env())
+    if proc.returncode < 0:
+        raise RunError(f"{cell.name}: the deck's check was killed (signal "
+                       f"{-proc.returncode})")
     if proc.returncode != 0:
         lines = (proc.stdout + proc.stderr).splitlines()
-        error = next((l for l in lines if l.startswith("ERROR")), lines[-1] if lines else "")
-        raise RunError(f"{cell.name}: {error}")
+        said = lines[-1] if lines else (f"the deck's check ended with code "
+                                        f"{proc.returncode} and printed nothing")
+        raise RunError(f"{cell.name}: " + next((l for l in lines if l.startswith("ERROR")),
+                                                said))
 
 
 def _mpi_env() -> dict:
@@ -266,7 +274,7 @@ def _stopping_with(process):
             signal.signal(sig, handler)
         if stopped and process.poll() is None:
             try:
-                process.wait(timeout=30)
+                process.wait(timeout=STOP_GRACE)
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
