@@ -226,3 +226,22 @@ def test_the_saddle_point_climbs_where_newtons_step_would_lead_downhill():
     assert np.linalg.eigvalsh(hess).min() > 0
     n_star, _ = saddle_point(weight)
     np.testing.assert_allclose(n_star, weight.centre, atol=1e-6)
+
+
+def test_the_exact_sum_counts_every_composition_once():
+    # compositions of M grains into 5 groups: (M + 4 choose 4), 1001 at M = 10
+    import math
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import exact_sum
+    for M in (1, 10):
+        assert exact_sum(LogWeight(0.3, 0.5, M=M, L=5)).points == math.comb(M + 4, 4)
+
+
+def test_the_fast_sum_refines_its_step_only_when_asked():
+    import math
+    from tapcell.theory.model import LogWeight
+    from tapcell.theory.partition import fast_sum
+    weight = LogWeight(0.3, 0.5, M=600, L=69)
+    plain, checked = fast_sum(weight), fast_sum(weight, check=True)
+    assert math.isnan(plain.refinement_change) and checked.refinement_change >= 0
+    assert checked.ln_z == plain.ln_z            # the result is the coarse sum's either way

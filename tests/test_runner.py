@@ -397,6 +397,7 @@ def test_an_lmp_ended_by_any_signal_is_a_killed_run(stand_in, tmp_path, signal_n
 
 @pytest.mark.parametrize("output, error", [
     ("LIGGGHTS (3.8.0)\nSegmentation fault in the last line", "Segmentation fault in the last line"),
+    ("LIGGGHTS (3.8.0)\nReading the deck\nSegmentation fault", "Segmentation fault"),
     ("", "the deck's check ended with code 3 and printed nothing"),
 ])
 def test_a_check_that_fails_without_an_error_line_names_its_last_line(tmp_path, output, error):
@@ -600,3 +601,33 @@ def test_a_stopped_lmp_that_does_not_end_is_killed_after_the_grace(stand_in, tmp
         run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
                  decks=tmp_path / "decks", echo=echo)
     assert _ended(int((tmp_path / "lmp.pid").read_text()), seconds=2.0)
+
+
+def test_an_lmp_that_ends_well_before_its_taps_is_a_failed_run(stand_in, tmp_path):
+    # code 0, but the table stops at tap 2 of 3 (a deck that ends its loop early)
+    exe = tmp_path / "bin" / "lmp"
+    exe.write_text(STAND_IN.replace('for tap in range(done + 1, int(var["taps"]) + 1):',
+                                    'for tap in range(done + 1, int(var["taps"])):'))
+    run, _ = stand_in
+    with pytest.raises(RunError, match="ended with code 0 after 2 of 3 taps"):
+        run(tmp_path / "run")
+
+
+def test_the_signal_handlers_are_given_back_after_a_run(stand_in, tmp_path):
+    import signal
+    run, _ = stand_in
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+    assert run(tmp_path / "run") == "ran"
+    assert {sig: signal.getsignal(sig) for sig in before} == before
+
+
+def test_an_lmp_named_alone_is_found_on_the_path(stand_in, tmp_path, monkeypatch):
+    import os
+    run_in = tmp_path / "elsewhere"
+    run_in.mkdir()
+    monkeypatch.chdir(run_in)          # no lmp here: a bare name is looked up on PATH
+    monkeypatch.setenv("PATH", f"{tmp_path / 'bin'}{os.pathsep}{os.environ['PATH']}")
+    _, commands = stand_in
+    assert run_cell(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp="lmp",
+                    decks=tmp_path / "decks", echo=lambda m: None) == "ran"
+    assert commands()[0][0] == "-log"          # the stand-in was called, as lmp
