@@ -530,15 +530,20 @@ def test_a_run_of_one_tap_and_its_restart_resumes(stand_in, tmp_path):
     assert variables(commands()[0])["resume"] == "1"
 
 
-def test_a_check_whose_lmp_is_killed_fails(tmp_path):
+@pytest.mark.parametrize("signal_name, number", [("SIGHUP", 1), ("SIGKILL", 9)])
+def test_a_check_whose_lmp_is_killed_fails(tmp_path, signal_name, number):
     from tapcell.dem.runner import check_run
     exe = tmp_path / "lmp"
+    # the default action first: a test run under nohup inherits SIGHUP ignored
+    default = ("" if signal_name == "SIGKILL"
+               else f"signal.signal(signal.{signal_name}, signal.SIG_DFL)\n")
     exe.write_text(f"#!{sys.executable}\nimport os, signal\nprint('LIGGGHTS (3.8.0)')\n"
-                   "os.kill(os.getpid(), signal.SIGKILL)\n")
+                   + default + f"os.kill(os.getpid(), signal.{signal_name})\n")
     exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
     (tmp_path / "decks").mkdir()
     (tmp_path / "decks" / "tap_pure.in").write_text("# stand-in\n")
-    with pytest.raises(RunError, match="pure_0.3: the deck's check was killed \\(signal 9\\)"):
+    with pytest.raises(RunError, match=f"pure_0.3: the deck's check was killed "
+                                       f"\\(signal {number}\\)"):
         check_run(Cell.parse("pure_0.3"), tmp_path / "run", 3, {}, lmp=str(exe),
                   decks=tmp_path / "decks")
 
