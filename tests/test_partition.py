@@ -245,3 +245,38 @@ def test_the_fast_sum_refines_its_step_only_when_asked():
     plain, checked = fast_sum(weight), fast_sum(weight, check=True)
     assert math.isnan(plain.refinement_change) and checked.refinement_change >= 0
     assert checked.ln_z == plain.ln_z            # the result is the coarse sum's either way
+
+
+class _Gaussian:
+    """A built ln w = -sum_i (n_i - c_i)^2 / (2 s^2): its sum over compositions is the
+    Gaussian integral over the four free groups, to exp(-2 pi^2 sigma^2) (Poisson)."""
+
+    def __init__(self, centre, s):
+        self.centre, self.s = np.asarray(centre, float), s
+        self.M = int(round(self.centre.sum()))
+
+    def __call__(self, n):
+        return -0.5 * (((np.atleast_2d(n) - self.centre) / self.s) ** 2).sum(axis=1)
+
+    def continuous(self, n):
+        d = np.asarray(n, float) - self.centre
+        return (float(-0.5 * ((d / self.s) ** 2).sum()), -d / self.s ** 2,
+                -np.eye(5) / self.s ** 2)
+
+
+def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
+    import math
+    from tapcell.theory.partition import (CompositionCoordinates, fast_sum,
+                                          narrow_groups, saddle_point)
+    weight = _Gaussian([260, 220, 200, 180, 140], s=10.0)         # M = 1000
+    n_star, hess5 = saddle_point(weight)
+    np.testing.assert_allclose(n_star, weight.centre, atol=1e-6)
+    coords = CompositionCoordinates(1000, 0)                        # a is the largest
+    sigma = np.sqrt(np.diag(np.linalg.inv(-(coords.P.T @ hess5 @ coords.P))))
+    assert narrow_groups(n_star[coords.free], sigma, 5.5) == []     # every one integrated
+    # The precision of the free groups is (I + 1 1^T) / s^2, of determinant 5 / s^8:
+    # ln Z = 2 ln(2 pi) + 4 ln s - ln(5) / 2.
+    expected = 2 * math.log(2 * math.pi) + 4 * math.log(10.0) - 0.5 * math.log(5.0)
+    result = fast_sum(weight)
+    assert result.ln_z == pytest.approx(expected, abs=1e-6)                 # measured 8e-9
+    np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-5)     # 1.2e-7
