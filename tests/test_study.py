@@ -198,6 +198,9 @@ def test_a_failed_fit_predicts_nothing_for_every_coupling():
     out = study.joint_at(0.2, float("nan"), 0.3, 0.25, couplings=("independent", "own-x"))
     for c in ("independent", "own-x"):
         assert np.isnan(out[c]["rho"]).all() and np.isnan(out[c]["top"]).all()
+        # the shapes of an answer: (half, group) and (half,)
+        assert {q: out[c][q].shape for q in out[c]} == {
+            "rho": (2, 5), "grains": (2,), "grains_per_half_row": (2,), "top": (2,)}
 
 
 def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_processes(
@@ -329,3 +332,73 @@ def test_the_json_files_give_the_windows_back_as_ints():
     assert json.dumps(back) == json.dumps(pred)
     assert "error" in back["coupled"]["coupled_0.3_0.35"]   # an error entry stays as it is
     assert json.loads(json.dumps(agg))["pure_0.3"]["windows"].keys() == {"100", "600"}
+
+
+def test_a_runs_stages_end_at_each_window_before_its_last_tap_and_at_it():
+    from tapcell.pipeline.study import stage_ends
+    assert stage_ends(600, [100, 300, 600, 900]) == [100, 300, 600]
+    assert stage_ends("250", ["100", "300"]) == [100, 250]
+    assert stage_ends(100, [100]) == [100]
+
+
+def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeypatch):
+    import tapcell.pipeline.study as study
+    from tapcell.pipeline.study import plot_study
+    rho = {d: EdwardsEnsemble(d).compute(X).rho.tolist() for d, X in ((0.2, 0.15), (0.3, 0.25))}
+    runs = []
+    for seed in (11, 13):
+        for d in (0.2, 0.3):
+            run = _pure_run(seed, rho[d], cell=f"pure_{d:g}")
+            run["stats"] = {100: run["stats"][10],
+                            200: {**run["stats"][10], "area": [0.9 + 0.01 * d] * 5}}
+            runs.append(run)
+        halves = {k: {"rho": rho[d], "area": [0.8 + 0.01 * int(k)] * 5}
+                  for k, d in (("1", 0.2), ("2", 0.3))}
+        runs.append({"cell": "coupled_0.2_0.3", "seed": seed, "status": "ok",
+                     "stats": {S: {"height": 70.0, "halves": halves} for S in (100, 200)}})
+    agg = aggregate(runs)
+    pred = predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=2,
+                       couplings=["independent"])
+    saved = []
+    monkeypatch.setattr(study, "save_figure", lambda fig, path: saved.append(fig))
+    plot_study("study.png", {"windows": [100, 200]}, agg, pred)
+    (fig,) = saved
+    assert [ax.get_title() for ax in fig.axes] == [
+        "pure_0.2", "pure_0.3", "coupled_0.2_0.3, half 1", "coupled_0.2_0.3, half 2"]
+    assert len({round(ax.get_position().y0, 6) for ax in fig.axes}) == 1     # one row
+    # the DEM points are the last window's (S = 200): its areas, not S = 100's
+    for ax, area in zip(fig.axes, (0.902, 0.903, 0.81, 0.82)):
+        np.testing.assert_allclose(np.asarray(ax.lines[0].get_xdata(), float), [area] * 5)
+    labels = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
+    assert labels == [["DEM"], ["DEM"], ["DEM", "independent"], ["DEM", "independent"]]
+
+
+def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, monkeypatch):
+    import socket
+    import subprocess
+    import sys
+    import time
+    from tapcell.files import DEM_LOCK, hold_lock
+    from tapcell.pipeline.study import STUDY_LOCK, stop_study
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1,
+              "pure": [0.3], "taps": 4, "windows": [4], "seeds": [15485863]}
+    run = tmp_path / "runs" / "pure_0.3" / "seed15485863"
+    run.mkdir(parents=True)
+    # stand-ins for the workflow's snakemake and a run's tapcell dem, named in the locks
+    snakemake, dem = (subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+                      for _ in range(2))
+    host = socket.gethostname()
+    locks = [hold_lock(tmp_path / STUDY_LOCK, f"snakemake, pid {snakemake.pid} on {host}"),
+             hold_lock(run / DEM_LOCK, f"tapcell dem, pid {dem.pid} on {host}")]
+    happened = []
+    monkeypatch.setattr(time, "sleep", lambda s: happened.append(f"sleep {s}"))
+    try:
+        stop_study(tmp_path, config, wait=0, echo=lambda m: happened.append(m.split(",")[0]))
+    finally:
+        for lock in locks:
+            lock.close()
+        monkeypatch.undo()
+        for process in (snakemake, dem):
+            process.kill()
+            process.wait()
+    assert happened == ["SIGTERM to snakemake", "sleep 2.0", "SIGTERM to tapcell dem"]
