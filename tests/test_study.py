@@ -341,9 +341,9 @@ def test_a_runs_stages_end_at_each_window_before_its_last_tap_and_at_it():
     assert stage_ends(100, [100]) == [100]
 
 
-def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeypatch):
-    import tapcell.pipeline.study as study
-    from tapcell.pipeline.study import plot_study
+def _pure_and_coupled_study():
+    """Two realisations each of pure_0.2, pure_0.3 and coupled_0.2_0.3 at S = 100 and
+    200 (the pure cells' areas differ between the windows), aggregated and predicted."""
     rho = {d: EdwardsEnsemble(d).compute(X).rho.tolist() for d, X in ((0.2, 0.15), (0.3, 0.25))}
     runs = []
     for seed in (11, 13):
@@ -356,9 +356,26 @@ def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeyp
                   for k, d in (("1", 0.2), ("2", 0.3))}
         runs.append({"cell": "coupled_0.2_0.3", "seed": seed, "status": "ok",
                      "stats": {S: {"height": 70.0, "halves": halves} for S in (100, 200)}})
-    agg = aggregate(runs)
-    pred = predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=2,
-                       couplings=["independent"])
+    return aggregate(runs), predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=2,
+                                        couplings=["independent"])
+
+
+def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions():
+    agg, pred = _pure_and_coupled_study()
+    config = {"grains": 6000, "taps": 200, "window": 100, "windows": [100, 200],
+              "seeds": [11, 13]}
+    report = report_lines(config, agg, pred)
+    halves = [line for line in report if line.startswith("| coupled_0.2_0.3 |")]
+    assert [row.split(" | ")[1:3] for row in halves] == [["2", "1"], ["2", "2"]] * 2
+    predicted = [line for line in report if line.startswith("  - independent, half ")]
+    assert [line.split(":")[0] for line in predicted] == [
+        "  - independent, half 1", "  - independent, half 2"] * 2
+
+
+def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeypatch):
+    import tapcell.pipeline.study as study
+    from tapcell.pipeline.study import plot_study
+    agg, pred = _pure_and_coupled_study()
     saved = []
     monkeypatch.setattr(study, "save_figure", lambda fig, path: saved.append(fig))
     plot_study("study.png", {"windows": [100, 200]}, agg, pred)
