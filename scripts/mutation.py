@@ -351,8 +351,21 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
         killed += outcome == "killed"
         lines.append(f"{mutation['operator_name']} {mutation['occurrence']} line "
                      f"{mutation['start_pos'][0]}: {outcome}")
-    (work / "retested.txt").write_text("\n".join(lines) + "\n")
+    retested = work / "retested.txt"
+    kept = retested.read_text() if only and retested.exists() else ""
+    retested.write_text(merge_retested(kept, lines))
     return f"{module}: survivors retested: {killed} of {total} killed now"
+
+
+def merge_retested(kept: str, lines: list[str]) -> str:
+    """retested.txt with `lines` (`OPERATOR OCCURRENCE line N: outcome`) in place of the
+    kept lines of the same mutants: a --retest --only of a few survivors keeps what an
+    earlier retest found for the others."""
+    def mutant(line):
+        return tuple(line.split()[:2])
+    new = {mutant(line): line for line in lines}
+    merged = [new.pop(mutant(line), line) for line in kept.splitlines() if line.strip()]
+    return "\n".join(merged + list(new.values())) + "\n"
 
 
 def main() -> int:

@@ -196,3 +196,17 @@ def test_a_stopped_session_leaves_no_test_running(tmp_path):
     else:
         os.kill(test, signal.SIGKILL)
         pytest.fail("the mutant's test outlived its stopped session")
+
+
+def test_a_retest_of_a_few_survivors_keeps_what_was_found_for_the_others():
+    kept = ("core/AddNot 3 line 10: survived\n"
+            "core/NumberReplacer 7 line 20: survived\n"
+            "core/NumberReplacer 17 line 30: killed\n")
+    merged = mutation.merge_retested(kept, ["core/NumberReplacer 7 line 20: killed",
+                                            "core/ZeroIterationForLoop 1 line 40: killed"])
+    assert merged == ("core/AddNot 3 line 10: survived\n"
+                      "core/NumberReplacer 7 line 20: killed\n"
+                      "core/NumberReplacer 17 line 30: killed\n"
+                      "core/ZeroIterationForLoop 1 line 40: killed\n")
+    assert mutation.merge_retested("", ["core/AddNot 3 line 10: killed"]) == \
+        "core/AddNot 3 line 10: killed\n"
