@@ -277,6 +277,8 @@ def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     # The precision of the free groups is (I + 1 1^T) / s^2, of determinant 5 / s^8:
     # ln Z = 2 ln(2 pi) + 4 ln s - ln(5) / 2.
     expected = 2 * math.log(2 * math.pi) + 4 * math.log(10.0) - 0.5 * math.log(5.0)
+    # The window's tails beyond 5.5 sigma (about 1e-8 of Z) and the trapezoid rule at
+    # step 0.9 (exp(-2 pi^2 / 0.81), 3e-11) bound the error: measured 8e-9 and 1.2e-7.
     result = fast_sum(weight)
-    assert result.ln_z == pytest.approx(expected, abs=1e-6)                 # measured 8e-9
-    np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-5)     # 1.2e-7
+    assert result.ln_z == pytest.approx(expected, abs=1e-7)
+    np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-6)

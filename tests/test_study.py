@@ -4,6 +4,7 @@ known mean and spread (tapcell.study)."""
 import math
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -419,3 +420,25 @@ def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, 
             process.kill()
             process.wait()
     assert happened == ["SIGTERM to snakemake", "sleep 2.0", "SIGTERM to tapcell dem"]
+
+
+def test_a_study_not_begun_has_no_cost_to_tell():
+    from tapcell.pipeline.study import study_progress
+    config = {"out": "nowhere", "grains": 276, "window": 2, "ranks": 1, "pure": [0.2, 0.3],
+              "taps": 10, "windows": [10], "seeds": [15485863, 32452843]}
+    p = study_progress(Path("nowhere"), config)
+    assert p["runs_without_cost"] == 4 and p["taps_done"] == 0
+    assert p["core_seconds_left"] == 0 and p["hours_left"] == 0
+
+
+def test_the_coupled_predictions_are_each_halfs_own():
+    from tapcell.pipeline.study import joint_at
+    _, pred = _pure_and_coupled_study()
+    for S in (100, 200):
+        X1, X2 = (pred["pure"][f"pure_{d}"][S]["X"] for d in ("0.2", "0.3"))
+        expected = joint_at(0.2, X1, 0.3, X2, ["independent"])["independent"]
+        predicted = pred["coupled"]["coupled_0.2_0.3"][S]["couplings"]["independent"]
+        for k, half in (("1", 0), ("2", 1)):
+            np.testing.assert_allclose(predicted["rho"][k], expected["rho"][half], rtol=1e-12)
+            assert predicted["top"][k] == pytest.approx(expected["top"][half], rel=1e-12)
+        assert abs(predicted["rho"]["1"][0] - predicted["rho"]["2"][0]) > 0.01
