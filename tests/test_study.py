@@ -42,7 +42,9 @@ def test_absent_groups_and_single_realisations_give_nan_not_zero():
 
 
 def test_failed_runs_are_listed_and_left_out():
-    runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0]), _pure_run(13, [0.6, 0.2, 0.1, 0.1, 0.0]),
+    ok = "".join(["o", "k"])          # as read from stats.json: not an interned "ok"
+    runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0], status=ok),
+            _pure_run(13, [0.6, 0.2, 0.1, 0.1, 0.0]),
             {"cell": "pure_0.3", "seed": 17, "status": "failed", "error": "code 1",
              "log": "x/screen.txt", "log_tail": ["ERROR: boom"]}]
     agg = aggregate(runs)["pure_0.3"]
@@ -140,7 +142,8 @@ def test_a_run_folder_that_cannot_be_read_is_a_failed_run(tmp_path):
     failed = {"status": "failed", "error": "lmp: exit 1", "taps_done": 3}
     assert statistics_record("pure_0.3", "17", failed, tmp_path, [10], 10) == {
         "cell": "pure_0.3", "seed": 17, **failed}
-    record = statistics_record("pure_0.3", 17, {"status": "ok", "taps_done": 10},
+    ok = "".join(["o", "k"])          # as read from a status file: not an interned "ok"
+    record = statistics_record("pure_0.3", 17, {"status": ok, "taps_done": 10},
                                tmp_path, [10], 10)
     assert record["status"] == "failed" and "stats" not in record
     assert record["error"].startswith("statistics: ") and "cell.txt" in record["error"]
@@ -244,6 +247,18 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     ({"carry_every": 10}, "'carry' (the folder the runs are packed into) and 'carry_every'"),
     ({"carry": "runs/x y", "carry_every": 10}, "carry must be one word"),
     ({"carry": "runs/x", "carry_every": 0}, "carry_every must be a whole number >= 1"),
+    ({"bootstrap": 0}, "bootstrap must be a whole number >= 1"),
+    ({"zeta": 1, "bootsrap": 10}, "unknown key 'bootsrap'"),      # the first, sorted
+    ({"windows": [10, 30]}, "every window end must lie in window..taps"),
+    ({"windows": []}, "every window end must lie in window..taps"),
+    # in a study of run groups, the group is named by its place, from 1
+    ({"groups": [{"taps": 20, "windows": [20], "seeds": [15485863]}, "group"]},
+     "config: group 2: expected a mapping"),
+    ({"groups": [{"taps": 20, "windows": [20], "seeds": [15485863]},
+                 {"taps": 20, "windows": [20]}]}, "config: group 2: 'seeds' is missing"),
+    ({"groups": [{"taps": 20, "windows": [20], "seeds": [15485863]},
+                 {"taps": 20, "windows": [30], "seeds": [15485863]}]},
+     "config: group 2: every window end must lie in window..taps"),
 ])
 def test_every_config_value_is_checked_before_any_job(change, message):
     config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.2, 0.3],
@@ -371,6 +386,28 @@ def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions():
     predicted = [line for line in report if line.startswith("  - independent, half ")]
     assert [line.split(":")[0] for line in predicted] == [
         "  - independent, half 1", "  - independent, half 2"] * 2
+    assert all(line.count("±") == 5 for line in predicted)       # with bootstrap errors
+    assert "## Taps 1..100" in report and "## Taps 101..200" in report
+    assert "No run failed." in report and "## Failed runs" not in report
+
+
+def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_cannot_predict():
+    runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0]),
+            {"cell": "pure_0.3", "seed": 13, "status": "failed", "error": "code 1",
+             "log": "x/screen.txt", "log_tail": ["ERROR: boom"]}]
+    agg, pred = aggregate(runs), predictions(runs, [0.3], [(0.2, 0.3), (0.3, 0.35)],
+                                             resamples=2)
+    _, pred_c = _pure_and_coupled_study()
+    # a cell that cannot be predicted, then one with predictions (at S = 100)
+    pred["coupled"] = {"coupled_0.3_0.35": pred["coupled"]["coupled_0.3_0.35"],
+                       "coupled_0.2_0.3": pred_c["coupled"]["coupled_0.2_0.3"]}
+    config = {"grains": 6000, "taps": 100, "window": 10, "windows": [100], "seeds": [11, 13]}
+    report = report_lines(config, agg, pred)
+    assert "## Failed runs" in report and "ERROR: boom" in report
+    assert "- pure_0.3, seed 13: code 1 (log: x/screen.txt)" in report
+    assert "- coupled_0.2_0.3: needs the pure cells 0.2 and 0.3" not in report
+    assert "- coupled_0.3_0.35: needs the pure cells 0.3 and 0.35" in report
+    assert any(line.startswith("- coupled_0.2_0.3: mean X = ") for line in report)
 
 
 def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeypatch):
@@ -379,7 +416,7 @@ def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeyp
     agg, pred = _pure_and_coupled_study()
     saved = []
     monkeypatch.setattr(study, "save_figure", lambda fig, path: saved.append(fig))
-    plot_study("study.png", {"windows": [100, 200]}, agg, pred)
+    plot_study("study.png", {"windows": [100, 150, 200]}, agg, pred)
     (fig,) = saved
     assert [ax.get_title() for ax in fig.axes] == [
         "pure_0.2", "pure_0.3", "coupled_0.2_0.3, half 1", "coupled_0.2_0.3, half 2"]
@@ -389,6 +426,12 @@ def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeyp
         np.testing.assert_allclose(np.asarray(ax.lines[0].get_xdata(), float), [area] * 5)
     labels = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
     assert labels == [["DEM"], ["DEM"], ["DEM", "independent"], ["DEM", "independent"]]
+    assert [ax.containers[1].has_yerr for ax in fig.axes[2:]] == [True, True]
+    # a coupled cell without predictions: its halves have the DEM points alone
+    plot_study("study.png", {"windows": [200]}, agg,
+               {**pred, "coupled": {"coupled_0.2_0.3": {"error": "needs the pure cells"}}})
+    labels = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in saved[1].axes]
+    assert labels == [["DEM"]] * 4
 
 
 def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, monkeypatch):
@@ -442,3 +485,81 @@ def test_the_coupled_predictions_are_each_halfs_own():
             np.testing.assert_allclose(predicted["rho"][k], expected["rho"][half], rtol=1e-12)
             assert predicted["top"][k] == pytest.approx(expected["top"][half], rel=1e-12)
         assert abs(predicted["rho"]["1"][0] - predicted["rho"]["2"][0]) > 0.01
+        assert predicted["top_difference"] == pytest.approx(
+            expected["top"][1] - expected["top"][0], rel=1e-12)
+
+
+def _study_with_a_run_lock(tmp_path):
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1,
+              "pure": [0.3], "taps": 4, "windows": [4], "seeds": [15485863]}
+    run = tmp_path / "runs" / "pure_0.3" / "seed15485863"
+    run.mkdir(parents=True)
+    return config, run
+
+
+def test_stop_waits_until_the_runs_let_go_of_their_locks(tmp_path):
+    import socket
+    import subprocess
+    import sys
+    import threading
+    from tapcell.files import DEM_LOCK, hold_lock
+    from tapcell.pipeline.study import stop_study
+    config, run = _study_with_a_run_lock(tmp_path)
+    dem = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {dem.pid} on {socket.gethostname()}")
+    # the run "ends" 0.3 s after its SIGTERM: its lock is let go then
+    threading.Timer(0.3, lock.close).start()
+    try:
+        result = stop_study(tmp_path, config, wait=0.8, echo=lambda m: None)
+    finally:
+        lock.close()
+        dem.kill()
+        dem.wait()
+    assert len(result["signalled"]) == 1 and result["still_running"] == []
+
+
+def test_stop_passes_over_a_holder_that_has_ended(tmp_path):
+    import socket
+    import subprocess
+    import sys
+    from tapcell.files import DEM_LOCK, hold_lock
+    from tapcell.pipeline.study import stop_study
+    config, run = _study_with_a_run_lock(tmp_path)
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()                      # its pid names no process now
+    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {ended.pid} on {socket.gethostname()}")
+    try:
+        said = []
+        result = stop_study(tmp_path, config, wait=0, echo=said.append)
+    finally:
+        lock.close()
+    assert result["signalled"] == [] and said == []
+
+
+@pytest.mark.parametrize("host", ["aa-node", "zz-node"])
+def test_a_run_on_another_host_is_not_waited_for(tmp_path, host):
+    # another host's name may sort before or after this one's
+    from tapcell.files import DEM_LOCK, hold_lock
+    from tapcell.pipeline.study import stop_study
+    config, run = _study_with_a_run_lock(tmp_path)
+    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {os.getpid()} on {host}")
+    try:
+        result = stop_study(tmp_path, config, wait=0, echo=lambda m: None)
+    finally:
+        lock.close()
+    assert result["still_running"] == [] and len(result["elsewhere"]) == 1
+
+
+def test_a_coupling_without_an_answer_leaves_the_others_theirs(monkeypatch):
+    import tapcell.pipeline.study as study
+    real = study.joint_prediction_at
+
+    def failing_exchange(*args, couplings, **kw):
+        if couplings == ["exchange"]:
+            raise ArithmeticError("no maximum")
+        return real(*args, couplings=couplings, **kw)
+    monkeypatch.setattr(study, "joint_prediction_at", failing_exchange)
+    out = study.joint_at(0.2, 0.15, 0.3, 0.25, ["exchange", "independent"])
+    assert list(out) == ["exchange", "independent"]
+    assert np.isnan(out["exchange"]["rho"]).all()
+    assert np.isfinite(out["independent"]["rho"]).all()
