@@ -248,6 +248,8 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     ({"carry": "runs/x y", "carry_every": 10}, "carry must be one word"),
     ({"carry": "runs/x", "carry_every": 0}, "carry_every must be a whole number >= 1"),
     ({"bootstrap": 0}, "bootstrap must be a whole number >= 1"),
+    ({"seeds": [100140049]}, "seeds are primes > 10000"),        # 10007 squared
+    ({"coupled": [[0.2, 0.3, 0.3]]}, "coupled cells are [delta1, delta2]"),
     ({"zeta": 1, "bootsrap": 10}, "unknown key 'bootsrap'"),      # the first, sorted
     ({"windows": [10, 30]}, "every window end must lie in window..taps"),
     ({"windows": []}, "every window end must lie in window..taps"),
@@ -357,27 +359,31 @@ def test_a_runs_stages_end_at_each_window_before_its_last_tap_and_at_it():
     assert stage_ends(100, [100]) == [100]
 
 
-def _pure_and_coupled_study():
+@pytest.fixture(scope="module")
+def pure_and_coupled_study():
     """Two realisations each of pure_0.2, pure_0.3 and coupled_0.2_0.3 at S = 100 and
-    200 (the pure cells' areas differ between the windows), aggregated and predicted."""
-    rho = {d: EdwardsEnsemble(d).compute(X).rho.tolist() for d, X in ((0.2, 0.15), (0.3, 0.25))}
+    200 (the pure cells' areas differ between the windows, their X between the seeds),
+    aggregated and predicted with 20 bootstrap resamples (once: the tests only read it)."""
+    rho = {(d, seed): EdwardsEnsemble(d).compute(X * (1.0 if seed == 11 else 1.2)).rho.tolist()
+           for d, X in ((0.2, 0.15), (0.3, 0.25)) for seed in (11, 13)}
     runs = []
     for seed in (11, 13):
         for d in (0.2, 0.3):
-            run = _pure_run(seed, rho[d], cell=f"pure_{d:g}")
+            run = _pure_run(seed, rho[d, seed], cell=f"pure_{d:g}")
             run["stats"] = {100: run["stats"][10],
                             200: {**run["stats"][10], "area": [0.9 + 0.01 * d] * 5}}
             runs.append(run)
-        halves = {k: {"rho": rho[d], "area": [0.8 + 0.01 * int(k)] * 5}
+        halves = {k: {"rho": rho[d, seed], "area": [0.8 + 0.01 * int(k)] * 5}
                   for k, d in (("1", 0.2), ("2", 0.3))}
         runs.append({"cell": "coupled_0.2_0.3", "seed": seed, "status": "ok",
                      "stats": {S: {"height": 70.0, "halves": halves} for S in (100, 200)}})
-    return aggregate(runs), predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=2,
+    return aggregate(runs), predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=20,
                                         couplings=["independent"])
 
 
-def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions():
-    agg, pred = _pure_and_coupled_study()
+def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions(
+        pure_and_coupled_study):
+    agg, pred = pure_and_coupled_study
     config = {"grains": 6000, "taps": 200, "window": 100, "windows": [100, 200],
               "seeds": [11, 13]}
     report = report_lines(config, agg, pred)
@@ -391,13 +397,14 @@ def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions():
     assert "No run failed." in report and "## Failed runs" not in report
 
 
-def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_cannot_predict():
+def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_cannot_predict(
+        pure_and_coupled_study):
     runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0]),
             {"cell": "pure_0.3", "seed": 13, "status": "failed", "error": "code 1",
              "log": "x/screen.txt", "log_tail": ["ERROR: boom"]}]
     agg, pred = aggregate(runs), predictions(runs, [0.3], [(0.2, 0.3), (0.3, 0.35)],
                                              resamples=2)
-    _, pred_c = _pure_and_coupled_study()
+    _, pred_c = pure_and_coupled_study
     # a cell that cannot be predicted, then one with predictions (at S = 100)
     pred["coupled"] = {"coupled_0.3_0.35": pred["coupled"]["coupled_0.3_0.35"],
                        "coupled_0.2_0.3": pred_c["coupled"]["coupled_0.2_0.3"]}
@@ -410,10 +417,11 @@ def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_canno
     assert any(line.startswith("- coupled_0.2_0.3: mean X = ") for line in report)
 
 
-def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(monkeypatch):
+def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(
+        pure_and_coupled_study, monkeypatch):
     import tapcell.pipeline.study as study
     from tapcell.pipeline.study import plot_study
-    agg, pred = _pure_and_coupled_study()
+    agg, pred = pure_and_coupled_study
     saved = []
     monkeypatch.setattr(study, "save_figure", lambda fig, path: saved.append(fig))
     plot_study("study.png", {"windows": [100, 150, 200]}, agg, pred)
@@ -474,9 +482,9 @@ def test_a_study_not_begun_has_no_cost_to_tell():
     assert p["core_seconds_left"] == 0 and p["hours_left"] == 0
 
 
-def test_the_coupled_predictions_are_each_halfs_own():
+def test_the_coupled_predictions_are_each_halfs_own(pure_and_coupled_study):
     from tapcell.pipeline.study import joint_at
-    _, pred = _pure_and_coupled_study()
+    _, pred = pure_and_coupled_study
     for S in (100, 200):
         X1, X2 = (pred["pure"][f"pure_{d}"][S]["X"] for d in ("0.2", "0.3"))
         expected = joint_at(0.2, X1, 0.3, X2, ["independent"])["independent"]
@@ -487,6 +495,16 @@ def test_the_coupled_predictions_are_each_halfs_own():
         assert abs(predicted["rho"]["1"][0] - predicted["rho"]["2"][0]) > 0.01
         assert predicted["top_difference"] == pytest.approx(
             expected["top"][1] - expected["top"][0], rel=1e-12)
+        # bootstrap errors per half, each its own; the spread of a difference or a mean
+        # is at most the sum of (half) the spreads (the triangle inequality)
+        assert predicted["stderr"]["1"] != predicted["stderr"]["2"]
+        assert predicted["grains_stderr"]["1"] != predicted["grains_stderr"]["2"]
+        tops = predicted["top_stderr"]
+        assert 0 < predicted["top_difference_stderr"] <= tops["1"] + tops["2"] + 1e-12
+        w = pred["coupled"]["coupled_0.2_0.3"][S]
+        pure_errors = [pred["pure"][f"pure_{d}"][S]["stderr"] for d in ("0.2", "0.3")]
+        assert w["X"] == pytest.approx(0.5 * (X1 + X2))
+        assert 0 < w["X_spread"]["stderr"] <= 0.5 * sum(pure_errors) + 1e-12
 
 
 def _study_with_a_run_lock(tmp_path):
@@ -563,3 +581,35 @@ def test_a_coupling_without_an_answer_leaves_the_others_theirs(monkeypatch):
     assert list(out) == ["exchange", "independent"]
     assert np.isnan(out["exchange"]["rho"]).all()
     assert np.isfinite(out["independent"]["rho"]).all()
+
+
+def test_a_coupled_cell_is_predicted_at_the_windows_both_its_pure_cells_reached():
+    # pure_0.3 reached S = 200 only: the coupled cell is predicted there, not at 100
+    runs = [_pure_run(s, [0.5, 0.2, 0.2, 0.1, 0.0], cell="pure_0.2") for s in (11, 13)]
+    for run in runs:
+        run["stats"] = {100: run["stats"][10], 200: run["stats"][10]}
+    late = [_pure_run(s, [0.45, 0.2, 0.2, 0.15, 0.0], cell="pure_0.3") for s in (11, 13)]
+    for run in late:
+        run["stats"] = {200: run["stats"][10]}
+    pred = predictions(runs + late, [0.2, 0.3], [(0.2, 0.3)], resamples=2,
+                       couplings=["independent"])
+    assert list(pred["coupled"]["coupled_0.2_0.3"]) == [200]
+
+
+def test_the_cost_of_a_tap_is_the_mean_of_the_last_taps_and_an_empty_table_has_none(tmp_path):
+    from tapcell.pipeline.study import study_progress
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1, "pure": [0.2, 0.3],
+              "taps": 20, "windows": [20], "seeds": [15485863]}
+    header = "tap step time jammed steps height top ke_trans ke_rot wall"
+    walls = [100, 100] + [6] * 10                       # two slow taps, then ten of 6 s
+    long_run = tmp_path / "runs" / "pure_0.2" / "seed15485863"
+    long_run.mkdir(parents=True)
+    (long_run / "taps.txt").write_text("\n".join(
+        [header, "0 0 0 1 10 70 71 0 0 5"]
+        + [f"{t} {100 * t} 0 1 10 70 71 0 0 {w}" for t, w in enumerate(walls, 1)]) + "\n")
+    empty = tmp_path / "runs" / "pure_0.3" / "seed15485863"
+    empty.mkdir(parents=True)
+    (empty / "taps.txt").write_text(header + "\n")
+    by = {r["cell"]: r for r in study_progress(tmp_path, config)["runs"]}
+    assert by["pure_0.2"]["done"] == 12 and by["pure_0.2"]["seconds_per_tap"] == 6.0
+    assert by["pure_0.3"]["done"] == 0 and by["pure_0.3"]["left"] == 20
