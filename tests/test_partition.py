@@ -282,3 +282,25 @@ def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     result = fast_sum(weight)
     assert result.ln_z == pytest.approx(expected, abs=1e-7)
     np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-6)
+
+
+class _Flat:
+    """A built ln w = 0: no Gaussian peak anywhere, Z the number of compositions."""
+
+    def __init__(self, M):
+        self.M = M
+
+    def __call__(self, n):
+        return np.zeros(len(np.atleast_2d(n)))
+
+    def continuous(self, n):
+        return 0.0, np.zeros(5), np.zeros((5, 5))
+
+
+def test_a_summand_without_a_peak_is_summed_exactly_up_to_the_fallbacks_M(monkeypatch):
+    import math
+    from tapcell.theory import partition
+    monkeypatch.setattr(partition, "EXACT_FALLBACK_M", 10)     # the exact sum kept small
+    assert partition.fast_sum(_Flat(10)).ln_z == pytest.approx(math.log(math.comb(14, 4)))
+    with pytest.raises(ArithmeticError, match="no Gaussian maximum at M = 11"):
+        partition.fast_sum(_Flat(11))
