@@ -1,6 +1,7 @@
 """Aggregation over realisations, bootstrap and fits, on synthetic realisations with
 known mean and spread (tapcell.study)."""
 
+import copy
 import math
 import os
 import re
@@ -224,6 +225,12 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     assert abs(serial[0] - 0.15) < 0.005 and serial[1] == real(0.2, rho + 0.01, **model)
 
 
+def test_the_smallest_config_values_are_accepted():
+    validate_config({"out": "out/x", "grains": 1, "window": 1, "ranks": 1, "pure": [0.3],
+                     "taps": 1, "windows": [1], "seeds": [10007], "bootstrap": 1,
+                     "runtime_minutes": 1})
+
+
 @pytest.mark.parametrize("change, message", [
     # values that would reach the dem rule's shell line
     ({"grains": "276; id > FILE; exit 1 #"}, "grains must be a whole number >= 1"),
@@ -248,6 +255,7 @@ def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_process
     ({"carry": "runs/x y", "carry_every": 10}, "carry must be one word"),
     ({"carry": "runs/x", "carry_every": 0}, "carry_every must be a whole number >= 1"),
     ({"bootstrap": 0}, "bootstrap must be a whole number >= 1"),
+    ({"runtime_minutes": 0}, "runtime_minutes must be a whole number >= 1"),
     ({"seeds": [100140049]}, "seeds are primes > 10000"),        # 10007 squared
     ({"coupled": [[0.2, 0.3, 0.3]]}, "coupled cells are [delta1, delta2]"),
     ({"zeta": 1, "bootsrap": 10}, "unknown key 'bootsrap'"),      # the first, sorted
@@ -395,6 +403,15 @@ def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions(
     assert all(line.count("±") == 5 for line in predicted)       # with bootstrap errors
     assert "## Taps 1..100" in report and "## Taps 101..200" in report
     assert "No run failed." in report and "## Failed runs" not in report
+    assert sum(line.startswith(("- pure_0.2: X = ", "- pure_0.3: X = ")) for line in report) == 4
+    # predictions without bootstrap errors: five values, none with an error
+    bare = copy.deepcopy(pred)
+    for w in bare["coupled"]["coupled_0.2_0.3"].values():
+        w["couplings"]["independent"]["stderr"] = None
+    predicted = [line for line in report_lines(config, agg, bare)
+                 if line.startswith("  - independent, half ")]
+    assert all(len(line.split(": ")[1].split(" | ")) == 5 and "±" not in line
+               for line in predicted)
 
 
 def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_cannot_predict(
@@ -462,7 +479,8 @@ def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, 
     happened = []
     monkeypatch.setattr(time, "sleep", lambda s: happened.append(f"sleep {s}"))
     try:
-        stop_study(tmp_path, config, wait=0, echo=lambda m: happened.append(m.split(",")[0]))
+        result = stop_study(tmp_path, config, wait=0,
+                            echo=lambda m: happened.append(m.split(",")[0]))
     finally:
         for lock in locks:
             lock.close()
@@ -471,6 +489,19 @@ def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, 
             process.kill()
             process.wait()
     assert happened == ["SIGTERM to snakemake", "sleep 2.0", "SIGTERM to tapcell dem"]
+    # wait 0: both locks were still held here when it returned
+    assert [entry.split(": ")[1].split(",")[0] for entry in result["still_running"]] == [
+        "snakemake", "tapcell dem"]
+
+
+def test_a_stop_with_nothing_running_returns_at_once(tmp_path, monkeypatch):
+    import time
+    from tapcell.pipeline.study import stop_study
+    config, _ = _study_with_a_run_lock(tmp_path)
+    slept = []
+    monkeypatch.setattr(time, "sleep", slept.append)
+    result = stop_study(tmp_path, config, wait=2.0, echo=lambda m: None)
+    assert slept == [] and result == {"signalled": [], "elsewhere": [], "still_running": []}
 
 
 def test_a_study_not_begun_has_no_cost_to_tell():
@@ -505,6 +536,7 @@ def test_the_coupled_predictions_are_each_halfs_own(pure_and_coupled_study):
         pure_errors = [pred["pure"][f"pure_{d}"][S]["stderr"] for d in ("0.2", "0.3")]
         assert w["X"] == pytest.approx(0.5 * (X1 + X2))
         assert 0 < w["X_spread"]["stderr"] <= 0.5 * sum(pure_errors) + 1e-12
+        assert w["X_spread"]["p16"] <= w["X"] <= w["X_spread"]["p84"]
 
 
 def _study_with_a_run_lock(tmp_path):
@@ -543,15 +575,25 @@ def test_stop_passes_over_a_holder_that_has_ended(tmp_path):
     from tapcell.files import DEM_LOCK, hold_lock
     from tapcell.pipeline.study import stop_study
     config, run = _study_with_a_run_lock(tmp_path)
+    config["seeds"] = [15485863, 32452843]
+    other = tmp_path / "runs" / "pure_0.3" / "seed32452843"
+    other.mkdir(parents=True)
     ended = subprocess.Popen([sys.executable, "-c", "pass"])
     ended.wait()                      # its pid names no process now
-    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {ended.pid} on {socket.gethostname()}")
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    host = socket.gethostname()
+    locks = [hold_lock(run / DEM_LOCK, f"tapcell dem, pid {ended.pid} on {host}"),
+             hold_lock(other / DEM_LOCK, f"tapcell dem, pid {live.pid} on {host}")]
     try:
         said = []
         result = stop_study(tmp_path, config, wait=0, echo=said.append)
     finally:
-        lock.close()
-    assert result["signalled"] == [] and said == []
+        for lock in locks:
+            lock.close()
+        live.kill()
+        live.wait()
+    # the ended one is passed over, the next one still signalled
+    assert result["signalled"] == [f"{other}: tapcell dem, pid {live.pid} on {host}"]
 
 
 @pytest.mark.parametrize("host", ["aa-node", "zz-node"])
@@ -601,7 +643,7 @@ def test_the_cost_of_a_tap_is_the_mean_of_the_last_taps_and_an_empty_table_has_n
     config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1, "pure": [0.2, 0.3],
               "taps": 20, "windows": [20], "seeds": [15485863]}
     header = "tap step time jammed steps height top ke_trans ke_rot wall"
-    walls = [100, 100] + [6] * 10                       # two slow taps, then ten of 6 s
+    walls = [100, 100, 5] + [6] * 9                     # the last ten: 5 s, then 6 s
     long_run = tmp_path / "runs" / "pure_0.2" / "seed15485863"
     long_run.mkdir(parents=True)
     (long_run / "taps.txt").write_text("\n".join(
@@ -611,5 +653,21 @@ def test_the_cost_of_a_tap_is_the_mean_of_the_last_taps_and_an_empty_table_has_n
     empty.mkdir(parents=True)
     (empty / "taps.txt").write_text(header + "\n")
     by = {r["cell"]: r for r in study_progress(tmp_path, config)["runs"]}
-    assert by["pure_0.2"]["done"] == 12 and by["pure_0.2"]["seconds_per_tap"] == 6.0
+    assert by["pure_0.2"]["done"] == 12
+    assert by["pure_0.2"]["seconds_per_tap"] == pytest.approx(5.9)
     assert by["pure_0.3"]["done"] == 0 and by["pure_0.3"]["left"] == 20
+
+
+def test_a_coupled_cell_of_one_realisation_is_aggregated():
+    halves = {k: {"rho": [0.5, 0.2, 0.2, 0.1, 0.0], "area": [0.8] * 5} for k in ("1", "2")}
+    run = {"cell": "coupled_0.2_0.3", "seed": 11, "status": "ok",
+           "stats": {100: {"height": 70.0, "halves": halves}}}
+    w = aggregate([run])["coupled_0.2_0.3"]["windows"][100]
+    assert list(w["halves"]) == ["1", "2"] and w["halves"]["2"]["rho"]["mean"][0] == 0.5
+
+
+def test_predictions_take_a_status_read_at_run_time():
+    ok = "".join(["o", "k"])          # as read from stats.json: not an interned "ok"
+    runs = [_pure_run(s, [0.5, 0.2, 0.2, 0.1, 0.0], status=ok) for s in (11, 13)]
+    pred = predictions(runs, [0.3], [], resamples=2)
+    assert list(pred["pure"]["pure_0.3"]) == [10]
