@@ -176,6 +176,8 @@ def test_narrow_groups_are_the_narrow_ones_and_those_that_reach_zero():
     # 0: narrower than 4, far from 0; 2: reaches n = 0 within 5.5 sigma; 3: exactly 4 is wide
     assert narrow_groups(x_star, sigma, 5.5) == [0, 2]
     assert narrow_groups(x_star, sigma, 5.5, threshold=4.5) == [0, 2, 3]
+    # wide, and its window reaches half a grain below n = 0 (21.5 - 5.5 * 4): summed
+    assert narrow_groups(np.array([21.5, 100.0]), np.array([4.0, 10.0]), 5.5) == [0]
 
 
 def test_integer_grid_within_its_limit_is_built():
