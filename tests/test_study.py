@@ -256,6 +256,11 @@ def test_the_smallest_config_values_are_accepted():
     ({"carry": "runs/x", "carry_every": 0}, "carry_every must be a whole number >= 1"),
     ({"bootstrap": 0}, "bootstrap must be a whole number >= 1"),
     ({"runtime_minutes": 0}, "runtime_minutes must be a whole number >= 1"),
+    ({"window": 0}, "window must be a whole number >= 1"),
+    ({"seeds": [15838]}, "seeds are primes > 10000"),              # 2 x 7919
+    ({"pure": 0.3}, "pure must be a list"),
+    ({"groups": [{"taps": 20, "windows": [20], "seeds": [15485863], "zeta": 1, "beta": 2}]},
+     "config: group 1: unknown key 'beta'"),
     ({"seeds": [100140049]}, "seeds are primes > 10000"),        # 10007 squared
     ({"coupled": [[0.2, 0.3, 0.3]]}, "coupled cells are [delta1, delta2]"),
     ({"zeta": 1, "bootsrap": 10}, "unknown key 'bootsrap'"),      # the first, sorted
@@ -403,6 +408,9 @@ def test_the_report_has_a_row_per_half_of_a_coupled_cell_and_its_predictions(
     assert all(line.count("±") == 5 for line in predicted)       # with bootstrap errors
     assert "## Taps 1..100" in report and "## Taps 101..200" in report
     assert "No run failed." in report and "## Failed runs" not in report
+    assert "energy 3 m g d_p" in report[2] and "(50 resamples)" in report[2]
+    header = report.index("## Taps 1..100") + 2
+    assert report[header].count("|") == report[header + 1].count("|") == 10
     assert sum(line.startswith(("- pure_0.2: X = ", "- pure_0.3: X = ")) for line in report) == 4
     # predictions without bootstrap errors: five values, none with an error
     bare = copy.deepcopy(pred)
@@ -457,6 +465,11 @@ def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(
                {**pred, "coupled": {"coupled_0.2_0.3": {"error": "needs the pure cells"}}})
     labels = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in saved[1].axes]
     assert labels == [["DEM"]] * 4
+    # a cell that did not reach the last window, before the others, has no panel
+    early = {"pure_0.1": {"seeds": [11], "failed": [],
+                          "windows": {100: agg["pure_0.2"]["windows"][100]}}}
+    plot_study("study.png", {"windows": [200]}, {**early, **agg}, pred)
+    assert len(saved[2].axes) == 4
 
 
 def test_stop_gives_snakemake_time_to_pass_the_signal_before_the_runs(tmp_path, monkeypatch):
@@ -601,13 +614,26 @@ def test_a_run_on_another_host_is_not_waited_for(tmp_path, host):
     # another host's name may sort before or after this one's
     from tapcell.files import DEM_LOCK, hold_lock
     from tapcell.pipeline.study import stop_study
+    import socket
+    import subprocess
+    import sys
     config, run = _study_with_a_run_lock(tmp_path)
-    lock = hold_lock(run / DEM_LOCK, f"tapcell dem, pid {os.getpid()} on {host}")
+    config["seeds"] = [15485863, 32452843]
+    here = tmp_path / "runs" / "pure_0.3" / "seed32452843"
+    here.mkdir(parents=True)
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    locks = [hold_lock(run / DEM_LOCK, f"tapcell dem, pid {os.getpid()} on {host}"),
+             hold_lock(here / DEM_LOCK, f"tapcell dem, pid {live.pid} on "
+                                        f"{socket.gethostname()}")]
     try:
         result = stop_study(tmp_path, config, wait=0, echo=lambda m: None)
     finally:
-        lock.close()
-    assert result["still_running"] == [] and len(result["elsewhere"]) == 1
+        for lock in locks:
+            lock.close()
+        live.kill()
+        live.wait()
+    assert len(result["elsewhere"]) == 1 and len(result["signalled"]) == 1   # then this host's
+    assert [entry.split(": ")[0] for entry in result["still_running"]] == [str(here)]
 
 
 def test_a_coupling_without_an_answer_leaves_the_others_theirs(monkeypatch):
