@@ -314,3 +314,14 @@ def test_the_free_volume_per_grain_is_the_cells_over_M():
     res = EdwardsEnsemble(0.3, M=6000).compute(0.2).results
     assert res.free_volume > 0
     assert res.free_volume_per_grain == pytest.approx(res.free_volume / 6000, rel=1e-15)
+
+
+def test_a_composition_without_free_volume_has_no_weight():
+    # rows of N = 20 grains in a cell of length L = 10: V_f = (1 + delta)(A1 - A2)
+    # sum_i n_i c_i + (sqrt3/2)(1 + delta) M (L/N - 1) < 0 for every composition
+    from tapcell.theory.model import LogWeight
+    weight = LogWeight(0.3, 0.5, M=100, L=10, row_length=20)
+    n = np.array([[100.0, 0, 0, 0, 0], [20.0, 20, 20, 20, 20]])
+    assert np.all(weight(n) == -np.inf)
+    assert weight.continuous(n[1])[0] == -np.inf
+    assert np.isfinite(LogWeight(0.3, 0.5, M=100, L=10)(n)).all()    # rows of L: it has
