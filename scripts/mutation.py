@@ -178,7 +178,8 @@ def progress(session: Path) -> tuple[int, int]:
 
 def run_with_progress(command: list, cwd: Path, env: dict, session: Path, module: str,
                       every: float = PROGRESS_EVERY) -> subprocess.CompletedProcess:
-    """run(), printing `MODULE: K of M mutants run` every `every` seconds meanwhile."""
+    """run(), printing `MODULE: K of M mutants run` every `every` seconds meanwhile (no
+    line without a session); stopped, it stops the command's whole tree."""
     with subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
                           stderr=subprocess.PIPE, text=True) as process:
         try:
@@ -187,8 +188,9 @@ def run_with_progress(command: list, cwd: Path, env: dict, session: Path, module
                     stdout, stderr = process.communicate(timeout=every)
                     break
                 except subprocess.TimeoutExpired:
-                    done, total = progress(session)
-                    print(f"{module}: {done} of {total} mutants run", flush=True)
+                    if session is not None:
+                        done, total = progress(session)
+                        print(f"{module}: {done} of {total} mutants run", flush=True)
         except BaseException:      # stopped (SIGTERM, SIGHUP, Ctrl-C): no test left running
             stop_tree(process.pid)
             raise
@@ -340,20 +342,22 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     env = limited_env(tree, work, seconds)
     test_command = tests_command(order, timeout or mutant_timeouts(seconds)[0])
     lines, killed, total = [], 0, 0
+    retested = work / "retested.txt"
+    kept = retested.read_text() if only and retested.exists() else ""
     for mutation in survivors:
         if only and mutant_name(mutation) not in only:
             continue
-        done = run([str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
-                    mutation["operator_name"], str(mutation["occurrence"]), test_command],
-                   tree, env)
+        done = run_with_progress(
+            [str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
+             mutation["operator_name"], str(mutation["occurrence"]), test_command],
+            tree, env, None, module)
         outcome = json.loads(done.stdout.strip().splitlines()[-1]).get("test_outcome")
         total += 1
         killed += outcome == "killed"
         lines.append(f"{mutation['operator_name']} {mutation['occurrence']} line "
                      f"{mutation['start_pos'][0]}: {outcome}")
-    retested = work / "retested.txt"
-    kept = retested.read_text() if only and retested.exists() else ""
-    retested.write_text(merge_retested(kept, lines))
+        # written after each one: a retest stopped midway keeps what it found
+        retested.write_text(merge_retested(kept, lines))
     return f"{module}: survivors retested: {killed} of {total} killed now"
 
 

@@ -210,3 +210,10 @@ def test_a_retest_of_a_few_survivors_keeps_what_was_found_for_the_others():
                       "core/ZeroIterationForLoop 1 line 40: killed\n")
     assert mutation.merge_retested("", ["core/AddNot 3 line 10: killed"]) == \
         "core/AddNot 3 line 10: killed\n"
+
+
+def test_a_command_without_a_session_runs_without_progress_lines(tmp_path, capsys):
+    command = [mutation.PYTHON, "-c", "import time; time.sleep(0.5); print('ran')"]
+    done = mutation.run_with_progress(command, tmp_path, dict(os.environ), None,
+                                      "theory/toy.py", every=0.1)
+    assert done.stdout == "ran\n" and capsys.readouterr().out == ""
