@@ -84,3 +84,19 @@ def test_an_unwritable_cache_is_only_a_warning(tmp_path, monkeypatch):
     with pytest.warns(UserWarning, match="not cached"):
         assert len(ma.minimal_area_table(0.21, starts=2, seed=10009)) == 13
     ma._table.cache_clear()
+
+
+@pytest.mark.parametrize("delta", [0.1, 0.3])
+def test_the_free_volume_is_the_width_times_what_the_minimal_areas_lack_of_the_flat_lattice(delta):
+    """V_f = (1 + delta) sum_i n_i (6 A1 - A_i): a grain's minimal area falls short of the
+    six equilateral triangles of the one-wall lattice by c_i (A1 - A2)."""
+    from tapcell.theory.model import AREA_COEFFICIENTS, free_volume
+    a1 = np.sqrt(3.0) / 12.0                        # a third of the equilateral triangle
+    a2 = np.sqrt(3.0 - 4.0 * delta ** 2) / 12.0     # its isosceles twin across the cell
+    areas = AREA_COEFFICIENTS * a2 + (6.0 - AREA_COEFFICIENTS) * a1
+    n = np.array([[100.0, 40.0, 20.0, 10.0, 5.0], [1.0, 0.0, 0.0, 0.0, 0.0]])
+    expected = (1.0 + delta) * (n @ (6.0 * a1 - areas))
+    np.testing.assert_allclose(free_volume(n, delta), expected, rtol=1e-12)
+    # one a grain at delta = 0.3: 6 (A1 - A2) 1.3 = 0.0697 d_p^3
+    if delta == 0.3:
+        assert free_volume([1, 0, 0, 0, 0], delta) == pytest.approx(0.069708, abs=1e-6)

@@ -697,3 +697,73 @@ def test_predictions_take_a_status_read_at_run_time():
     runs = [_pure_run(s, [0.5, 0.2, 0.2, 0.1, 0.0], status=ok) for s in (11, 13)]
     pred = predictions(runs, [0.3], [], resamples=2)
     assert list(pred["pure"]["pure_0.3"]) == [10]
+
+
+def test_a_runs_statistics_are_per_half_for_a_coupled_cell_and_whole_for_a_pure_one(tmp_path):
+    from test_run_types import _table
+    from tapcell.pipeline.study import run_statistics
+    whole = [[0.5, 0.2, 0.2, 0.1, 0.0]] * 4
+    whole_area = [[1.0, 2.0, 3.0, 4.0, 0.0]] * 4
+    narrow = [([0.6, 0.2, 0.1, 0.1, 0.0], [1.1, 2.1, 3.1, 4.1, 0.0]),
+              ([0.8, 0.1, 0.1, 0.0, 0.0], [1.3, 2.3, 3.3, 0.0, 0.0]),
+              ([0.7, 0.2, 0.1, 0.0, 0.0], [1.2, 2.2, 3.2, 0.0, 0.0]),
+              ([0.9, 0.1, 0.0, 0.0, 0.0], [1.4, 2.4, 0.0, 0.0, 0.0])]
+    wide = [([0.4, 0.3, 0.2, 0.1, 0.0], [0.9, 1.9, 2.9, 3.9, 0.0])] * 4
+    coupled = _table(tmp_path / "coupled", "coupled", whole, whole_area, ranges=(narrow, wide),
+                     heights=[9.0, 9.5, 10.0, 11.0])
+    stats = run_statistics(coupled, [2, 3], 2)         # taps 1..2 and 2..3
+    assert list(stats) == [2, 3]
+    for S, (first, second) in ((2, (1, 2)), (3, (2, 3))):
+        entry = stats[S]
+        assert set(entry) == {"height", "halves"} and list(entry["halves"]) == ["1", "2"]
+        np.testing.assert_allclose(entry["halves"]["1"]["rho"],
+                                   0.5 * (np.add(narrow[first][0], narrow[second][0])))
+        np.testing.assert_allclose(entry["halves"]["2"]["rho"], wide[0][0])
+        np.testing.assert_allclose(entry["halves"]["2"]["area"][:4], wide[0][1][:4])
+    assert stats[3]["height"] == pytest.approx(10.5)
+    # a pure cell: the whole cell's rho and <A>, no halves
+    pure_rho = [rho for rho, _ in narrow]
+    pure = run_statistics(_table(tmp_path / "pure", "pure", pure_rho,
+                                 [area for _, area in narrow]), [3], 2)
+    assert set(pure[3]) == {"height", "rho", "area"}
+    np.testing.assert_allclose(pure[3]["rho"], 0.5 * np.add(pure_rho[2], pure_rho[3]))
+    np.testing.assert_allclose(pure[3]["area"][:2], [1.3, 2.3])
+
+
+def test_the_top_difference_error_is_the_spread_of_the_resampled_differences(monkeypatch):
+    """Resampled tops built so that the difference and the ratio of the two halves'
+    tops spread differently: the wide top is 3 times the narrow one (a constant ratio),
+    their difference 2 (1 + k) for resample k."""
+    import tapcell.pipeline.study as study
+    resamples = 6
+    difference = 2.0 * (1.0 + np.arange(resamples))
+
+    def prediction(top):
+        return {"independent": {"rho": np.full((2, 5), 0.2), "grains": np.full(2, 100.0),
+                                "grains_per_half_row": np.full(2, 10.0),
+                                "top": np.asarray(top, dtype=float)}}
+
+    def resampled(d1, d2, pairs, jobs=1, **model):
+        return [prediction([1.0 + k, 3.0 * (1.0 + k)]) for k in range(len(pairs))]
+    monkeypatch.setattr(study, "joint_at", lambda *a, **kw: prediction([40.0, 42.5]))
+    monkeypatch.setattr(study, "predict_each", resampled)
+    runs = [_pure_run(s, [0.5 + 0.01 * k, 0.2, 0.2, 0.1 - 0.01 * k, 0.0], cell=cell)
+            for k, s in enumerate((11, 13, 17)) for cell in ("pure_0.2", "pure_0.3")]
+    pred = predictions(runs, [0.2, 0.3], [(0.2, 0.3)], resamples=resamples,
+                       couplings=["independent"])
+    c = pred["coupled"]["coupled_0.2_0.3"][10]["couplings"]["independent"]
+    assert c["top_difference"] == pytest.approx(2.5)
+    # np.std(2 (1 + k), ddof=1) = 2 sqrt(3.5) for k = 0..5: worked out, not read back
+    assert np.std(difference, ddof=1) == pytest.approx(2.0 * math.sqrt(3.5))
+    assert c["top_difference_stderr"] == pytest.approx(2.0 * math.sqrt(3.5), rel=1e-12)
+
+
+def test_a_record_without_a_status_is_a_failed_run_not_an_error(tmp_path):
+    """tapcell dem writes "ok" or "failed"; a status file without either (written by
+    hand or by something else) is not taken for a finished run."""
+    record = statistics_record("pure_0.3", 17, {"taps_done": 10}, tmp_path, [10], 10)
+    assert "stats" not in record and record.get("status") is None
+    runs = [_pure_run(11, [0.5, 0.2, 0.2, 0.1, 0.0]), _pure_run(13, [0.4, 0.3, 0.2, 0.1, 0.0])]
+    del runs[1]["status"]
+    cell = aggregate(runs)["pure_0.3"]
+    assert cell["seeds"] == [11] and [f["seed"] for f in cell["failed"]] == [13]
