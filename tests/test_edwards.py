@@ -325,3 +325,57 @@ def test_a_composition_without_free_volume_has_no_weight():
     assert np.all(weight(n) == -np.inf)
     assert weight.continuous(n[1])[0] == -np.inf
     assert np.isfinite(LogWeight(0.3, 0.5, M=100, L=10)(n)).all()    # rows of L: it has
+
+
+def test_the_voronoi_share_of_the_free_space_has_the_papers_value():
+    """<A_i> - A_i = VORONOI_SHARE V_f / (M (1 + delta)) for every group: with
+    (sqrt3 - 1/3) / (1 + sqrt3/2) = 1.398717 / 1.866025 = 0.749570 (paper, Edwards
+    volume ensemble) and V_f / (1 + delta) = M (A1 - A2) sum_i rho_i c_i."""
+    delta, rho = 0.3, np.array([0.5, 0.3, 0.2, 0.0, 0.0])
+    gap = (np.sqrt(3.0) - np.sqrt(3.0 - 4.0 * delta ** 2)) / 12.0      # A1 - A2
+    free_area = gap * (rho @ [6.0, 4.5, 3.8, 3.0, 1.5])                # per grain
+    np.testing.assert_allclose(mean_areas(rho, delta) - minimal_areas(delta),
+                               0.749570 * free_area, rtol=1e-6)
+
+
+def _ln_weight_by_hand(n, delta, X, M, L, conv):
+    """ln w(n) of the module docstring, term by term, in plain Python (the canonical
+    cell: L grains per row)."""
+    import math
+    from tapcell.theory.pair_counts import pair_counts
+    C = pair_counts().astype(float)
+    p, s, lam = conv.pair_power, conv.row_sum_power, conv.volume_factor
+    G = {"L": L, "M": M}.get(conv.gs_exponent, conv.gs_exponent)
+    gap = (math.sqrt(3.0) - math.sqrt(3.0 - 4.0 * delta ** 2)) / 12.0
+    vf = (1.0 + delta) * gap * sum(ni * ci for ni, ci in zip(n, (6.0, 4.5, 3.8, 3.0, 1.5)))
+    vf_all_a = (1.0 + delta) * gap * 6.0 * M
+    ln_gc = math.lgamma(M + 1) - sum(math.lgamma(ni + 1) for ni in n)
+    pairs = p * sum(n[i] * n[j] / M * math.log(C[i, j]) for i in range(5) for j in range(5))
+    rows = -p * s * sum(n[i] * math.log(C[i].sum()) for i in range(5))
+    return ln_gc + pairs + rows + G * math.log(vf / vf_all_a) + lam * vf / X
+
+
+@pytest.mark.parametrize("model", ["text", "paper"])
+def test_the_log_weight_is_the_papers_formula_term_by_term(model):
+    from tapcell.theory.model import convention
+    M, L, delta, X = 12, 6.0, 0.3, 0.4
+    weight = LogWeight(delta, X, M=M, L=L, model=model)
+    for n in ([4, 3, 2, 2, 1], [12, 0, 0, 0, 0], [0, 0, 1, 5, 6]):
+        expected = _ln_weight_by_hand(n, delta, X, M, L, convention(model))
+        assert weight(np.array([n]))[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
+        assert weight.continuous(np.array(n, float))[0] == pytest.approx(expected, rel=1e-12,
+                                                                          abs=1e-9)
+
+
+@pytest.mark.parametrize("M", [0, -6, 2.5])
+def test_a_grain_count_that_is_no_positive_integer_is_refused(M):
+    with pytest.raises(ValueError, match=f"M must be a positive integer, got {M}"):
+        LogWeight(0.3, 0.2, M=M, L=6.0)
+    assert LogWeight(0.3, 0.2, M=1, L=1.0).M == 1
+
+
+@pytest.mark.parametrize("name", ["calibrated", "Paper", "zebra", ""])
+def test_an_unknown_model_is_refused_with_the_ones_there_are(name):
+    from tapcell.theory.model import convention
+    with pytest.raises(ValueError, match=f"unknown model '{name}' \\(choose paper or text\\)"):
+        convention(name)
