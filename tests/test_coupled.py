@@ -66,6 +66,10 @@ def test_exact_and_fast_joint_sums_agree(coupling, tolerance):
     fast = fast_joint(weights[0], kappas[0], weights[1], kappas[1], step)
     for half in range(2):
         assert np.abs(exact.mean_n[half] - fast.mean_n[half]).max() / 100 < tolerance
+    # ln Z itself (the bins' widths and the slab volumes): 4e-3 apart for equal-c and
+    # 2e-5 for equal-height, measured at M/2 = 100
+    assert fast.ln_z == pytest.approx(exact.ln_z, abs=1e-2)
+    assert exact.ln_z > 500
 
 
 def test_swapping_the_halves_swaps_the_results():
@@ -103,6 +107,37 @@ def test_equal_height_sums_only_pairs_of_equal_height():
     res = combine(*[exact_histogram(w, k, step) for w, k in zip(weights, kappas)])
     for half in range(2):
         np.testing.assert_allclose(res.mean_n[half], brute[half], atol=1e-9)
+    # Z itself: the sum over the admitted pairs, and every composition of each half seen
+    assert res.ln_z == pytest.approx(pair.max() + math.log(np.exp(pair - pair.max()).sum()),
+                                     rel=1e-12)
+    assert res.points == 2 * math.comb(half_M + 4, 4)
+
+
+@pytest.mark.parametrize("tau_scale", [0.0, 1.5, -4.0])
+def test_each_bin_of_the_exact_histogram_sums_its_compositions_whatever_the_tilt(tau_scale):
+    """Brute force over the 1001 compositions of 10 grains: ln H(k) and the mean
+    composition of each bin k = floor(u / step).  The tilt e^{tau u} only moves the
+    reference (here by tau step = 1.5 or -4 a bin, across 30 bins)."""
+    weight = LogWeight(0.3, 0.5, M=10, L=HALF_L)
+    kappa = constraint_scales("equal-height", (0.2, 0.3))[1]
+    step = composition_step(constraint_scales("equal-height", (0.2, 0.3)))
+    n = compositions_of(10, 5).astype(float)
+    ln_w = weight(n)
+    k = np.floor(kappa * (n @ weight.c) / step + 1e-9).astype(int)
+    hist = exact_histogram(weight, kappa, step, tau=tau_scale / step)
+    assert hist.points == len(n) == 1001
+    filled = 0
+    for b in range(len(hist.ln_h)):
+        inside = k == hist.first + b
+        if not inside.any():
+            assert hist.ln_h[b] == -np.inf
+            continue
+        filled += 1
+        top = ln_w[inside].max()
+        share = np.exp(ln_w[inside] - top)
+        assert hist.ln_h[b] == pytest.approx(top + math.log(share.sum()), rel=1e-12, abs=1e-12)
+        np.testing.assert_allclose(hist.mean_n[b], share @ n[inside] / share.sum(), atol=1e-9)
+    assert filled == len(set(k)) > 10
 
 
 def test_equal_height_halves_have_the_same_mean_height():
@@ -389,3 +424,66 @@ def test_the_exact_joint_sum_is_chosen_by_its_name_at_run_time():
         rho = res.results.halves[key].rho
         np.testing.assert_allclose(rho, exact.mean_n[half] / 100, rtol=1e-12)
     assert np.abs(exact.mean_n[0] - fast.mean_n[0]).max() > 1e-6     # the two sums differ
+
+
+def test_an_all_narrow_peak_is_summed_over_its_box_of_integers_as_exactly():
+    """At M/2 = 40 (X = 1) every group of both halves is narrow: the fast sum bins the
+    integer compositions of the box around the tilted peak, the exact sum all of them
+    (measured: 3e-10 apart in ln Z, 4e-9 grains in the means)."""
+    from tapcell.theory.joint_partition import exact_joint
+    weights = [LogWeight(d, 1.0, M=40, L=HALF_L) for d in (0.2, 0.3)]
+    kappas = constraint_scales("equal-c", (0.2, 0.3))
+    step = composition_step(kappas)
+    fast = fast_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+    exact = exact_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+    assert exact.points == 2 * math.comb(44, 4) and 0 < fast.points < exact.points
+    assert fast.ln_z == pytest.approx(exact.ln_z, abs=1e-8)
+    for half in range(2):
+        np.testing.assert_allclose(fast.mean_n[half], exact.mean_n[half], atol=1e-6)
+    # ten grains a half have no Gaussian peak in u to sum around
+    small = [LogWeight(d, 0.5, M=10, L=HALF_L) for d in (0.2, 0.3)]
+    with pytest.raises(ArithmeticError, match="neither half has a Gaussian width"):
+        fast_joint(small[0], kappas[0], small[1], kappas[1], step)
+
+
+def test_two_histograms_combine_over_the_bins_they_share():
+    """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
+    bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
+    bin 1."""
+    from tapcell.theory.joint_partition import Histogram
+    with np.errstate(divide="ignore"):          # ln 0 = -inf: an empty bin
+        one = Histogram(0, np.log([1.0, 2.0, 0.0]), np.array([[1.0] * 5, [2.0] * 5, [9.0] * 5]))
+    two = Histogram(1, np.log([3.0, 1.0]), np.array([[4.0] * 5, [5.0] * 5]), points=7)
+    joint = combine(one, two)
+    assert joint.ln_z == pytest.approx(math.log(6.0), rel=1e-14)
+    np.testing.assert_allclose(joint.mean_n[0], 2.0)
+    np.testing.assert_allclose(joint.mean_n[1], 4.0)
+    assert joint.points == 7
+    # the same bins swapped give the same Z
+    assert combine(two, one).ln_z == pytest.approx(math.log(6.0), rel=1e-14)
+    apart = Histogram(5, np.log([1.0]), np.ones((1, 5)))
+    with pytest.raises(ArithmeticError, match="share no bin"):
+        combine(one, apart)
+    with np.errstate(divide="ignore"):
+        empty = Histogram(2, np.log([0.0]), np.ones((1, 5)))
+        with pytest.raises(ArithmeticError, match="share no bin"):
+            combine(one, empty)
+
+
+def test_the_joint_tilt_brings_both_halves_peaks_to_one_constraint_value():
+    from tapcell.theory.joint_partition import joint_tilt, tilted_peak
+    # At 300 grains a half (X = 0.3) the wide half's tilted maximum jumps between two
+    # compositions as tau passes 104.525 (u from 7.57 to 6.18): the tilt found there is
+    # the jump, and the halves' u differ by 0.26.  At the workflow's 3000 it is smooth.
+    for coupling, half_M in (("equal-c", 300), ("equal-height", 3000)):
+        weights = [LogWeight(d, 0.3, M=half_M, L=HALF_L) for d in (0.2, 0.3)]
+        k1, k2 = constraint_scales(coupling, (0.2, 0.3))
+        untilted = tilted_peak(weights[0], k1, 0.0).u - tilted_peak(weights[1], k2, 0.0).u
+        tau = joint_tilt(weights[0], k1, weights[1], k2)
+        p1, p2 = tilted_peak(weights[0], k1, tau), tilted_peak(weights[1], k2, -tau)
+        assert abs(untilted) > 3 * p1.sigma_u        # apart by several widths untilted
+        assert p1.u == pytest.approx(p2.u, rel=1e-9)
+        assert np.sign(tau) == -np.sign(untilted)    # the half ahead in u is pulled back
+    # two equal halves need no tilt
+    same = LogWeight(0.3, 0.3, M=300, L=HALF_L)
+    assert joint_tilt(same, 1.0, same, 1.0) == 0.0

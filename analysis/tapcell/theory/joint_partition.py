@@ -97,8 +97,10 @@ def _binned(ln_w, u, n, step, tau, first, count):
 
 def exact_histogram(weight: LogWeight, kappa: float, step: float,
                     tau: float = 0.0) -> Histogram:
-    """Every composition of weight.M grains, summed per bin of u.  tau (any value is
-    exact) only sets the reference against underflow: the joint tilt is best."""
+    """Every composition of weight.M grains, summed per bin of u.  tau only sets the
+    reference against underflow: any tau gives the same sums for the bins within e^-700
+    of the maximum of w e^{tau u} (the others underflow), and the joint tilt puts that
+    maximum at the joint peak."""
     M = weight.M
     if M > EXACT_FALLBACK_M:
         raise ValueError(f"the exact sum is for small M (<= {EXACT_FALLBACK_M} per half), "
