@@ -379,3 +379,33 @@ def test_an_unknown_model_is_refused_with_the_ones_there_are(name):
     from tapcell.theory.model import convention
     with pytest.raises(ValueError, match=f"unknown model '{name}' \\(choose paper or text\\)"):
         convention(name)
+
+
+def test_the_gs_exponent_is_the_row_length_the_grain_count_or_a_number():
+    from tapcell.theory.model import Convention
+    def exponent(G):
+        return Convention("built", 3.0, 0.0, G, 1.0).gs_value(M=100, L=30.0)
+    assert (exponent("L"), exponent("M"), exponent(2.5), exponent(7)) == (30.0, 100.0, 2.5, 7.0)
+
+
+@pytest.mark.parametrize("delta", [0.0, -0.1, 0.45, 0.6])
+def test_a_width_outside_the_thin_cell_is_refused(delta):
+    from tapcell.theory.model import check_delta
+    with pytest.raises(ValueError, match=f"delta must satisfy 0 < delta < 0.45, got {delta}"):
+        check_delta(delta)
+    assert check_delta(0.44) == 0.44 and check_delta(1e-6) == 1e-6
+
+
+@pytest.mark.parametrize("X", [0.0, -0.2, float("inf"), float("nan")])
+def test_a_compactivity_that_is_not_positive_and_finite_is_refused(X):
+    from tapcell.theory.model import check_compactivity
+    with pytest.raises(ValueError, match="X must be > 0, got"):
+        check_compactivity(X)
+    assert check_compactivity(1e-9) == 1e-9
+
+
+@pytest.mark.parametrize("coefficients", [[6.0, 4.5, -3.8, 3.0, 1.5], [6.0, 4.5, 0.0, 3.0, 1.5],
+                                          [6.0, 4.5, 3.8, 3.0]])
+def test_area_coefficients_are_five_positive_numbers(coefficients):
+    with pytest.raises(ValueError, match="coefficients must be 5 positive numbers"):
+        LogWeight(0.3, 0.2, M=12, L=6.0, coefficients=coefficients)
