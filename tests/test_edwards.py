@@ -338,14 +338,13 @@ def test_the_voronoi_share_of_the_free_space_has_the_papers_value():
                                0.749570 * free_area, rtol=1e-6)
 
 
-def _ln_weight_by_hand(n, delta, X, M, L, conv):
+def _ln_weight_by_hand(n, delta, X, M, L, p, s, G, lam):
     """ln w(n) of the module docstring, term by term, in plain Python (the canonical
     cell: L grains per row)."""
     import math
     from tapcell.theory.pair_counts import pair_counts
     C = pair_counts().astype(float)
-    p, s, lam = conv.pair_power, conv.row_sum_power, conv.volume_factor
-    G = {"L": L, "M": M}.get(conv.gs_exponent, conv.gs_exponent)
+    G = {"L": L, "M": M}.get(G, G)
     gap = (math.sqrt(3.0) - math.sqrt(3.0 - 4.0 * delta ** 2)) / 12.0
     vf = (1.0 + delta) * gap * sum(ni * ci for ni, ci in zip(n, (6.0, 4.5, 3.8, 3.0, 1.5)))
     vf_all_a = (1.0 + delta) * gap * 6.0 * M
@@ -355,13 +354,22 @@ def _ln_weight_by_hand(n, delta, X, M, L, conv):
     return ln_gc + pairs + rows + G * math.log(vf / vf_all_a) + lam * vf / X
 
 
+def _preset_file_values():
+    import json
+    from pathlib import Path
+    import tapcell
+    data = json.loads((Path(tapcell.__file__).parent / "data" / "paper_preset.json").read_text())
+    return data["p"], data["s"], data["G"], data["lambda"]
+
+
 @pytest.mark.parametrize("model", ["text", "paper"])
 def test_the_log_weight_is_the_papers_formula_term_by_term(model):
-    from tapcell.theory.model import convention
+    # the text read literally: 3M pairs, no row sums, g_s to the power N = L, e^{V_f/X}
+    p, s, G, lam = (3.0, 0.0, "L", 1.0) if model == "text" else _preset_file_values()
     M, L, delta, X = 12, 6.0, 0.3, 0.4
     weight = LogWeight(delta, X, M=M, L=L, model=model)
     for n in ([4, 3, 2, 2, 1], [12, 0, 0, 0, 0], [0, 0, 1, 5, 6]):
-        expected = _ln_weight_by_hand(n, delta, X, M, L, convention(model))
+        expected = _ln_weight_by_hand(n, delta, X, M, L, p, s, G, lam)
         assert weight(np.array([n]))[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
         assert weight.continuous(np.array(n, float))[0] == pytest.approx(expected, rel=1e-12,
                                                                           abs=1e-9)
@@ -381,7 +389,7 @@ def test_an_unknown_model_is_refused_with_the_ones_there_are(name):
         convention(name)
 
 
-def test_the_gs_exponent_is_the_row_length_the_grain_count_or_a_number():
+def test_a_conventions_g_s_exponent_is_the_length_the_grain_count_or_a_number():
     from tapcell.theory.model import Convention
     def exponent(G):
         return Convention("built", 3.0, 0.0, G, 1.0).gs_value(M=100, L=30.0)
@@ -409,3 +417,28 @@ def test_a_compactivity_that_is_not_positive_and_finite_is_refused(X):
 def test_area_coefficients_are_five_positive_numbers(coefficients):
     with pytest.raises(ValueError, match="coefficients must be 5 positive numbers"):
         LogWeight(0.3, 0.2, M=12, L=6.0, coefficients=coefficients)
+
+
+def test_the_g_s_exponent_of_a_cell_is_its_row_length_its_grain_count_or_a_number():
+    from tapcell.theory.model import Convention
+    for G, expected in (("L", 5.0), ("M", 12.0), (2.5, 2.5)):
+        conv = Convention("built", 3.0, 0.0, G, 1.0)
+        # rows of N = 5 grains in a cell of L = 6: the text's N is the row length
+        assert LogWeight(0.3, 0.4, M=12, L=6.0, model=conv, row_length=5.0).G == expected
+
+
+def test_free_volume_just_below_zero_has_no_weight_and_just_above_it_has():
+    """Rows long enough that all-a has u = sum_i n_i c_i + offset = +0.7 (in units of
+    the c_i): it has a weight; one a grain made b (c 6 -> 4.5) gives u = -0.8, none."""
+    import math
+    from tapcell.theory.model import area_gap
+    M, L, delta = 10, 6.0, 0.3
+    vf_per_c = (1.0 + delta) * area_gap(delta)
+    offset = 0.7 - 6.0 * M            # wanted: u(all a) = 6 M + offset = 0.7
+    N = L / (1.0 + offset * vf_per_c / (math.sqrt(3.0) / 2.0 * (1.0 + delta) * M))
+    weight = LogWeight(delta, 0.4, M=M, L=L, row_length=N)
+    n = np.array([[10.0, 0, 0, 0, 0], [9.0, 1, 0, 0, 0]])
+    assert n[0] @ weight.c + weight.c_offset == pytest.approx(0.7)
+    values = weight(n)
+    assert np.isfinite(values[0]) and values[1] == -np.inf
+    assert np.isfinite(weight.continuous(n[0])[0]) and weight.continuous(n[1])[0] == -np.inf
