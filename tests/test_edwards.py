@@ -413,10 +413,35 @@ def test_a_compactivity_that_is_not_positive_and_finite_is_refused(X):
 
 
 @pytest.mark.parametrize("coefficients", [[6.0, 4.5, -3.8, 3.0, 1.5], [6.0, 4.5, 0.0, 3.0, 1.5],
-                                          [6.0, 4.5, 3.8, 3.0]])
+                                          [6.0, 4.5, 3.8, 3.0], [6.0, 4.5, 3.8, 3.0, 1.5, 1.0]])
 def test_area_coefficients_are_five_positive_numbers(coefficients):
     with pytest.raises(ValueError, match="coefficients must be 5 positive numbers"):
         LogWeight(0.3, 0.2, M=12, L=6.0, coefficients=coefficients)
+    small = [6.0, 4.5, 3.8, 3.0, 0.5]                  # below 1 is still positive
+    np.testing.assert_array_equal(LogWeight(0.3, 0.2, M=12, L=6.0, coefficients=small).c, small)
+
+
+@pytest.mark.parametrize("keyword, value", [("L", 0.0), ("L", -6.0), ("row_length", 0.0),
+                                            ("row_length", -5.0)])
+def test_a_cell_length_or_row_length_that_is_not_positive_is_refused(keyword, value):
+    with pytest.raises(ValueError, match=f"{keyword} must be > 0, got {value}"):
+        LogWeight(0.3, 0.2, M=12, **{"L": 6.0, keyword: value})
+
+
+@pytest.mark.parametrize("model", ["text", "paper"])
+def test_the_continuous_gradient_and_hessian_are_the_derivatives_of_ln_w(model):
+    """Central differences of ln w at an interior composition (the 5-D gradient and
+    Hessian, n treated as free of the sum rule)."""
+    weight = LogWeight(0.3, 0.4, M=60, L=6.0, model=model)
+    n = np.array([20.5, 15.25, 12.0, 8.0, 4.25])
+    _, grad, hess = weight.continuous(n)
+    h = 1e-4
+    for i in range(5):
+        e = np.zeros(5)
+        e[i] = h
+        up, down = weight.continuous(n + e), weight.continuous(n - e)
+        assert grad[i] == pytest.approx((up[0] - down[0]) / (2 * h), rel=1e-6, abs=1e-6)
+        np.testing.assert_allclose(hess[i], (up[1] - down[1]) / (2 * h), rtol=1e-5, atol=1e-6)
 
 
 def test_the_g_s_exponent_of_a_cell_is_its_row_length_its_grain_count_or_a_number():
