@@ -338,15 +338,18 @@ def test_the_voronoi_share_of_the_free_space_has_the_papers_value():
                                0.749570 * free_area, rtol=1e-6)
 
 
-def _ln_weight_by_hand(n, delta, X, M, L, p, s, G, lam):
-    """ln w(n) of the module docstring, term by term, in plain Python (the canonical
-    cell: L grains per row)."""
+def _ln_weight_by_hand(n, delta, X, M, L, p, s, G, lam, N=None):
+    """ln w(n) of the module docstring, term by term, in plain Python; rows of N grains
+    (L, the canonical cell, by default) add the free volume (sqrt3/2)(1 + delta) M (L/N - 1)
+    of Eq. Vf."""
     import math
     from tapcell.theory.pair_counts import pair_counts
     C = pair_counts().astype(float)
-    G = {"L": L, "M": M}.get(G, G)
+    N = L if N is None else N
+    G = {"L": N, "M": M}.get(G, G)
     gap = (math.sqrt(3.0) - math.sqrt(3.0 - 4.0 * delta ** 2)) / 12.0
     vf = (1.0 + delta) * gap * sum(ni * ci for ni, ci in zip(n, (6.0, 4.5, 3.8, 3.0, 1.5)))
+    vf += math.sqrt(3.0) / 2.0 * (1.0 + delta) * M * (L / N - 1.0)
     vf_all_a = (1.0 + delta) * gap * 6.0 * M
     ln_gc = math.lgamma(M + 1) - sum(math.lgamma(ni + 1) for ni in n)
     pairs = p * sum(n[i] * n[j] / M * math.log(C[i, j]) for i in range(5) for j in range(5))
@@ -373,6 +376,12 @@ def test_the_log_weight_is_the_papers_formula_term_by_term(model):
         assert weight(np.array([n]))[0] == pytest.approx(expected, rel=1e-12, abs=1e-9)
         assert weight.continuous(np.array(n, float))[0] == pytest.approx(expected, rel=1e-12,
                                                                           abs=1e-9)
+    # rows of 5.5 grains in a cell of 6: every composition has extra free volume
+    rows = LogWeight(delta, X, M=M, L=L, model=model, row_length=5.5)
+    for n in ([4, 3, 2, 2, 1], [0, 0, 1, 5, 6]):
+        expected = _ln_weight_by_hand(n, delta, X, M, L, p, s, G, lam, N=5.5)
+        assert rows(np.array([n]))[0] == pytest.approx(expected, rel=1e-12)
+        assert rows.continuous(np.array(n, float))[0] == pytest.approx(expected, rel=1e-12)
 
 
 @pytest.mark.parametrize("M", [0, -6, 2.5])
@@ -467,3 +476,20 @@ def test_free_volume_just_below_zero_has_no_weight_and_just_above_it_has():
     values = weight(n)
     assert np.isfinite(values[0]) and values[1] == -np.inf
     assert np.isfinite(weight.continuous(n[0])[0]) and weight.continuous(n[1])[0] == -np.inf
+    # just above zero (u = 0.7 < 1) both forms take ln u itself
+    assert values[0] == pytest.approx(weight.continuous(n[0])[0], rel=1e-12)
+
+
+def test_model_names_given_at_run_time_are_the_presets():
+    from tapcell.theory.model import convention
+    text, paper = "".join(["te", "xt"]), "".join(["pa", "per"])    # not interned
+    assert convention(text) is TEXT and convention(paper) == paper_convention()
+
+
+def test_a_convention_is_a_value_that_cannot_be_changed():
+    import dataclasses
+    from tapcell.theory.model import Convention
+    built = Convention("built", 3.0, 0.0, "L", 1.0)
+    assert built == Convention("built", 3.0, 0.0, "L", 1.0) and len({built, TEXT}) == 2
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        built.pair_power = 4.0
