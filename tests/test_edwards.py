@@ -389,6 +389,7 @@ def test_a_grain_count_that_is_no_positive_integer_is_refused(M):
     with pytest.raises(ValueError, match=f"M must be a positive integer, got {M}"):
         LogWeight(0.3, 0.2, M=M, L=6.0)
     assert LogWeight(0.3, 0.2, M=1, L=1.0).M == 1
+    assert LogWeight(0.3, 0.2, M=300.0, L=6.0).M == 300         # a whole number as a float
 
 
 @pytest.mark.parametrize("name", ["calibrated", "Paper", "zebra", ""])
