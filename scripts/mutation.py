@@ -319,7 +319,8 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     (each with cosmic-ray mutate-and-test in the scratch tree, its tests copied fresh):
     a test written for a survivor is seen to kill it without running every mutant again.
     Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now.  `only`:
-    the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out)."""
+    the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out); without
+    it, every survivor but those of OUT/MODULE/equivalent.txt (classed_equivalent)."""
     work = work_folder(out, module)
     tree, session = work / "tree", work / "session.sqlite"
     if not session.exists():
@@ -338,6 +339,11 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     if unknown:      # checked before the tests are timed: a typo costs nothing
         raise SystemExit(f"mutation: {module}: not a survivor of its session: "
                          f"{', '.join(unknown)}")
+    equivalent = set() if only else classed_equivalent(work)
+    unknown = sorted(equivalent - {mutant_name(m) for m in survivors})
+    if unknown:
+        raise SystemExit(f"mutation: {module}: {work / 'equivalent.txt'} names what is not "
+                         f"a survivor of its session: {', '.join(unknown)}")
     order, seconds = fastest_first(MODULES[module], tree, env)
     env = limited_env(tree, work, seconds)
     test_command = tests_command(order, timeout or mutant_timeouts(seconds)[0])
@@ -345,7 +351,7 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     retested = work / "retested.txt"
     kept = retested.read_text() if only and retested.exists() else ""
     for mutation in survivors:
-        if only and mutant_name(mutation) not in only:
+        if (only and mutant_name(mutation) not in only) or mutant_name(mutation) in equivalent:
             continue
         done = run_with_progress(
             [str(bin_dir / "cosmic-ray"), "mutate-and-test", mutation["module_path"],
@@ -358,7 +364,18 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
                      f"{mutation['start_pos'][0]}: {outcome}")
         # written after each one: a retest stopped midway keeps what it found
         retested.write_text(merge_retested(kept, lines))
-    return f"{module}: survivors retested: {killed} of {total} killed now"
+    left_out = f" ({len(equivalent)} classed equivalent left out)" if equivalent else ""
+    return f"{module}: survivors retested: {killed} of {total} killed now{left_out}"
+
+
+def classed_equivalent(work: Path) -> set[str]:
+    """The survivors of a session classed as equivalent, OPERATOR:OCCURRENCE one a line
+    in OUT/MODULE/equivalent.txt (after a # a comment): a --retest without --only
+    leaves them out, as no test can kill them."""
+    listed = work / "equivalent.txt"
+    if not listed.exists():
+        return set()
+    return {line.split("#", 1)[0].strip() for line in listed.read_text().splitlines()} - {""}
 
 
 def merge_retested(kept: str, lines: list[str]) -> str:

@@ -127,6 +127,49 @@ def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monk
                         only=["core/NumberReplacer:3", "core/Bogus:1"])
 
 
+def test_a_retest_leaves_out_the_survivors_classed_equivalent(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+    module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("X = 1\n")
+    work = tmp_path / "out" / "theory_toy"
+    work.mkdir(parents=True)
+    (work / "session.sqlite").write_text("")
+    (work / "module.txt").write_text("X = 1\n")
+    survived = {"worker_outcome": "normal", "test_outcome": "survived"}
+    dump = "\n".join(json.dumps([{"mutations": [{
+        "module_path": "analysis/tapcell/theory/toy.py", "operator_name": operator,
+        "occurrence": occurrence, "start_pos": [1, 4]}]}, survived])
+        for operator, occurrence in (("core/NumberReplacer", 3), ("core/AddNot", 1)))
+    (work / "equivalent.txt").write_text("core/NumberReplacer:3   # X is never read\n\n")
+    tested = []
+
+    def mutate_and_test(command, tree, env, session, name):
+        tested.append(f"{command[3]}:{command[4]}")
+        return SimpleNamespace(stdout=json.dumps({"test_outcome": "killed"}) + "\n",
+                               returncode=0)
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    monkeypatch.setitem(mutation.MODULES, "theory/toy.py", ["tests/test_toy.py"])
+    monkeypatch.setattr(mutation, "scratch_copy", lambda target: None)
+    monkeypatch.setattr(mutation, "run", lambda *a: SimpleNamespace(stdout=dump, returncode=0))
+    monkeypatch.setattr(mutation, "fastest_first",
+                        lambda tests, tree, env: (tests, {t: 1.0 for t in tests}))
+    monkeypatch.setattr(mutation, "run_with_progress", mutate_and_test)
+    assert mutation.retest("theory/toy.py", tmp_path / "out", 60) == (
+        "theory/toy.py: survivors retested: 1 of 1 killed now (1 classed equivalent left out)")
+    assert tested == ["core/AddNot:1"]
+    assert (work / "retested.txt").read_text() == "core/AddNot 1 line 1: killed\n"
+    # --only names its survivors, classed or not
+    tested.clear()
+    mutation.retest("theory/toy.py", tmp_path / "out", 60, only=["core/NumberReplacer:3"])
+    assert tested == ["core/NumberReplacer:3"]
+    # a classed mutant that is no survivor is a stale list: said, not skipped in silence
+    (work / "equivalent.txt").write_text("core/NumberReplacer:4\n")
+    with pytest.raises(SystemExit, match="equivalent.txt names what is not a survivor of "
+                                         "its session: core/NumberReplacer:4$"):
+        mutation.retest("theory/toy.py", tmp_path / "out", 60)
+
+
 def _session(path, outcomes, items):
     """A cosmic-ray session's two tables, as far as progress reads them."""
     import sqlite3
