@@ -767,3 +767,55 @@ def test_a_record_without_a_status_is_a_failed_run_not_an_error(tmp_path):
     del runs[1]["status"]
     cell = aggregate(runs)["pure_0.3"]
     assert cell["seeds"] == [11] and [f["seed"] for f in cell["failed"]] == [13]
+
+
+def test_predictions_leave_out_a_run_without_a_status_and_a_width_without_runs():
+    runs = [_pure_run(s, [0.5, 0.2, 0.2, 0.1, 0.0]) for s in (11, 13)]
+    runs.append({k: v for k, v in _pure_run(17, [0.9, 0.1, 0, 0, 0]).items() if k != "status"})
+    # pure_0.2 has no runs and comes first: pure_0.3 is still fitted
+    pred = predictions(runs, [0.2, 0.3], [], resamples=2)
+    assert list(pred["pure"]) == ["pure_0.3"]
+    alone = predictions(runs[:2], [0.3], [], resamples=2)
+    assert pred["pure"]["pure_0.3"][10]["X"] == alone["pure"]["pure_0.3"][10]["X"]
+
+
+@pytest.mark.parametrize("key, value", [("out", 5), ("out", ""), ("study", ["x"])])
+def test_a_word_of_the_config_that_is_no_text_is_named(key, value):
+    config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.3],
+              "taps": 20, "windows": [20], "seeds": [15485863]}
+    with pytest.raises(ValueError, match=re.escape(
+            f"config: {key} must be a non-empty text, got {value!r}")):
+        validate_config({**config, key: value})
+
+
+def test_widths_given_as_text_are_numbers():
+    # snakemake's --config gives pure=[0.3] as ['0.3']
+    validate_config({"out": "out/x", "grains": 690, "window": 10, "ranks": 1,
+                     "pure": ["0.2", "0.3"], "coupled": [["0.2", "0.3"]], "taps": 20,
+                     "windows": [20], "seeds": [15485863]})
+
+
+def test_the_report_goes_on_past_a_cell_that_did_not_reach_a_window(pure_and_coupled_study):
+    agg, pred = pure_and_coupled_study
+    config = {"grains": 6000, "taps": 200, "window": 100, "windows": [100, 200],
+              "seeds": [11, 13]}
+    short = copy.deepcopy(agg["pure_0.2"])
+    del short["windows"][200]
+    report = report_lines(config, {"pure_short": short, **agg}, pred)
+    last = report[report.index("## Taps 101..200"):]
+    assert not any(line.startswith("| pure_short |") for line in last)
+    assert any(line.startswith("| pure_0.3 |") for line in last)
+    assert any(line.startswith("| coupled_0.2_0.3 |") for line in last)
+
+
+def test_a_run_beyond_its_target_has_no_taps_left(tmp_path):
+    from tapcell.pipeline.study import study_progress
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1, "pure": [0.3],
+              "taps": 5, "windows": [5], "seeds": [15485863]}
+    run = tmp_path / "runs" / "pure_0.3" / "seed15485863"
+    run.mkdir(parents=True)
+    (run / "taps.txt").write_text("tap step time jammed steps height top ke_trans ke_rot wall\n"
+                                  + "".join(f"{t} {100 * t} 0 1 10 70 71 0 0 5\n"
+                                            for t in range(9)))     # 8 taps of a longer study
+    row = study_progress(tmp_path, config)["runs"][0]
+    assert row["done"] == 8 and row["left"] == 0 and row["seconds_left"] == 0
