@@ -487,3 +487,22 @@ def test_the_joint_tilt_brings_both_halves_peaks_to_one_constraint_value():
     # two equal halves need no tilt
     same = LogWeight(0.3, 0.3, M=300, L=HALF_L)
     assert joint_tilt(same, 1.0, same, 1.0) == 0.0
+
+
+@pytest.mark.parametrize("error", [ValueError, ArithmeticError])
+def test_the_exact_joint_sum_needs_no_tilt(monkeypatch, error):
+    """The tilt only sets the exact histograms' reference: where it cannot be found the
+    exact sum goes on untilted, to the same Z."""
+    import tapcell.theory.joint_partition as joint_partition
+    weights = [LogWeight(d, 0.5, M=10, L=HALF_L) for d in (0.2, 0.3)]
+    kappas = constraint_scales("equal-height", (0.2, 0.3))
+    step = composition_step(kappas)
+    tilted = joint_partition.exact_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+
+    def no_tilt(*args):
+        raise error("no tilt")
+    monkeypatch.setattr(joint_partition, "joint_tilt", no_tilt)
+    untilted = joint_partition.exact_joint(weights[0], kappas[0], weights[1], kappas[1], step)
+    assert tilted.tau != 0.0 and untilted.tau == 0.0
+    assert untilted.ln_z == pytest.approx(tilted.ln_z, rel=1e-12)
+    np.testing.assert_allclose(untilted.mean_n[1], tilted.mean_n[1], rtol=1e-10)
