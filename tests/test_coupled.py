@@ -506,3 +506,29 @@ def test_the_exact_joint_sum_needs_no_tilt(monkeypatch, error):
     assert tilted.tau != 0.0 and untilted.tau == 0.0
     assert untilted.ln_z == pytest.approx(tilted.ln_z, rel=1e-12)
     np.testing.assert_allclose(untilted.mean_n[1], tilted.mean_n[1], rtol=1e-10)
+
+
+def test_a_slice_density_of_three_points_is_too_few_to_interpolate(monkeypatch):
+    """fast_histogram interpolates ln of the slice density with a cubic spline over its
+    finite points: fewer than four is an error that says so, not a curve through three."""
+    import tapcell.theory.joint_partition as joint_partition
+    weight = LogWeight(0.3, 0.3, M=3000, L=HALF_L)
+    kappa = constraint_scales("equal-c", (0.2, 0.3))[1]
+    peak = joint_partition.tilted_peak(weight, kappa, 0.0)
+    real = joint_partition._slice_density
+
+    def thinned(w, kappa, frame, u_grid, width, step, keep):
+        ln_s, mean, points = real(w, kappa, frame, u_grid, width, step)
+        finite = np.flatnonzero(np.isfinite(ln_s))
+        ln_s[finite[keep:]] = -np.inf
+        return ln_s, mean, points
+    for keep, fails in ((3, True), (4, False)):
+        monkeypatch.setattr(joint_partition, "_slice_density",
+                            lambda *a, keep=keep: thinned(*a, keep))
+        args = (weight, kappa, 1.5, 0.0, peak.u - 3 * peak.sigma_u, peak.u + 3 * peak.sigma_u,
+                peak.sigma_u)
+        if fails:
+            with pytest.raises(ArithmeticError, match="the slice density has too few points"):
+                joint_partition.fast_histogram(*args)
+        else:
+            assert np.isfinite(joint_partition.fast_histogram(*args).ln_h).any()
