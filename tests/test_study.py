@@ -819,3 +819,9 @@ def test_a_run_beyond_its_target_has_no_taps_left(tmp_path):
                                             for t in range(9)))     # 8 taps of a longer study
     row = study_progress(tmp_path, config)["runs"][0]
     assert row["done"] == 8 and row["left"] == 0 and row["seconds_left"] == 0
+
+
+def test_windows_may_end_before_the_last_tap():
+    # a run tapped to 300 and analysed at 100 and 200 (its last tap is no window end)
+    validate_config({"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.3],
+                     "taps": 300, "windows": [100, 200], "seeds": [15485863]})
