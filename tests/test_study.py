@@ -825,3 +825,19 @@ def test_windows_may_end_before_the_last_tap():
     # a run tapped to 300 and analysed at 100 and 200 (its last tap is no window end)
     validate_config({"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.3],
                      "taps": 300, "windows": [100, 200], "seeds": [15485863]})
+
+
+def test_a_damaged_or_finished_run_is_no_run_without_a_cost(tmp_path):
+    from tapcell.pipeline.study import study_progress
+    config = {"out": str(tmp_path), "grains": 276, "window": 2, "ranks": 1, "pure": [0.3],
+              "taps": 3, "windows": [3], "seeds": [15485863, 32452843]}
+    damaged, finished = (tmp_path / "runs" / "pure_0.3" / f"seed{s}" for s in config["seeds"])
+    damaged.mkdir(parents=True)
+    (damaged / "taps.txt").write_text("tap step time\n0 0 zero\n")
+    finished.mkdir(parents=True)
+    (finished / "taps.txt").write_text("tap step height\n" + "".join(
+        f"{t} {100 * t} 70\n" for t in range(4)))                   # no wall column
+    p = study_progress(tmp_path, config)
+    assert p["damaged"] == ["pure_0.3/seed15485863"]
+    assert [r["left"] for r in p["runs"]] == [None, 0]
+    assert p["runs_without_cost"] == 0
