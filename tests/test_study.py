@@ -841,3 +841,11 @@ def test_a_damaged_or_finished_run_is_no_run_without_a_cost(tmp_path):
     assert p["damaged"] == ["pure_0.3/seed15485863"]
     assert [r["left"] for r in p["runs"]] == [None, 0]
     assert p["runs_without_cost"] == 0
+
+
+def test_a_window_end_of_zero_is_named_as_no_whole_number_of_taps():
+    config = {"out": "out/x", "grains": 690, "window": 10, "ranks": 1, "pure": [0.3],
+              "taps": 20, "windows": [0, 20], "seeds": [15485863]}
+    with pytest.raises(ValueError, match=re.escape("config: windows must be a whole number "
+                                                   ">= 1, got 0")):
+        validate_config(config)
