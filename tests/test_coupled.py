@@ -532,3 +532,17 @@ def test_a_slice_density_of_three_points_is_too_few_to_interpolate(monkeypatch):
                 joint_partition.fast_histogram(*args)
         else:
             assert np.isfinite(joint_partition.fast_histogram(*args).ln_h).any()
+
+
+@pytest.mark.parametrize("wide", [0.3001, 0.2999])
+def test_nearly_equal_halves_need_a_tilt_within_the_first_step_of_the_search(wide):
+    """Widths 0.3 and 0.3 +- 1e-4 at M/2 = 3000: the peaks' u differ by 1.67, and the tilt
+    (1.2e-4) lies inside the search's first step (1e-2 / kappa), on either side of 0."""
+    from tapcell.theory.joint_partition import joint_tilt, tilted_peak
+    weights = [LogWeight(d, 0.3, M=3000, L=HALF_L) for d in (0.3, wide)]
+    k1, k2 = constraint_scales("equal-c", (0.3, wide))
+    tau = joint_tilt(weights[0], k1, weights[1], k2)
+    assert 1e-5 < abs(tau) < 1e-2 / max(k1, k2)
+    assert np.sign(tau) == (1.0 if wide > 0.3 else -1.0)
+    p1, p2 = tilted_peak(weights[0], k1, tau), tilted_peak(weights[1], k2, -tau)
+    assert p1.u == pytest.approx(p2.u, rel=1e-9)
