@@ -472,9 +472,10 @@ def test_two_histograms_combine_over_the_bins_they_share():
 
 def test_the_joint_tilt_brings_both_halves_peaks_to_one_constraint_value():
     from tapcell.theory.joint_partition import joint_tilt, tilted_peak
-    # At 300 grains a half (X = 0.3) the wide half's tilted maximum jumps between two
-    # compositions as tau passes 104.525 (u from 7.57 to 6.18): the tilt found there is
-    # the jump, and the halves' u differ by 0.26.  At the workflow's 3000 it is smooth.
+    # Not at 300 grains a half for equal-height (X = 0.3): there the wide half's saddle
+    # search stops on the face n_b = 0, at no maximum, once its tilt passes -104.525 (u
+    # jumps from 7.57 to 6.18), and the tilt found leaves the halves' u at 6.44 and 6.18.
+    # At the workflow's 3000 grains a half the search is smooth.
     for coupling, half_M in (("equal-c", 300), ("equal-height", 3000)):
         weights = [LogWeight(d, 0.3, M=half_M, L=HALF_L) for d in (0.2, 0.3)]
         k1, k2 = constraint_scales(coupling, (0.2, 0.3))
@@ -513,7 +514,8 @@ def test_a_slice_density_of_three_points_is_too_few_to_interpolate(monkeypatch):
     finite points: fewer than four is an error that says so, not a curve through three."""
     import tapcell.theory.joint_partition as joint_partition
     weight = LogWeight(0.3, 0.3, M=3000, L=HALF_L)
-    kappa = constraint_scales("equal-c", (0.2, 0.3))[1]
+    kappas = constraint_scales("equal-c", (0.2, 0.3))
+    kappa, step = kappas[1], composition_step(kappas)
     peak = joint_partition.tilted_peak(weight, kappa, 0.0)
     real = joint_partition._slice_density
 
@@ -525,8 +527,8 @@ def test_a_slice_density_of_three_points_is_too_few_to_interpolate(monkeypatch):
     for keep, fails in ((3, True), (4, False)):
         monkeypatch.setattr(joint_partition, "_slice_density",
                             lambda *a, keep=keep: thinned(*a, keep))
-        args = (weight, kappa, 1.5, 0.0, peak.u - 3 * peak.sigma_u, peak.u + 3 * peak.sigma_u,
-                peak.sigma_u)
+        args = (weight, kappa, step, 0.0, peak.u - 3 * peak.sigma_u,
+                peak.u + 3 * peak.sigma_u, peak.sigma_u)
         if fails:
             with pytest.raises(ArithmeticError, match="the slice density has too few points"):
                 joint_partition.fast_histogram(*args)
