@@ -108,7 +108,9 @@ def test_a_session_goes_on_only_while_its_module_is_unchanged(tmp_path, monkeypa
         mutation.check_unchanged("theory/toy.py", work)
 
 
-def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monkeypatch):
+def _toy_session(tmp_path, monkeypatch, dump):
+    """A session of theory/toy.py in tmp_path/out whose `cosmic-ray dump` is `dump`
+    (every command run() runs answers it); its work folder."""
     from types import SimpleNamespace
     module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
     module.parent.mkdir(parents=True)
@@ -117,11 +119,16 @@ def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monk
     work.mkdir(parents=True)
     (work / "session.sqlite").write_text("")
     (work / "module.txt").write_text("X = 1\n")
-    survivor = {"mutations": [{"operator_name": "core/NumberReplacer", "occurrence": 3}]}
-    dump = json.dumps([survivor, {"worker_outcome": "normal", "test_outcome": "survived"}])
     monkeypatch.setattr(mutation, "REPO", tmp_path)
     monkeypatch.setattr(mutation, "scratch_copy", lambda target: None)
     monkeypatch.setattr(mutation, "run", lambda *a: SimpleNamespace(stdout=dump, returncode=0))
+    return work
+
+
+def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monkeypatch):
+    survivor = {"mutations": [{"operator_name": "core/NumberReplacer", "occurrence": 3}]}
+    dump = json.dumps([survivor, {"worker_outcome": "normal", "test_outcome": "survived"}])
+    _toy_session(tmp_path, monkeypatch, dump)
     with pytest.raises(SystemExit, match="not a survivor of its session: core/Bogus:1$"):
         mutation.retest("theory/toy.py", tmp_path / "out", 60,
                         only=["core/NumberReplacer:3", "core/Bogus:1"])
@@ -129,18 +136,12 @@ def test_a_retest_of_chosen_survivors_refuses_a_name_that_is_none(tmp_path, monk
 
 def test_a_retest_leaves_out_the_survivors_classed_equivalent(tmp_path, monkeypatch):
     from types import SimpleNamespace
-    module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
-    module.parent.mkdir(parents=True)
-    module.write_text("X = 1\n")
-    work = tmp_path / "out" / "theory_toy"
-    work.mkdir(parents=True)
-    (work / "session.sqlite").write_text("")
-    (work / "module.txt").write_text("X = 1\n")
     survived = {"worker_outcome": "normal", "test_outcome": "survived"}
     dump = "\n".join(json.dumps([{"mutations": [{
         "module_path": "analysis/tapcell/theory/toy.py", "operator_name": operator,
         "occurrence": occurrence, "start_pos": [1, 4]}]}, survived])
         for operator, occurrence in (("core/NumberReplacer", 3), ("core/AddNot", 1)))
+    work = _toy_session(tmp_path, monkeypatch, dump)
     (work / "equivalent.txt").write_text("core/NumberReplacer:3   # X is never read\n\n")
     tested = []
 
@@ -148,10 +149,7 @@ def test_a_retest_leaves_out_the_survivors_classed_equivalent(tmp_path, monkeypa
         tested.append(f"{command[3]}:{command[4]}")
         return SimpleNamespace(stdout=json.dumps({"test_outcome": "killed"}) + "\n",
                                returncode=0)
-    monkeypatch.setattr(mutation, "REPO", tmp_path)
     monkeypatch.setitem(mutation.MODULES, "theory/toy.py", ["tests/test_toy.py"])
-    monkeypatch.setattr(mutation, "scratch_copy", lambda target: None)
-    monkeypatch.setattr(mutation, "run", lambda *a: SimpleNamespace(stdout=dump, returncode=0))
     monkeypatch.setattr(mutation, "fastest_first",
                         lambda tests, tree, env: (tests, {t: 1.0 for t in tests}))
     monkeypatch.setattr(mutation, "run_with_progress", mutate_and_test)
