@@ -446,6 +446,85 @@ def test_an_all_narrow_peak_is_summed_over_its_box_of_integers_as_exactly():
         fast_joint(small[0], kappas[0], small[1], kappas[1], step)
 
 
+def test_an_all_narrow_box_of_many_blocks_bins_each_composition_once_in_its_window():
+    """At M = 60 (X = 1, delta 0.3) every group is narrow and the box around the peak
+    holds 210140 compositions, more than one block of the binning.  Over the whole box
+    each composition is binned once, each bin is the sum over the box's compositions
+    in it; over a window of +-1 sigma in u only the window's bins are summed, and they
+    are the exact histogram's (the box reaches 5.5 sigma + 2 grains past them;
+    measured: 1.4e-9 apart in ln H at most, in the window's first bin)."""
+    from scipy.special import logsumexp
+    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted_peak
+    from tapcell.theory.partition import WIDTH
+    weight, step = LogWeight(0.3, 1.0, M=60, L=HALF_L), 1.5
+    coords, _, _, narrow, box = _frame(weight, WIDTH)
+    assert narrow == [0, 1, 2, 3] and len(box) > 200_000
+    n = coords.full(box)
+    u = constraint_values(n, weight, 1.0)
+    k, ln_w = bin_index(u, step), weight(n)
+    peak = tilted_peak(weight, 1.0, 0.0)
+
+    whole = fast_histogram(weight, 1.0, step, 0.0, u.min(), u.max(), peak.sigma_u)
+    bins = whole.first + np.arange(len(whole.ln_h))
+    assert whole.points == len(box)
+    by_hand = [logsumexp(ln_w[k == b]) if (k == b).any() else -np.inf for b in bins]
+    np.testing.assert_allclose(whole.ln_h, by_hand, rtol=0, atol=1e-10)
+
+    window = fast_histogram(weight, 1.0, step, 0.0, peak.u - peak.sigma_u,
+                            peak.u + peak.sigma_u, peak.sigma_u)
+    inside = (k >= window.first) & (k < window.first + len(window.ln_h))
+    assert len(window.ln_h) < len(whole.ln_h) and window.points == int(inside.sum())
+    exact = exact_histogram(weight, 1.0, step)
+    part = slice(window.first - exact.first, window.first - exact.first + len(window.ln_h))
+    np.testing.assert_allclose(window.ln_h, exact.ln_h[part], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(window.mean_n, exact.mean_n[part], rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("delta, pull", [(0.3, 2.0), (0.2, -2.0)])
+def test_each_half_of_the_slice_sum_matches_the_exact_histogram_bin_by_bin(delta, pull):
+    """The fast histogram of one half, tilted by tau = pull / sigma_u as the joint tilt
+    tilts it, against the exact histogram bin by bin over +-3 sigma of the tilted peak
+    (M = 150, X = 1: two groups are integrated, the others summed).  The tilt is divided
+    out of every bin; the bins' integer-versus-integral errors do not cancel here as
+    they do in Z.  Measured: at most 0.081 (0.049) in ln H per bin, 0.010 (0.0022) in
+    the window's sum and 0.18 (0.20) grains in a bin's mean, for delta 0.3 (0.2)."""
+    from scipy.special import logsumexp
+    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted, tilted_peak
+    from tapcell.theory.partition import WIDTH
+    weight, step = LogWeight(delta, 1.0, M=150, L=HALF_L), 1.5
+    tau = pull / tilted_peak(weight, 1.0, 0.0).sigma_u
+    peak = tilted_peak(weight, 1.0, tau)
+    assert 0 < len(_frame(tilted(weight, 1.0, tau), WIDTH)[3]) < 4    # the slice branch
+    fast = fast_histogram(weight, 1.0, step, tau, peak.u - 3 * peak.sigma_u,
+                          peak.u + 3 * peak.sigma_u, peak.sigma_u)
+    exact = exact_histogram(weight, 1.0, step, tau)
+    part = slice(fast.first - exact.first, fast.first - exact.first + len(fast.ln_h))
+    np.testing.assert_allclose(fast.ln_h, exact.ln_h[part], rtol=0, atol=0.15)
+    assert logsumexp(fast.ln_h) == pytest.approx(logsumexp(exact.ln_h[part]), abs=0.03)
+    np.testing.assert_allclose(fast.mean_n, exact.mean_n[part], rtol=0, atol=0.4)
+
+
+def test_a_half_without_narrow_groups_sums_to_its_pure_partition_function():
+    """200000 grains at X = 3 have no narrow group (group e, the smallest, holds 59
+    grains 7.6 sigma from 0): every group is integrated along the slices.  Summed over
+    +-5.5 sigma of u, the histogram is partition.fast_sum's Z of the whole half and its
+    means (measured: 1e-8 in ln Z of 7e5, 2e-6 grains)."""
+    from scipy.special import logsumexp
+    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted_peak
+    from tapcell.theory.partition import WIDTH
+    weight = LogWeight(0.3, 3.0, M=200_000, L=HALF_L)
+    assert _frame(weight, WIDTH)[3] == []
+    peak = tilted_peak(weight, 1.0, 0.0)
+    spread = WIDTH * peak.sigma_u
+    histogram = fast_histogram(weight, 1.0, 1.5, 0.0, peak.u - spread, peak.u + spread,
+                               peak.sigma_u)
+    pure = fast_sum(weight)
+    ln_z = logsumexp(histogram.ln_h)
+    assert ln_z == pytest.approx(pure.ln_z, rel=0, abs=1e-6)
+    np.testing.assert_allclose(np.exp(histogram.ln_h - ln_z) @ histogram.mean_n, pure.mean_n,
+                               rtol=0, atol=1e-4)
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
