@@ -525,6 +525,27 @@ def test_a_half_without_narrow_groups_sums_to_its_pure_partition_function():
                                rtol=0, atol=1e-4)
 
 
+def test_the_exact_histogram_and_the_fast_ones_fallback_end_at_the_exact_sums_limit(monkeypatch):
+    """exact_histogram takes M up to EXACT_FALLBACK_M (here made 10, as partition's
+    tests do, so that the limit is cheap to reach) and refuses one grain more; a fast
+    histogram of a half with no Gaussian maximum (10 grains) falls back to it up to
+    that limit, and beyond it says why it cannot sum."""
+    import tapcell.theory.joint_partition as joint_partition
+    from tapcell.theory.joint_partition import fast_histogram
+    monkeypatch.setattr(joint_partition, "EXACT_FALLBACK_M", 10)
+    at_limit = LogWeight(0.3, 1.0, M=10, L=HALF_L)
+    exact = exact_histogram(at_limit, 1.0, 1.5)
+    assert exact.points == math.comb(14, 4)
+    fallback = fast_histogram(at_limit, 1.0, 1.5, 0.0, 0.0, 60.0, 1.0)
+    assert fallback.first == exact.first
+    np.testing.assert_array_equal(fallback.ln_h, exact.ln_h)
+    with pytest.raises(ValueError, match=r"small M \(<= 10 per half\), got M = 11"):
+        exact_histogram(LogWeight(0.3, 1.0, M=11, L=HALF_L), 1.0, 1.5)
+    monkeypatch.setattr(joint_partition, "EXACT_FALLBACK_M", 9)
+    with pytest.raises(ArithmeticError, match="no Gaussian maximum at M = 10"):
+        fast_histogram(at_limit, 1.0, 1.5, 0.0, 0.0, 60.0, 1.0)
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
@@ -541,8 +562,10 @@ def test_two_histograms_combine_over_the_bins_they_share():
     # the same bins swapped give the same Z
     assert combine(two, one).ln_z == pytest.approx(math.log(6.0), rel=1e-14)
     apart = Histogram(5, np.log([1.0]), np.ones((1, 5)))
-    with pytest.raises(ArithmeticError, match="share no bin"):
-        combine(one, apart)
+    beside = Histogram(3, np.log([1.0]), np.ones((1, 5)))     # the bin just past one's last
+    for other in (apart, beside):
+        with pytest.raises(ArithmeticError, match="share no bin"):
+            combine(one, other)
     with np.errstate(divide="ignore"):
         empty = Histogram(2, np.log([0.0]), np.ones((1, 5)))
         with pytest.raises(ArithmeticError, match="share no bin"):
