@@ -546,6 +546,19 @@ def test_the_exact_histogram_and_the_fast_ones_fallback_end_at_the_exact_sums_li
         fast_histogram(at_limit, 1.0, 1.5, 0.0, 0.0, 60.0, 1.0)
 
 
+def test_a_constraint_value_on_a_bin_edge_goes_to_the_upper_bin():
+    """Bins k = floor(u / step): an edge u = k step belongs to bin k, also when u is
+    a rounding below it (sums of rational c_i); a value a visible fraction below the
+    edge stays in the bin below, and negative values count down from bin -1."""
+    step = 1.5
+    u = np.array([0.0, 1.5, 3.0, 3.0 - 4e-16, 1.5 * 0.999, -0.1, -1.5])
+    np.testing.assert_array_equal(bin_index(u, step), [0, 1, 2, 2, 0, -1, -1])
+    # u of 5 grains of group b and 1 of e at kappa 1/3: 4.5 * 5 / 3 + 0.5 = 8.0, edge 16
+    weight = LogWeight(0.3, 1.0, M=6, L=HALF_L)
+    u_sum = constraint_values([0, 5, 0, 0, 1], weight, 1.0 / 3.0)
+    assert bin_index(u_sum, 0.5) == 16
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
