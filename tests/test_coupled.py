@@ -559,6 +559,34 @@ def test_a_constraint_value_on_a_bin_edge_goes_to_the_upper_bin():
     assert bin_index(u_sum, 0.5) == 16
 
 
+@pytest.mark.parametrize("tau", [0.0, 0.02])
+def test_the_tilted_peak_is_the_mode_and_width_of_u_and_scales_with_kappa(tau):
+    """At 20000 grains u = kappa sum n_i c_i is nearly Gaussian: the tilted peak's u
+    and sigma_u against the mean and width of u under the fast histogram (measured:
+    0.04 sigma apart, the mode's offset from the mean, and widths 2e-4 apart after
+    Sheppard's correction step^2 / 12).  u is linear in kappa, so kappa 1e-3 and tilt
+    tau / 1e-3 give the same weight with u and sigma_u (here 0.2) 1e-3 times as large."""
+    from scipy.special import logsumexp
+    from tapcell.theory.joint_partition import fast_histogram, tilted_peak
+    from tapcell.theory.partition import WIDTH
+    weight, step = LogWeight(0.3, 1.0, M=20_000, L=HALF_L), 1.5
+    peak = tilted_peak(weight, 1.0, tau)
+    spread = WIDTH * peak.sigma_u
+    histogram = fast_histogram(weight, 1.0, step, tau, peak.u - spread, peak.u + spread,
+                               peak.sigma_u)
+    u = (histogram.first + np.arange(len(histogram.ln_h)) + 0.5) * step
+    ln_p = histogram.ln_h + tau * u
+    p = np.exp(ln_p - logsumexp(ln_p))
+    mean = p @ u
+    width = math.sqrt(p @ (u - mean) ** 2 - step**2 / 12)
+    assert abs(peak.u - mean) < 0.1 * peak.sigma_u
+    assert peak.sigma_u == pytest.approx(width, rel=1e-3)
+    small = tilted_peak(weight, 1e-3, tau / 1e-3)
+    assert small.u == pytest.approx(1e-3 * peak.u, rel=1e-9)
+    assert small.sigma_u == pytest.approx(1e-3 * peak.sigma_u, rel=1e-9) and small.sigma_u < 1
+    np.testing.assert_allclose(small.n, peak.n, rtol=1e-9)
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
