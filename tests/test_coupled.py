@@ -140,6 +140,25 @@ def test_each_bin_of_the_exact_histogram_sums_its_compositions_whatever_the_tilt
     assert filled == len(set(k)) > 10
 
 
+def test_each_bin_of_the_exact_histogram_of_two_grains_by_hand():
+    """Two grains, kappa 1 and a step of 4.5 (the largest one-grain change): u runs
+    from 3 (two e) to 12 (two a), bins 0 to 2, and the histogram covers them with its
+    room of empty bins reaching below bin 0.  Each bin by hand from the 15
+    compositions."""
+    weight = LogWeight(0.3, 1.0, M=2, L=HALF_L)
+    n = compositions_of(2, 5).astype(float)
+    k = np.floor(n @ weight.c / 4.5 + 1e-9).astype(int)
+    assert sorted(set(k)) == [0, 1, 2]
+    hist = exact_histogram(weight, 1.0, 4.5)
+    bins = hist.first + np.arange(len(hist.ln_h))
+    assert hist.first <= 0 and bins[-1] >= 2
+    ln_w = weight(n)
+    for b, ln_h in zip(bins, hist.ln_h):
+        if (k == b).any():
+            assert ln_h == pytest.approx(np.logaddexp.reduce(ln_w[k == b]), rel=1e-12)
+        else:
+            assert ln_h == -np.inf
+
 def test_equal_height_halves_have_the_same_mean_height():
     res = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(0.3).results
     step = res.constraint_step
