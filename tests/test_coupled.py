@@ -606,6 +606,29 @@ def test_the_tilted_peak_is_the_mode_and_width_of_u_and_scales_with_kappa(tau):
     np.testing.assert_allclose(small.n, peak.n, rtol=1e-9)
 
 
+def test_a_window_past_the_sampled_density_has_empty_bins_there_and_the_whole_z():
+    """3000 grains (X = 1), a window from 5.5 sigma below the peak of u up to all grains
+    in group a (u = 6 M): the slice density is sampled only within 5.5 sigma of the
+    slabs' maxima, so most bins (2589 of 3196) lie past it and are empty, not infinite.
+    The window holds the whole Z of the half (measured: 4e-8 from partition.fast_sum's
+    ln Z, 4e-6 grains in the means)."""
+    from scipy.special import logsumexp
+    from tapcell.theory.joint_partition import fast_histogram, tilted_peak
+    from tapcell.theory.partition import WIDTH
+    weight = LogWeight(0.3, 1.0, M=3000, L=HALF_L)
+    peak = tilted_peak(weight, 1.0, 0.0)
+    histogram = fast_histogram(weight, 1.0, 1.5, 0.0, peak.u - WIDTH * peak.sigma_u,
+                               6.0 * 3000 + 30.0, peak.sigma_u)
+    empty = histogram.ln_h == -np.inf
+    assert empty.sum() > len(empty) / 2 and not np.isposinf(histogram.ln_h).any()
+    assert empty[-1] and not empty[0]
+    pure = fast_sum(weight)
+    ln_z = logsumexp(histogram.ln_h)
+    assert ln_z == pytest.approx(pure.ln_z, rel=0, abs=1e-6)
+    np.testing.assert_allclose(np.exp(histogram.ln_h - ln_z) @ histogram.mean_n, pure.mean_n,
+                               rtol=0, atol=1e-4)
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
