@@ -159,6 +159,26 @@ def test_each_bin_of_the_exact_histogram_of_two_grains_by_hand():
         else:
             assert ln_h == -np.inf
 
+
+def test_a_strong_tilt_keeps_the_bins_at_the_top_of_the_tilted_weight():
+    """10 grains, kappa 1, tau = 25 a unit of u: the tilt spans 25 * 45 = 1125 across
+    u = 15..60, far more than ln w's own 37.  Every bin within e^-700 of the tilted
+    maximum is its exact sum (brute force), and none overflows."""
+    weight, step, tau = LogWeight(0.3, 1.0, M=10, L=HALF_L), 1.5, 25.0
+    n = compositions_of(10, 5).astype(float)
+    ln_w = weight(n)
+    k = np.floor(n @ weight.c / step + 1e-9).astype(int)
+    hist = exact_histogram(weight, 1.0, step, tau)
+    bins = hist.first + np.arange(len(hist.ln_h))
+    by_hand = np.array([np.logaddexp.reduce(ln_w[k == b]) if (k == b).any() else -np.inf
+                        for b in bins])
+    below_top = (by_hand + tau * bins * step).max() - (by_hand + tau * bins * step)
+    kept = below_top < 700
+    assert kept.sum() > 15 and not np.isnan(hist.ln_h).any()
+    assert not np.isposinf(hist.ln_h).any()
+    np.testing.assert_allclose(hist.ln_h[kept], by_hand[kept], rtol=1e-12)
+
+
 def test_equal_height_halves_have_the_same_mean_height():
     res = CoupledEnsemble(0.2, 0.3, coupling="equal-height").compute(0.3).results
     step = res.constraint_step
