@@ -627,21 +627,19 @@ def test_the_tilted_peak_is_the_mode_and_width_of_u_and_scales_with_kappa(tau):
 
 
 def test_a_window_past_the_sampled_density_has_empty_bins_there_and_the_whole_z():
-    """3000 grains (X = 1), a window from 5.5 sigma below the peak of u up to all grains
-    in group a (u = 6 M): the slice density is sampled only within 5.5 sigma of the
-    slabs' maxima, so most bins (2589 of 3196) lie past it and are empty, not infinite.
-    The window holds the whole Z of the half (measured: 4e-8 from partition.fast_sum's
-    ln Z, 4e-6 grains in the means)."""
+    """3000 grains (X = 1), a window over every value of u, from all grains in group e
+    (u = 1.5 M) to all in group a (6 M): the slice density is sampled only within 5.5
+    sigma of the slabs' maxima, so most bins lie past it on either side and are empty,
+    not infinite.  The window holds the whole Z of the half (measured: 4e-8 from
+    partition.fast_sum's ln Z, 4e-6 grains in the means)."""
     from scipy.special import logsumexp
     from tapcell.theory.joint_partition import fast_histogram, tilted_peak
-    from tapcell.theory.partition import WIDTH
     weight = LogWeight(0.3, 1.0, M=3000, L=HALF_L)
     peak = tilted_peak(weight, 1.0, 0.0)
-    histogram = fast_histogram(weight, 1.0, 1.5, 0.0, peak.u - WIDTH * peak.sigma_u,
-                               6.0 * 3000 + 30.0, peak.sigma_u)
+    histogram = fast_histogram(weight, 1.0, 1.5, 0.0, 1.5 * 3000, 6.0 * 3000, peak.sigma_u)
     empty = histogram.ln_h == -np.inf
-    assert empty.sum() > len(empty) / 2 and not np.isposinf(histogram.ln_h).any()
-    assert empty[-1] and not empty[0]
+    assert empty.sum() > 0.9 * len(empty) and not np.isposinf(histogram.ln_h).any()
+    assert empty[0] and empty[-1]
     pure = fast_sum(weight)
     ln_z = logsumexp(histogram.ln_h)
     assert ln_z == pytest.approx(pure.ln_z, rel=0, abs=1e-6)
