@@ -647,6 +647,30 @@ def test_a_window_past_the_sampled_density_has_empty_bins_there_and_the_whole_z(
                                rtol=0, atol=1e-4)
 
 
+class _FlatHalf:
+    """A built ln w = 0 of M grains with the paper's c_i: no curvature, so no Gaussian
+    width in u anywhere."""
+
+    def __init__(self, M):
+        self.M, self.c, self.linear = M, np.array([6.0, 4.5, 3.8, 3.0, 1.5]), np.zeros(5)
+
+    def __call__(self, n):
+        return np.zeros(len(np.atleast_2d(n)))
+
+    def continuous(self, n):
+        return 0.0, np.zeros(5), np.zeros((5, 5))
+
+
+def test_a_half_without_curvature_has_no_gaussian_width_in_u():
+    """The precision of a flat weight is singular: the tilted peak's sigma_u is NaN, not
+    an error, and the fast joint sum of two such halves says why it cannot sum."""
+    from tapcell.theory.joint_partition import tilted_peak
+    peak = tilted_peak(_FlatHalf(10), 1.0, 0.0)
+    assert math.isnan(peak.sigma_u) and peak.n.sum() == pytest.approx(10)
+    with pytest.raises(ArithmeticError, match="neither half has a Gaussian width"):
+        fast_joint(_FlatHalf(10), 1.0, _FlatHalf(10), 1.0, 1.5)
+
+
 def test_two_histograms_combine_over_the_bins_they_share():
     """Z = sum_k H_1(k) H_2(k) by hand: bins 1 and 2 are shared, H_1 = (1, 2, 0) on
     bins 0..2 and H_2 = (3, 1) on bins 1..2, so Z = 2 * 3 + 0 * 1 = 6, all of it in
@@ -739,10 +763,11 @@ def test_a_slice_density_of_three_points_is_too_few_to_interpolate(monkeypatch):
             assert np.isfinite(joint_partition.fast_histogram(*args).ln_h).any()
 
 
-@pytest.mark.parametrize("wide", [0.3001, 0.2999])
+@pytest.mark.parametrize("wide", [0.3001, 0.2999, 0.30005, 0.29995])
 def test_nearly_equal_halves_need_a_tilt_within_the_first_step_of_the_search(wide):
-    """Widths 0.3 and 0.3 +- 1e-4 at M/2 = 3000: the peaks' u differ by 1.67, and the tilt
-    (1.2e-4) lies inside the search's first step (1e-2 / kappa), on either side of 0."""
+    """Widths 0.3 and 0.3 +- 1e-4 (or 5e-5) at M/2 = 3000: the peaks' u differ by 1.67
+    (0.83, less than one unit of u), and the tilt (1.2e-4, or 6e-5) lies inside the
+    search's first step (1e-2 / kappa), on either side of 0."""
     from tapcell.theory.joint_partition import joint_tilt, tilted_peak
     weights = [LogWeight(d, 0.3, M=3000, L=HALF_L) for d in (0.3, wide)]
     k1, k2 = constraint_scales("equal-c", (0.3, wide))
