@@ -7,16 +7,18 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
+from scipy.special import logsumexp
 
 from tapcell.cli import main
 from tapcell.theory.joint_ensemble import (COUPLINGS, FIXED_GRAINS, VISIBLE_SHARE,
                                            CoupledEnsemble, composition_step,
                                            constraint_scales, height_loss)
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.theory.joint_partition import (bin_index, combine, constraint_values, exact_histogram,
-                                     fast_joint)
+from tapcell.theory.joint_partition import (_frame, bin_index, combine, constraint_values,
+                                            exact_histogram, fast_histogram, fast_joint,
+                                            tilted, tilted_peak)
 from tapcell.theory.model import LogWeight
-from tapcell.theory.partition import compositions_of, exact_sum, fast_sum
+from tapcell.theory.partition import WIDTH, compositions_of, exact_sum, fast_sum
 
 HALF_L = 34.5
 
@@ -492,9 +494,6 @@ def test_an_all_narrow_box_of_many_blocks_bins_each_composition_once_in_its_wind
     in it; over a window of +-1 sigma in u only the window's bins are summed, and they
     are the exact histogram's (the box reaches 5.5 sigma + 2 grains past them;
     measured: 1.4e-9 apart in ln H at most, in the window's first bin)."""
-    from scipy.special import logsumexp
-    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted_peak
-    from tapcell.theory.partition import WIDTH
     weight, step = LogWeight(0.3, 1.0, M=60, L=HALF_L), 1.5
     coords, _, _, narrow, box = _frame(weight, WIDTH)
     assert narrow == [0, 1, 2, 3] and len(box) > 200_000
@@ -527,9 +526,6 @@ def test_each_half_of_the_slice_sum_matches_the_exact_histogram_bin_by_bin(delta
     out of every bin; the bins' integer-versus-integral errors do not cancel here as
     they do in Z.  Measured: at most 0.081 (0.049) in ln H per bin, 0.010 (0.0022) in
     the window's sum and 0.18 (0.20) grains in a bin's mean, for delta 0.3 (0.2)."""
-    from scipy.special import logsumexp
-    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted, tilted_peak
-    from tapcell.theory.partition import WIDTH
     weight, step = LogWeight(delta, 1.0, M=150, L=HALF_L), 1.5
     tau = pull / tilted_peak(weight, 1.0, 0.0).sigma_u
     peak = tilted_peak(weight, 1.0, tau)
@@ -548,9 +544,6 @@ def test_a_half_without_narrow_groups_sums_to_its_pure_partition_function():
     grains 7.6 sigma from 0): every group is integrated along the slices.  Summed over
     +-5.5 sigma of u, the histogram is partition.fast_sum's Z of the whole half and its
     means (measured: 1e-8 in ln Z of 7e5, 2e-6 grains)."""
-    from scipy.special import logsumexp
-    from tapcell.theory.joint_partition import _frame, fast_histogram, tilted_peak
-    from tapcell.theory.partition import WIDTH
     weight = LogWeight(0.3, 3.0, M=200_000, L=HALF_L)
     assert _frame(weight, WIDTH)[3] == []
     peak = tilted_peak(weight, 1.0, 0.0)
@@ -570,7 +563,6 @@ def test_the_exact_histogram_and_the_fast_ones_fallback_end_at_the_exact_sums_li
     histogram of a half with no Gaussian maximum (10 grains) falls back to it up to
     that limit, and beyond it says why it cannot sum."""
     import tapcell.theory.joint_partition as joint_partition
-    from tapcell.theory.joint_partition import fast_histogram
     monkeypatch.setattr(joint_partition, "EXACT_FALLBACK_M", 10)
     at_limit = LogWeight(0.3, 1.0, M=10, L=HALF_L)
     exact = exact_histogram(at_limit, 1.0, 1.5)
@@ -605,9 +597,6 @@ def test_the_tilted_peak_is_the_mode_and_width_of_u_and_scales_with_kappa(tau):
     0.04 sigma apart, the mode's offset from the mean, and widths 2e-4 apart after
     Sheppard's correction step^2 / 12).  u is linear in kappa, so kappa 1e-3 and tilt
     tau / 1e-3 give the same weight with u and sigma_u (here 0.2) 1e-3 times as large."""
-    from scipy.special import logsumexp
-    from tapcell.theory.joint_partition import fast_histogram, tilted_peak
-    from tapcell.theory.partition import WIDTH
     weight, step = LogWeight(0.3, 1.0, M=20_000, L=HALF_L), 1.5
     peak = tilted_peak(weight, 1.0, tau)
     spread = WIDTH * peak.sigma_u
@@ -629,11 +618,9 @@ def test_the_tilted_peak_is_the_mode_and_width_of_u_and_scales_with_kappa(tau):
 def test_a_window_past_the_sampled_density_has_empty_bins_there_and_the_whole_z():
     """3000 grains (X = 1), a window over every value of u, from all grains in group e
     (u = 1.5 M) to all in group a (6 M): the slice density is sampled only within 5.5
-    sigma of the slabs' maxima, so most bins lie past it on either side and are empty,
-    not infinite.  The window holds the whole Z of the half (measured: 4e-8 from
-    partition.fast_sum's ln Z, 4e-6 grains in the means)."""
-    from scipy.special import logsumexp
-    from tapcell.theory.joint_partition import fast_histogram, tilted_peak
+    sigma of the slabs' maxima, so most bins (8304 of 9001) lie past it on either side
+    and are empty, not infinite.  The window holds the whole Z of the half (measured:
+    6e-8 from partition.fast_sum's ln Z, 4e-6 grains in the means)."""
     weight = LogWeight(0.3, 1.0, M=3000, L=HALF_L)
     peak = tilted_peak(weight, 1.0, 0.0)
     histogram = fast_histogram(weight, 1.0, 1.5, 0.0, 1.5 * 3000, 6.0 * 3000, peak.sigma_u)
@@ -664,7 +651,6 @@ class _FlatHalf:
 def test_a_half_without_curvature_has_no_gaussian_width_in_u():
     """The precision of a flat weight is singular: the tilted peak's sigma_u is NaN, not
     an error, and the fast joint sum of two such halves says why it cannot sum."""
-    from tapcell.theory.joint_partition import tilted_peak
     peak = tilted_peak(_FlatHalf(10), 1.0, 0.0)
     assert math.isnan(peak.sigma_u) and peak.n.sum() == pytest.approx(10)
     with pytest.raises(ArithmeticError, match="neither half has a Gaussian width"):
@@ -698,7 +684,7 @@ def test_two_histograms_combine_over_the_bins_they_share():
 
 
 def test_the_joint_tilt_brings_both_halves_peaks_to_one_constraint_value():
-    from tapcell.theory.joint_partition import joint_tilt, tilted_peak
+    from tapcell.theory.joint_partition import joint_tilt
     # Not at 300 grains a half for equal-height (X = 0.3): there the wide half's saddle
     # search stops on the face n_b = 0, at no maximum, once its tilt passes -104.525 (u
     # jumps from 7.57 to 6.18), and the tilt found leaves the halves' u at 6.44 and 6.18.
@@ -768,7 +754,7 @@ def test_nearly_equal_halves_need_a_tilt_within_the_first_step_of_the_search(wid
     """Widths 0.3 and 0.3 +- 1e-4 (or 5e-5) at M/2 = 3000: the peaks' u differ by 1.67
     (0.83, less than one unit of u), and the tilt (1.2e-4, or 6e-5) lies inside the
     search's first step (1e-2 / kappa), on either side of 0."""
-    from tapcell.theory.joint_partition import joint_tilt, tilted_peak
+    from tapcell.theory.joint_partition import joint_tilt
     weights = [LogWeight(d, 0.3, M=3000, L=HALF_L) for d in (0.3, wide)]
     k1, k2 = constraint_scales("equal-c", (0.3, wide))
     tau = joint_tilt(weights[0], k1, weights[1], k2)
