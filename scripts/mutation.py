@@ -4,7 +4,7 @@ against that module's tests, in a scratch copy of the checkout (the working tree
 never touched, so runs and the workflow beside it are safe).
 
     .venv/bin/python scripts/mutation.py [MODULE ...] [--out out/mutation] [--list]
-        [--retest [--only OPERATOR:OCCURRENCE ...]]
+        [--retest [--only OPERATOR:OCCURRENCE ...]] [--pack] [--carry runs/mutation]
 
 MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
 without one, every module of MODULES.  Per module it prints and writes to
@@ -16,6 +16,9 @@ runs its module's tests quickest first, stopping at the first failure; each test
 take ten times its unmutated time (at least 20 s: scripts/mutation_limits.py), so a
 mutant that loops costs seconds, and counts as killed.  A running session prints its
 progress every ten minutes; stopped (SIGTERM, SIGHUP, Ctrl-C), it stops its tests too.
+A session lives on one machine: `--pack` writes each module's results so far (a running
+session's too) and its equivalent.txt and retested.txt into CARRY/MODULE, to be
+committed; a new session (or a retest) of a module with a carry there starts from it.
 Needs the `mutation` extra (pip install -e 'analysis[mutation]').  Not part of CI: a
 tool to run before a change to the core lands (docs/testing.md).
 """
@@ -23,6 +26,7 @@ tool to run before a change to the core lands (docs/testing.md).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -34,6 +38,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
+CARRY = REPO / "runs" / "mutation"      # sessions packed to be committed (--pack)
 
 # Each module with the tests that exercise it (fast ones: every mutant runs them).
 MODULES = {
@@ -267,15 +272,35 @@ def check_unchanged(module: str, work: Path) -> None:
                          f"(remove {work})")
 
 
-def mutate(module: str, out: Path, timeout: float) -> str:
+def new_session(module: str, work: Path, tree: Path, env: dict, config: Path,
+                carry: Path) -> None:
+    """work/session.sqlite for module: cosmic-ray's mutants of it, those of the operators
+    left out marked skipped, and the results of carry/MODULE if there is one (unpack).
+    Made under another name and renamed when whole: a session that failed halfway would
+    be taken for one begun, and its carry never read."""
+    (work / "module.txt").write_text(module_source(module).read_text())
+    making = work / "session.sqlite.new"
+    making.unlink(missing_ok=True)
+    bin_dir = Path(PYTHON).parent
+    for step in ([str(bin_dir / "cosmic-ray"), "init", str(config), str(making)],
+                 [str(bin_dir / "cr-filter-operators"), str(making), str(config)]):
+        done = run(step, tree, env)
+        if done.returncode != 0:
+            raise SystemExit(f"mutation: {module}: {' '.join(step[:2])} failed:\n"
+                             f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
+    carried = carry / work.name
+    if (carried / RECORD).exists():
+        print(unpack(module, carried, work, making), flush=True)
+    making.rename(work / "session.sqlite")
+
+
+def mutate(module: str, out: Path, timeout: float, carry: Path = CARRY) -> str:
     work = work_folder(out, module)
     tree = work / "tree"
     session = work / "session.sqlite"
     fresh = not session.exists()
     work.mkdir(parents=True, exist_ok=True)
-    if fresh:      # the module its mutants are positions in (retest checks it is unchanged)
-        (work / "module.txt").write_text(module_source(module).read_text())
-    else:
+    if not fresh:      # its mutants are positions in the module as it was
         check_unchanged(module, work)
     # Copied afresh each time: a stopped session can leave its last mutant in the copy,
     # and a resumed one runs the tests as they are now, quickest first.
@@ -286,15 +311,8 @@ def mutate(module: str, out: Path, timeout: float) -> str:
     test_timeout, whole_timeout = (timeout, timeout) if timeout else mutant_timeouts(seconds)
     config.write_text(config_text(module, order, test_timeout, whole_timeout))
     bin_dir = Path(PYTHON).parent
-    steps = []
     if fresh:
-        steps += [[str(bin_dir / "cosmic-ray"), "init", str(config), str(session)],
-                  [str(bin_dir / "cr-filter-operators"), str(session), str(config)]]
-    for step in steps:
-        done = run(step, tree, env)
-        if done.returncode != 0:
-            raise SystemExit(f"mutation: {module}: {' '.join(step[:2])} failed:\n"
-                             f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
+        new_session(module, work, tree, env, config, carry)
     print(f"{module}: {len(order)} tests, {sum(seconds.values()):.0f} s unmutated; a "
           f"mutant's tests may take {whole_timeout:.0f} s, each {test_timeout:.0f} s",
           flush=True)
@@ -314,20 +332,29 @@ def mutate(module: str, out: Path, timeout: float) -> str:
             f"{timeouts} timeouts)")
 
 
-def retest(module: str, out: Path, timeout: float, only=None) -> str:
+def retest(module: str, out: Path, timeout: float, only=None, carry: Path = CARRY) -> str:
     """The survivors of module's session run again against the tests as they are now
     (each with cosmic-ray mutate-and-test in the scratch tree, its tests copied fresh):
     a test written for a survivor is seen to kill it without running every mutant again.
     Writes OUT/MODULE/retested.txt: each survivor and whether it is killed now.  `only`:
     the survivors to retest, as OPERATOR:OCCURRENCE (the others are left out); without
-    it, every survivor but those of OUT/MODULE/equivalent.txt (classed_equivalent)."""
+    it, every survivor but those of OUT/MODULE/equivalent.txt (classed_equivalent).
+    Without a session here, the one packed in carry/MODULE is unpacked first."""
     work = work_folder(out, module)
     tree, session = work / "tree", work / "session.sqlite"
-    if not session.exists():
-        raise SystemExit(f"mutation: {module}: no session to retest (run it first)")
-    check_unchanged(module, work)
+    carried = (carry / work.name / RECORD).exists()
+    if not session.exists() and not carried:
+        raise SystemExit(f"mutation: {module}: no session to retest (run it first), "
+                         f"and none packed in {carry / work.name}")
+    if session.exists():
+        check_unchanged(module, work)
+    work.mkdir(parents=True, exist_ok=True)
     scratch_copy(tree)
     env = limited_env(tree, work, {})
+    if not session.exists():      # the timeouts are exec's: a retest sets its own
+        config = work / "config.toml"
+        config.write_text(config_text(module, MODULES[module], 60.0, 120.0))
+        new_session(module, work, tree, env, config, carry)
     bin_dir = Path(PYTHON).parent
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
     survivors = []
@@ -368,6 +395,146 @@ def retest(module: str, out: Path, timeout: float, only=None) -> str:
     return f"{module}: survivors retested: {killed} of {total} killed now{left_out}"
 
 
+# A carry of a session: what it is of (record.json), the mutants run with their results
+# (results.jsonl, one a line, by name) and the survivors' classes and retests as they were.
+RECORD, RESULTS = "record.json", "results.jsonl"
+CARRIED_NOTES = ("equivalent.txt", "retested.txt")
+OUTPUT_KEPT = 600      # characters of a mutant's test output kept: its last lines
+
+
+def source_digest(module: str) -> str:
+    return hashlib.sha256(module_source(module).read_bytes()).hexdigest()
+
+
+def cosmic_ray_version() -> str:
+    from importlib.metadata import version
+    return version("cosmic-ray")
+
+
+def session_results(session: Path) -> list[dict]:
+    """Each mutant of a session that was run (not those skipped), sorted by name: its
+    name, line, outcomes as cosmic-ray stores them, the end of its tests' output and its
+    diff.  Read-only, so a running session can be read."""
+    import sqlite3
+    from contextlib import closing
+    with closing(sqlite3.connect(f"file:{session}?mode=ro", uri=True, timeout=60)) as db:
+        rows = db.execute(
+            "SELECT s.operator_name, s.occurrence, s.start_pos_row, r.worker_outcome, "
+            "r.test_outcome, r.output, r.diff FROM mutation_specs s JOIN work_results r "
+            "ON s.job_id = r.job_id WHERE r.worker_outcome != 'SKIPPED'").fetchall()
+    results = [{"mutant": f"{operator}:{occurrence}", "line": line,
+                "worker_outcome": worker, "test_outcome": test,
+                "output": (output or "")[-OUTPUT_KEPT:], "diff": diff}
+               for operator, occurrence, line, worker, test, output, diff in rows]
+    return sorted(results, key=lambda result: result["mutant"])
+
+
+def git_describe() -> str:
+    done = subprocess.run(["git", "-C", str(REPO), "describe", "--always", "--dirty"],
+                          capture_output=True, text=True)
+    return done.stdout.strip() or "unknown"
+
+
+def pack(module: str, out: Path, carry: Path) -> str:
+    """module's session so far (a running one too) into carry/MODULE, replacing what was
+    there only once the new carry is whole."""
+    work = work_folder(out, module)
+    session = work / "session.sqlite"
+    if not session.exists():
+        raise SystemExit(f"mutation: {module}: no session to pack ({session})")
+    check_unchanged(module, work)
+    results = session_results(session)
+    total = progress(session)[1]
+    record = {"module": module, "sha256": source_digest(module),
+              "cosmic_ray": cosmic_ray_version(), "mutants": total, "run": len(results),
+              "commit": git_describe()}
+    files = {RECORD: json.dumps(record, indent=1) + "\n",
+             RESULTS: "".join(json.dumps(result, sort_keys=True) + "\n"
+                              for result in results)}
+    files.update({name: (work / name).read_text() for name in CARRIED_NOTES
+                  if (work / name).exists()})
+    target = carry / work.name
+    write_whole(target, files)
+    return f"{module}: {len(results)} of {total} mutants' results packed into {target}"
+
+
+def write_whole(target: Path, files: dict[str, str]) -> None:
+    """The folder target holding exactly `files` (name: text): written beside it, then
+    put in its place; a full disk or a kill leaves the folder as it was."""
+    staged = target.with_name(f".{target.name}.packing")
+    old = target.with_name(f".{target.name}.old")
+    if old.exists() and not target.exists():      # a pack killed between its renames
+        old.rename(target)
+    for leftover in (staged, old):
+        shutil.rmtree(leftover, ignore_errors=True)
+    try:
+        staged.mkdir(parents=True)
+        for name, text in files.items():
+            with open(staged / name, "w") as file:
+                file.write(text)
+                file.flush()
+                os.fsync(file.fileno())
+        if target.exists():
+            target.rename(old)
+        staged.rename(target)
+    except OSError as err:
+        shutil.rmtree(staged, ignore_errors=True)
+        if old.exists() and not target.exists():
+            old.rename(target)
+        raise SystemExit(f"mutation: cannot pack into {target} ({err.strerror or err}): "
+                         f"what was there is as it was") from None
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def unpack(module: str, carried: Path, work: Path, session: Path) -> str:
+    """The results packed in `carried` written into a new session of module (made by
+    cosmic-ray init and the operators' filter), with its equivalent.txt and retested.txt
+    where work has none; refused, with nothing written, for a carry of another version of
+    the module or of cosmic-ray, or one that names a mutant the session does not have."""
+    import sqlite3
+    from contextlib import closing
+
+    def refuse(why):
+        raise SystemExit(f"mutation: {carried}: {why}")
+    try:
+        record = json.loads((carried / RECORD).read_text())
+        results = [json.loads(line) for line in
+                   (carried / RESULTS).read_text().splitlines() if line.strip()]
+    except (OSError, ValueError) as err:
+        refuse(f"cannot be read ({err})")
+    if record.get("module") != module or record.get("sha256") != source_digest(module):
+        refuse(f"a session of {record.get('module')} as it was at {record.get('commit')}, "
+               f"not of {module} as it is now (check that commit out, or remove the carry "
+               f"to start afresh)")
+    if record.get("cosmic_ray") != cosmic_ray_version():
+        refuse(f"packed with cosmic-ray {record.get('cosmic_ray')}, whose mutants may be "
+               f"numbered otherwise than {cosmic_ray_version()}'s")
+    if len(results) != record.get("run"):
+        refuse(f"{RESULTS} holds {len(results)} results, {RECORD} says {record.get('run')}")
+    with closing(sqlite3.connect(session)) as db:
+        jobs = {f"{operator}:{occurrence}": (job, line) for operator, occurrence, line, job
+                in db.execute("SELECT operator_name, occurrence, start_pos_row, job_id "
+                              "FROM mutation_specs")}
+        skipped = {job for (job,) in db.execute(
+            "SELECT job_id FROM work_results WHERE worker_outcome = 'SKIPPED'")}
+        rows = []
+        for result in results:
+            job, line = jobs.get(result["mutant"], (None, None))
+            if job is None or job in skipped or line != result["line"]:
+                refuse(f"{result['mutant']} (line {result['line']}) is no mutant this "
+                       f"session runs")
+            rows.append((result["worker_outcome"], result["output"],
+                         result["test_outcome"], result["diff"], job))
+        with db:
+            db.executemany("INSERT INTO work_results (worker_outcome, output, test_outcome, "
+                           "diff, job_id) VALUES (?, ?, ?, ?, ?)", rows)
+    for name in CARRIED_NOTES:
+        if (carried / name).exists() and not (work / name).exists():
+            shutil.copy2(carried / name, work / name)
+    return (f"{module}: {len(results)} of {record.get('mutants')} mutants' results "
+            f"unpacked from {carried} (packed at {record.get('commit')})")
+
+
 def classed_equivalent(work: Path) -> set[str]:
     """The survivors of a session classed as equivalent, OPERATOR:OCCURRENCE one a line
     in OUT/MODULE/equivalent.txt (after a # a comment): a --retest without --only
@@ -401,6 +568,11 @@ def main() -> int:
                         help="run each module's survivors again against the tests of now")
     parser.add_argument("--only", nargs="+", metavar="OPERATOR:OCCURRENCE",
                         help="with --retest: only these survivors (as in retested.txt)")
+    parser.add_argument("--pack", action="store_true",
+                        help="pack each module's session so far into CARRY/MODULE")
+    parser.add_argument("--carry", type=Path, default=CARRY,
+                        help="where --pack writes and a new session reads its carry "
+                             "(default: runs/mutation)")
     args = parser.parse_args()
     if args.list:
         for module, tests in MODULES.items():
@@ -408,6 +580,8 @@ def main() -> int:
         return 0
     if args.only and not args.retest:
         parser.error("--only goes with --retest")
+    if args.pack and args.retest:
+        parser.error("--pack packs a session; it does not go with --retest")
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"not a module of MODULES: {', '.join(unknown)} (--list)")
@@ -417,9 +591,15 @@ def main() -> int:
     import signal
     for stop in (signal.SIGTERM, signal.SIGHUP):      # stopped: unwind, stopping the tests
         signal.signal(stop, lambda number, frame: sys.exit(128 + number))
+    if args.pack:
+        modules = args.modules or [module for module in MODULES
+                                   if (work_folder(args.out, module) / "session.sqlite").exists()]
+        for module in modules:
+            print(pack(module, args.out, args.carry), flush=True)
+        return 0
     for module in args.modules or list(MODULES):
-        line = (retest(module, args.out, args.timeout, args.only) if args.retest
-                else mutate(module, args.out, args.timeout))
+        line = (retest(module, args.out, args.timeout, args.only, args.carry) if args.retest
+                else mutate(module, args.out, args.timeout, args.carry))
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:
             scores.write(line + "\n")

@@ -258,3 +258,214 @@ def test_a_command_without_a_session_runs_without_progress_lines(tmp_path, capsy
     done = mutation.run_with_progress(command, tmp_path, dict(os.environ), None,
                                       "theory/toy.py", every=0.1)
     assert done.stdout == "ran\n" and capsys.readouterr().out == ""
+
+
+# cosmic-ray 8.7's session tables, as far as a carry reads and writes them.
+_SCHEMA = ("CREATE TABLE work_items (job_id VARCHAR PRIMARY KEY)",
+           "CREATE TABLE mutation_specs (module_path VARCHAR, operator_name VARCHAR, "
+           "operator_args JSON, occurrence INTEGER, start_pos_row INTEGER, "
+           "start_pos_col INTEGER, end_pos_row INTEGER, end_pos_col INTEGER, "
+           "definition_name VARCHAR, job_id VARCHAR PRIMARY KEY)",
+           "CREATE TABLE work_results (worker_outcome VARCHAR(9), output TEXT, "
+           "test_outcome VARCHAR(11), diff TEXT, job_id VARCHAR PRIMARY KEY)")
+
+# name: (line, result as (worker outcome, test outcome, output, diff) or None if not run)
+_MUTANTS = {"core/NumberReplacer:0": (1, ("NORMAL", "KILLED", "x" * 900 + "1 failed", "-1")),
+            "core/NumberReplacer:1": (2, ("NORMAL", "SURVIVED", "3 passed", "-2")),
+            "core/AddNot:0": (3, ("TIMEOUT", "KILLED", None, "-3")),
+            "core/ReplaceBinaryOperator_Add_Mod:0": (4, ("SKIPPED", None, None, None)),
+            "core/AddNot:1": (5, None)}
+
+
+def _cosmic_session(path, mutants, prefix):
+    """A session holding `mutants` (as _MUTANTS) under job ids of its own."""
+    import sqlite3
+    from contextlib import closing
+    with closing(sqlite3.connect(path)) as db, db:
+        for statement in _SCHEMA:
+            db.execute(statement)
+        for k, (name, (line, result)) in enumerate(mutants.items()):
+            job = f"{prefix}{k}"
+            operator, occurrence = name.rsplit(":", 1)
+            db.execute("INSERT INTO work_items VALUES (?)", (job,))
+            db.execute("INSERT INTO mutation_specs VALUES (?, ?, '{}', ?, ?, 0, ?, 1, NULL, ?)",
+                       ("analysis/tapcell/theory/toy.py", operator, int(occurrence),
+                        line, line, job))
+            if result:
+                db.execute("INSERT INTO work_results VALUES (?, ?, ?, ?, ?)",
+                           (result[0], result[2], result[1], result[3], job))
+
+
+def _results_by_name(path):
+    import sqlite3
+    from contextlib import closing
+    with closing(sqlite3.connect(path)) as db:
+        return {f"{operator}:{occurrence}": (worker, test, output, diff)
+                for operator, occurrence, worker, test, output, diff in db.execute(
+                    "SELECT s.operator_name, s.occurrence, r.worker_outcome, r.test_outcome, "
+                    "r.output, r.diff FROM mutation_specs s JOIN work_results r "
+                    "ON s.job_id = r.job_id")}
+
+
+def _carried_toy(tmp_path, monkeypatch):
+    """theory/toy.py with a session in tmp_path/out, packed into tmp_path/carry; a new
+    session of it, just made (every mutant skipped that the operators' filter skips)."""
+    module = tmp_path / "analysis" / "tapcell" / "theory" / "toy.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("X = 1\n")
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    monkeypatch.setattr(mutation, "cosmic_ray_version", lambda: "8.7.0")
+    monkeypatch.setattr(mutation, "git_describe", lambda: "abc1234")
+    work = tmp_path / "out" / "theory_toy"
+    work.mkdir(parents=True)
+    (work / "module.txt").write_text("X = 1\n")
+    (work / "equivalent.txt").write_text("core/NumberReplacer:1  # X is never read\n")
+    _cosmic_session(work / "session.sqlite", _MUTANTS, "old-")
+    line = mutation.pack("theory/toy.py", tmp_path / "out", tmp_path / "carry")
+    fresh = {name: (row, result if result and result[0] == "SKIPPED" else None)
+             for name, (row, result) in _MUTANTS.items()}
+    elsewhere = tmp_path / "elsewhere" / "theory_toy"
+    elsewhere.mkdir(parents=True)
+    _cosmic_session(elsewhere / "new.sqlite", fresh, "new-")
+    return line, tmp_path / "carry" / "theory_toy", elsewhere
+
+
+def test_a_packed_session_goes_on_elsewhere_with_every_result_it_had(tmp_path, monkeypatch):
+    line, carried, elsewhere = _carried_toy(tmp_path, monkeypatch)
+    assert line == f"theory/toy.py: 3 of 4 mutants' results packed into {carried}"
+    record = json.loads((carried / "record.json").read_text())
+    assert record == {"module": "theory/toy.py", "commit": "abc1234", "cosmic_ray": "8.7.0",
+                      "mutants": 4, "run": 3, "sha256": mutation.source_digest("theory/toy.py")}
+    assert sorted(p.name for p in carried.iterdir()) == ["equivalent.txt", "record.json",
+                                                         "results.jsonl"]
+    said = mutation.unpack("theory/toy.py", carried, elsewhere, elsewhere / "new.sqlite")
+    assert said == (f"theory/toy.py: 3 of 4 mutants' results unpacked from {carried} "
+                    f"(packed at abc1234)")
+    old = _results_by_name(tmp_path / "out" / "theory_toy" / "session.sqlite")
+    new = _results_by_name(elsewhere / "new.sqlite")
+    assert set(new) == set(old) == {"core/NumberReplacer:0", "core/NumberReplacer:1",
+                                    "core/AddNot:0", "core/ReplaceBinaryOperator_Add_Mod:0"}
+    for name, (worker, test, output, diff) in old.items():
+        kept = (output or "")[-mutation.OUTPUT_KEPT:]
+        assert new[name] == (worker, test, kept if worker != "SKIPPED" else None, diff)
+    assert new["core/NumberReplacer:0"][2].endswith("1 failed")
+    assert mutation.progress(elsewhere / "new.sqlite") == (3, 4)
+    assert (elsewhere / "equivalent.txt").read_text() == \
+        "core/NumberReplacer:1  # X is never read\n"
+
+
+def test_an_unpack_keeps_the_classes_written_where_it_goes_on(tmp_path, monkeypatch):
+    _, carried, elsewhere = _carried_toy(tmp_path, monkeypatch)
+    (elsewhere / "equivalent.txt").write_text("core/AddNot:0\n")
+    mutation.unpack("theory/toy.py", carried, elsewhere, elsewhere / "new.sqlite")
+    assert (elsewhere / "equivalent.txt").read_text() == "core/AddNot:0\n"
+
+
+@pytest.mark.parametrize("damage, why", [
+    ("module", r"a session of theory/toy.py as it was at abc1234, not of theory/toy.py "
+               r"as it is now"),
+    ("cosmic-ray", r"packed with cosmic-ray 8.7.0, whose mutants may be numbered "
+                   r"otherwise than 9.0's"),
+    ("count", r"results.jsonl holds 2 results, record.json says 3"),
+    ("unknown", r"core/AddNot:7 \(line 3\) is no mutant this session runs"),
+    ("moved", r"core/AddNot:0 \(line 30\) is no mutant this session runs"),
+    ("skipped", r"core/ReplaceBinaryOperator_Add_Mod:0 \(line 4\) is no mutant"),
+    ("unreadable", r"cannot be read"),
+])
+def test_an_unpack_that_cannot_match_the_session_writes_nothing(tmp_path, monkeypatch,
+                                                                 damage, why):
+    _, carried, elsewhere = _carried_toy(tmp_path, monkeypatch)
+    results = carried / "results.jsonl"
+    lines = results.read_text().splitlines()
+    if damage == "module":
+        (tmp_path / "analysis" / "tapcell" / "theory" / "toy.py").write_text("X = 2\n")
+    elif damage == "cosmic-ray":
+        monkeypatch.setattr(mutation, "cosmic_ray_version", lambda: "9.0")
+    elif damage == "count":
+        results.write_text("\n".join(lines[:2]) + "\n")
+    elif damage == "unreadable":
+        results.write_text(lines[0][:20] + "\n")
+    else:
+        edits = {"unknown": {"mutant": "core/AddNot:7"}, "moved": {"line": 30},
+                 "skipped": {"mutant": "core/ReplaceBinaryOperator_Add_Mod:0", "line": 4}}
+        first = {**json.loads(lines[0]), **edits[damage]}
+        results.write_text("\n".join([json.dumps(first)] + lines[1:]) + "\n")
+    before = _results_by_name(elsewhere / "new.sqlite")
+    with pytest.raises(SystemExit, match=f"mutation: {carried}: {why}"):
+        mutation.unpack("theory/toy.py", carried, elsewhere, elsewhere / "new.sqlite")
+    assert _results_by_name(elsewhere / "new.sqlite") == before
+    assert not (elsewhere / "equivalent.txt").exists()
+
+
+def test_a_pack_that_fails_to_write_leaves_the_carry_as_it_was(tmp_path, monkeypatch):
+    import errno
+    target = tmp_path / "carry" / "theory_toy"
+    mutation.write_whole(target, {"record.json": "old\n", "results.jsonl": "old\n"})
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(mutation.os, "fsync", full)
+    with pytest.raises(SystemExit, match=r"cannot pack into .*theory_toy \(No space left on "
+                                         r"device\): what was there is as it was"):
+        mutation.write_whole(target, {"record.json": "new\n"})
+    assert {p.name: p.read_text() for p in target.iterdir()} == \
+        {"record.json": "old\n", "results.jsonl": "old\n"}
+    assert sorted(p.name for p in target.parent.iterdir()) == ["theory_toy"]
+    # the new carry whole, but not put in the old one's place: the old one is put back
+    monkeypatch.undo()
+    rename = mutation.Path.rename
+
+    def refused(self, to):
+        if self.name == ".theory_toy.packing":
+            raise OSError(errno.EACCES, "Permission denied")
+        return rename(self, to)
+    monkeypatch.setattr(mutation.Path, "rename", refused)
+    with pytest.raises(SystemExit, match=r"\(Permission denied\): what was there is as it"):
+        mutation.write_whole(target, {"record.json": "new\n"})
+    assert {p.name: p.read_text() for p in target.iterdir()} == \
+        {"record.json": "old\n", "results.jsonl": "old\n"}
+    assert sorted(p.name for p in target.parent.iterdir()) == ["theory_toy"]
+    # a pack killed between its two renames: the old carry is put back first, so that
+    # it is there even if this pack fails too
+    monkeypatch.undo()
+    target.rename(target.with_name(".theory_toy.old"))
+    monkeypatch.setattr(mutation.os, "fsync", full)
+    with pytest.raises(SystemExit, match="No space left on device"):
+        mutation.write_whole(target, {"record.json": "new\n"})
+    assert {p.name: p.read_text() for p in target.iterdir()} == \
+        {"record.json": "old\n", "results.jsonl": "old\n"}
+    monkeypatch.undo()
+    mutation.write_whole(target, {"record.json": "new\n"})
+    assert {p.name: p.read_text() for p in target.iterdir()} == {"record.json": "new\n"}
+    assert sorted(p.name for p in target.parent.iterdir()) == ["theory_toy"]
+
+
+def test_a_new_session_whose_carry_is_refused_is_not_taken_for_one_begun(tmp_path,
+                                                                         monkeypatch):
+    # A session made halfway would be resumed next time, its carry never read again.
+    from types import SimpleNamespace
+    _, carried, _ = _carried_toy(tmp_path, monkeypatch)
+    (tmp_path / "analysis" / "tapcell" / "theory" / "toy.py").write_text("X = 2\n")
+    work = tmp_path / "new-out" / "theory_toy"
+    work.mkdir(parents=True)
+
+    def cosmic_ray(step, tree, env):          # init makes the tables, the filter nothing
+        if step[1] == "init":
+            _cosmic_session(step[3], {}, "new-")
+        return SimpleNamespace(returncode=0, stdout="", stderr="")
+    monkeypatch.setattr(mutation, "run", cosmic_ray)
+    with pytest.raises(SystemExit, match="not of theory/toy.py as it is now"):
+        mutation.new_session("theory/toy.py", work, tmp_path, {}, work / "config.toml",
+                             tmp_path / "carry")
+    assert not (work / "session.sqlite").exists()
+    # without a carry the session is made, under its own name only when whole
+    mutation.new_session("theory/toy.py", work, tmp_path, {}, work / "config.toml",
+                         tmp_path / "no-carry")
+    assert sorted(p.name for p in work.iterdir()) == ["module.txt", "session.sqlite"]
+
+
+def test_a_retest_without_a_session_or_a_carry_says_where_it_looked(tmp_path, monkeypatch):
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    with pytest.raises(SystemExit, match=r"theory/toy.py: no session to retest \(run it "
+                                         r"first\), and none packed in .*carry/theory_toy$"):
+        mutation.retest("theory/toy.py", tmp_path / "out", 60, carry=tmp_path / "carry")
