@@ -14,11 +14,11 @@ from tapcell.theory.joint_ensemble import (COUPLINGS, FIXED_GRAINS, VISIBLE_SHAR
                                            CoupledEnsemble, composition_step,
                                            constraint_scales, height_loss)
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.theory.joint_partition import (_frame, bin_index, combine, constraint_values,
-                                            exact_histogram, fast_histogram, fast_joint,
-                                            tilted, tilted_peak)
+from tapcell.theory.joint_partition import (SLICE_STEP, _frame, _slice_density, bin_index,
+                                            combine, constraint_values, exact_histogram,
+                                            fast_histogram, fast_joint, tilted, tilted_peak)
 from tapcell.theory.model import LogWeight
-from tapcell.theory.partition import WIDTH, compositions_of, exact_sum, fast_sum
+from tapcell.theory.partition import STEP, WIDTH, compositions_of, exact_sum, fast_sum
 
 HALF_L = 34.5
 
@@ -632,6 +632,49 @@ def test_a_window_past_the_sampled_density_has_empty_bins_there_and_the_whole_z(
     assert ln_z == pytest.approx(pure.ln_z, rel=0, abs=1e-6)
     np.testing.assert_allclose(np.exp(histogram.ln_h - ln_z) @ histogram.mean_n, pure.mean_n,
                                rtol=0, atol=1e-4)
+
+
+class _Floor:
+    """A weight w with none below `least` grains in one group (a hard floor): records
+    whether each block of compositions it is asked for has any weight."""
+
+    def __init__(self, weight, group, least):
+        self.weight, self.group, self.least = weight, group, least
+        self.M, self.c = weight.M, weight.c
+        self.blocks = []
+
+    def __call__(self, n):
+        ln_w = np.where(n[:, self.group] < self.least, -np.inf, self.weight(n))
+        self.blocks.append(bool(np.isfinite(ln_w).any()))
+        return ln_w
+
+
+def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_sum():
+    """The slab is evaluated in blocks of rows, ordered by the narrow groups' values
+    (M = 150, X = 1: three narrow groups, one wide, some 900000 rows).  Under a floor on
+    the first narrow group that empties the whole first block, the slice density is the
+    one summed with the rows in the reverse order, where the empty rows come last."""
+    weight = LogWeight(0.3, 1.0, M=150, L=HALF_L)
+    coords, x_star, A, D, d_grid = frame = _frame(weight, WIDTH)
+    assert len(D) == 3
+    peak = tilted_peak(weight, 1.0, 0.0)
+    # a grid ten times as fine as fast_histogram's: more rows than one block holds
+    h = SLICE_STEP * peak.sigma_u / 10
+    u_grid = np.arange(peak.u - 4 * peak.sigma_u, peak.u + 4 * peak.sigma_u, h)
+    first = d_grid[:, 0]
+    least = np.quantile(first, 0.6)               # the lower 60 % of the rows: no weight
+    floor = _Floor(weight, coords.free[D[0]], least)
+    ln_s, mean, points = _slice_density(floor, 1.0, frame, u_grid, WIDTH, STEP)
+    reverse = _Floor(weight, coords.free[D[0]], least)
+    ln_r, mean_r, points_r = _slice_density(reverse, 1.0, (coords, x_star, A, D, d_grid[::-1]),
+                                            u_grid, WIDTH, STEP)
+    assert len(reverse.blocks) >= 3 and reverse.blocks[0] and not reverse.blocks[-1]
+    assert not floor.blocks[0]
+    finite = np.isfinite(ln_s)
+    assert finite.sum() > len(u_grid) / 2 and (finite == np.isfinite(ln_r)).all()
+    np.testing.assert_allclose(ln_s[finite], ln_r[finite], rtol=1e-12)
+    np.testing.assert_allclose(mean[finite], mean_r[finite], rtol=1e-9)
+    assert mean[finite, coords.free[D[0]]].min() >= least   # only the rows above the floor
 
 
 class _FlatHalf:
