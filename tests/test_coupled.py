@@ -17,7 +17,7 @@ from tapcell.theory.edwards import EdwardsEnsemble
 from tapcell.theory.joint_partition import (SLICE_STEP, _frame, _slice_density, bin_index,
                                             combine, constraint_values, exact_histogram,
                                             fast_histogram, fast_joint, tilted, tilted_peak)
-from tapcell.theory.model import LogWeight
+from tapcell.theory.model import AREA_COEFFICIENTS, LogWeight
 from tapcell.theory.partition import STEP, WIDTH, compositions_of, exact_sum, fast_sum
 
 HALF_L = 34.5
@@ -675,6 +675,58 @@ def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_su
     np.testing.assert_allclose(ln_s[finite], ln_r[finite], rtol=1e-12)
     np.testing.assert_allclose(mean[finite], mean_r[finite], rtol=1e-9)
     assert mean[finite, coords.free[D[0]]].min() >= least   # only the rows above the floor
+
+
+class _GaussianHalf:
+    """A built ln w = -sum_i (n_i - centre_i)^2 / (2 s^2) + linear . n (tilted adds to
+    linear): u = kappa c . n is Gaussian, of mean kappa c . centre and variance
+    (kappa s)^2 sum_i (c_i - mean c)^2, and Z = (2 pi)^2 s^4 / sqrt(5) over the four free
+    groups (the integer sum is that integral to exp(-2 pi^2 s^2))."""
+
+    def __init__(self, centre, s, c):
+        self.centre, self.s, self.c = np.asarray(centre, float), s, np.asarray(c, float)
+        self.M = int(round(self.centre.sum()))
+        self.linear = np.zeros(5)
+
+    def __call__(self, n):
+        n = np.atleast_2d(n)
+        return -0.5 * (((n - self.centre) / self.s) ** 2).sum(axis=1) + n @ self.linear
+
+    def continuous(self, n):
+        d = np.asarray(n, float) - self.centre
+        return (float(-0.5 * ((d / self.s) ** 2).sum() + n @ self.linear),
+                -d / self.s ** 2 + self.linear, -np.eye(5) / self.s ** 2)
+
+
+@pytest.mark.parametrize("pull", [0.0, 2.0, -2.0])
+def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bin(pull):
+    """Every group of the built Gaussian half is integrated (s = 10, each 14 sigma from
+    n = 0); its slice density is then exact (a Gaussian integral by the trapezoid rule,
+    its ln a parabola, which the cubic spline reproduces), so each bin's H is the
+    Gaussian's integral over the bin up to the midpoint rule's error on its SUBBINS
+    sub-bins of width h, h^2 / 24 (x^2 - 1) / sigma_u^2 at x sigma_u from the mean
+    (measured: 2.2e-4 at x = 3.06 in bins of sigma_u / 5, 2.5e-5 at the mean), under a
+    tilt e^{tau u} of pull / sigma_u or none."""
+    from scipy.special import ndtr
+    from tapcell.theory.joint_partition import SUBBINS
+    weight = _GaussianHalf([260, 220, 200, 180, 140], 10.0, c=AREA_COEFFICIENTS)
+    kappa = 0.1
+    mean_u = kappa * weight.c @ weight.centre
+    sigma_u = kappa * weight.s * math.sqrt(((weight.c - weight.c.mean()) ** 2).sum())
+    peak = tilted_peak(weight, kappa, 0.0)
+    assert peak.u == pytest.approx(mean_u) and peak.sigma_u == pytest.approx(sigma_u)
+    assert _frame(weight, WIDTH)[3] == []
+    step = sigma_u / 5
+    histogram = fast_histogram(weight, kappa, step, pull / sigma_u, mean_u - 3 * sigma_u,
+                               mean_u + 3 * sigma_u, sigma_u)
+    edges = (histogram.first + np.arange(len(histogram.ln_h) + 1)) * step
+    x = (edges - mean_u) / sigma_u
+    ln_z = 2 * math.log(2 * math.pi) + 4 * math.log(weight.s) - 0.5 * math.log(5.0)
+    expected = ln_z + np.log(np.diff(ndtr(x)))
+    assert len(expected) == 31
+    x_far = np.maximum(np.abs(x[:-1]), np.abs(x[1:]))
+    rule = (step / SUBBINS) ** 2 / 24 * (x_far ** 2 + 1) / sigma_u ** 2
+    assert np.all(np.abs(histogram.ln_h - expected) <= rule + 1e-9)
 
 
 class _FlatHalf:
