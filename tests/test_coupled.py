@@ -727,6 +727,10 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
     x_far = np.maximum(np.abs(x[:-1]), np.abs(x[1:]))
     rule = (step / SUBBINS) ** 2 / 24 * (x_far ** 2 + 1) / sigma_u ** 2
     assert np.all(np.abs(histogram.ln_h - expected) <= rule + 1e-9)
+    # its evaluations of w: a slab of 13^3 points (ticks -5.5 to 5.3 sigma by 0.9) for
+    # each value of u sampled
+    ticks = np.arange(-WIDTH, WIDTH + STEP / 2, STEP)
+    assert len(ticks) == 13 and histogram.points % 13 ** 3 == 0 and histogram.points > 0
 
 
 class _FlatHalf:
