@@ -677,6 +677,32 @@ def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_su
     assert mean[finite, coords.free[D[0]]].min() >= least   # only the rows above the floor
 
 
+@pytest.mark.parametrize("M", [40, 3000])
+def test_a_constant_factor_of_the_weight_scales_every_bin_and_no_mean(M):
+    """w e^-C has every bin's ln H lower by C and the same means: for the all-narrow box
+    of 40 grains (X = 1, against the exact histogram too) and for the slices of 3000.
+    C puts every bin below e^-50, where an empty bin counted as a weight of 1, or any
+    other offset, would show."""
+    import copy
+    weight = LogWeight(0.3, 1.0, M=M, L=HALF_L)
+    peak = tilted_peak(weight, 1.0, 0.0)
+    assert (len(_frame(weight, WIDTH)[3]) == 4) == (M == 40)
+    args = (1.0, 1.5, 0.0, peak.u - 3 * peak.sigma_u, peak.u + 3 * peak.sigma_u,
+            peak.sigma_u)
+    sums = [fast_histogram] + ([lambda w, *a: exact_histogram(w, 1.0, 1.5)] if M == 40 else [])
+    for histogram in sums:
+        high = histogram(weight, *args)
+        finite = np.isfinite(high.ln_h)
+        C = math.ceil(high.ln_h[finite].max()) + 50.0
+        low = copy.copy(weight)
+        low.constant = weight.constant - C
+        scaled = histogram(low, *args)
+        assert finite.sum() >= 10 and (finite == np.isfinite(scaled.ln_h)).all()
+        np.testing.assert_allclose(scaled.ln_h[finite], high.ln_h[finite] - C,
+                                   rtol=0, atol=1e-9 * C)
+        np.testing.assert_allclose(scaled.mean_n, high.mean_n, rtol=1e-10, atol=1e-12)
+
+
 class _GaussianHalf:
     """A built ln w = -sum_i (n_i - centre_i)^2 / (2 s^2) + linear . n (tilted adds to
     linear): u = kappa c . n is Gaussian, of mean kappa c . centre and variance
