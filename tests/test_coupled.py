@@ -774,12 +774,20 @@ class _FlatHalf:
 
 
 def test_a_half_without_curvature_has_no_gaussian_width_in_u():
-    """The precision of a flat weight is singular: the tilted peak's sigma_u is NaN, not
-    an error, and the fast joint sum of two such halves says why it cannot sum."""
+    """The precision of a flat weight is singular (exactly 0): the tilted peak's sigma_u
+    is NaN, not an error, and the fast joint sum of two such halves says why it cannot
+    sum.  One half's fast histogram falls back to the exact one, which counts the
+    compositions of each bin (1001 of 10 grains in all)."""
     peak = tilted_peak(_FlatHalf(10), 1.0, 0.0)
     assert math.isnan(peak.sigma_u) and peak.n.sum() == pytest.approx(10)
     with pytest.raises(ArithmeticError, match="neither half has a Gaussian width"):
         fast_joint(_FlatHalf(10), 1.0, _FlatHalf(10), 1.0, 1.5)
+    fast = fast_histogram(_FlatHalf(10), 1.0, 1.5, 0.0, 20.0, 50.0, 1.0)
+    n = compositions_of(10, 5)
+    counts = np.bincount(bin_index(n @ _FlatHalf(10).c, 1.5) - fast.first,
+                         minlength=len(fast.ln_h))
+    assert fast.points == len(n) == math.comb(14, 4)
+    np.testing.assert_allclose(np.exp(fast.ln_h), counts, rtol=1e-12)
 
 
 def test_two_histograms_combine_over_the_bins_they_share():
