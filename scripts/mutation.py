@@ -443,8 +443,13 @@ def pack(module: str, out: Path, carry: Path) -> str:
     if not session.exists():
         raise SystemExit(f"mutation: {module}: no session to pack ({session})")
     check_unchanged(module, work)
-    results = session_results(session)
-    total = progress(session)[1]
+    import sqlite3
+    try:
+        results = session_results(session)
+        total = progress(session)[1]
+    except sqlite3.Error as err:
+        raise SystemExit(f"mutation: {module}: cannot read {session} ({err}): nothing "
+                         f"was packed") from None
     record = {"module": module, "sha256": source_digest(module),
               "cosmic_ray": cosmic_ray_version(), "mutants": total, "run": len(results),
               "commit": git_describe()}
@@ -502,6 +507,10 @@ def unpack(module: str, carried: Path, work: Path, session: Path) -> str:
                    (carried / RESULTS).read_text().splitlines() if line.strip()]
     except (OSError, ValueError) as err:
         refuse(f"cannot be read ({err})")
+    fields = {"mutant", "line", "worker_outcome", "test_outcome", "output", "diff"}
+    if not isinstance(record, dict) or not all(
+            isinstance(result, dict) and fields <= result.keys() for result in results):
+        refuse(f"its {RECORD} or {RESULTS} is not a pack's (fields: {', '.join(sorted(fields))})")
     if record.get("module") != module or record.get("sha256") != source_digest(module):
         refuse(f"a session of {record.get('module')} as it was at {record.get('commit')}, "
                f"not of {module} as it is now (check that commit out, or remove the carry "

@@ -371,6 +371,7 @@ def test_an_unpack_keeps_the_classes_written_where_it_goes_on(tmp_path, monkeypa
     ("moved", r"core/AddNot:0 \(line 30\) is no mutant this session runs"),
     ("skipped", r"core/ReplaceBinaryOperator_Add_Mod:0 \(line 4\) is no mutant"),
     ("unreadable", r"cannot be read"),
+    ("fields", r"its record.json or results.jsonl is not a pack's \(fields: diff, line, "),
 ])
 def test_an_unpack_that_cannot_match_the_session_writes_nothing(tmp_path, monkeypatch,
                                                                  damage, why):
@@ -385,6 +386,10 @@ def test_an_unpack_that_cannot_match_the_session_writes_nothing(tmp_path, monkey
         results.write_text("\n".join(lines[:2]) + "\n")
     elif damage == "unreadable":
         results.write_text(lines[0][:20] + "\n")
+    elif damage == "fields":
+        first = json.loads(lines[0])
+        del first["line"]
+        results.write_text("\n".join([json.dumps(first)] + lines[1:]) + "\n")
     else:
         edits = {"unknown": {"mutant": "core/AddNot:7"}, "moved": {"line": 30},
                  "skipped": {"mutant": "core/ReplaceBinaryOperator_Add_Mod:0", "line": 4}}
@@ -462,6 +467,16 @@ def test_a_new_session_whose_carry_is_refused_is_not_taken_for_one_begun(tmp_pat
     mutation.new_session("theory/toy.py", work, tmp_path, {}, work / "config.toml",
                          tmp_path / "no-carry")
     assert sorted(p.name for p in work.iterdir()) == ["module.txt", "session.sqlite"]
+
+
+def test_a_session_that_cannot_be_read_is_not_packed(tmp_path, monkeypatch):
+    _, carried, _ = _carried_toy(tmp_path, monkeypatch)
+    before = {p.name: p.read_text() for p in carried.iterdir()}
+    (tmp_path / "out" / "theory_toy" / "session.sqlite").write_text("not a database")
+    with pytest.raises(SystemExit, match=r"theory/toy.py: cannot read .*session.sqlite "
+                                         r"\(file is not a database\): nothing was packed"):
+        mutation.pack("theory/toy.py", tmp_path / "out", tmp_path / "carry")
+    assert {p.name: p.read_text() for p in carried.iterdir()} == before
 
 
 def test_a_retest_without_a_session_or_a_carry_says_where_it_looked(tmp_path, monkeypatch):
