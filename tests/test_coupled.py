@@ -1,22 +1,24 @@
 """The coupled cell's joint ensemble: pure limit, exact against fast, symmetry, the
 equal-height constraint pair by pair, limits, and `tapcell coupled`."""
 
+import copy
 import json
 import math
 from functools import lru_cache
 
 import numpy as np
 import pytest
-from scipy.special import logsumexp
+from scipy.special import logsumexp, ndtr
 
 from tapcell.cli import main
 from tapcell.theory.joint_ensemble import (COUPLINGS, FIXED_GRAINS, VISIBLE_SHARE,
                                            CoupledEnsemble, composition_step,
                                            constraint_scales, height_loss)
 from tapcell.theory.edwards import EdwardsEnsemble
-from tapcell.theory.joint_partition import (SLICE_STEP, _frame, _slice_density, bin_index,
-                                            combine, constraint_values, exact_histogram,
-                                            fast_histogram, fast_joint, tilted, tilted_peak)
+from tapcell.theory.joint_partition import (SLICE_STEP, SUBBINS, _frame, _slice_density,
+                                            bin_index, combine, constraint_values,
+                                            exact_histogram, fast_histogram, fast_joint,
+                                            tilted, tilted_peak)
 from tapcell.theory.model import AREA_COEFFICIENTS, LogWeight
 from tapcell.theory.partition import STEP, WIDTH, compositions_of, exact_sum, fast_sum
 
@@ -651,9 +653,10 @@ class _Floor:
 
 def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_sum():
     """The slab is evaluated in blocks of rows, ordered by the narrow groups' values
-    (M = 150, X = 1: three narrow groups, one wide, some 900000 rows).  Under a floor on
-    the first narrow group that empties the whole first block, the slice density is the
-    one summed with the rows in the reverse order, where the empty rows come last."""
+    (M = 150, X = 1: three narrow groups, one wide; on this grid 1070670 rows in 3
+    blocks).  Under a floor on the first narrow group that empties the whole first
+    block, the slice density is the one summed with the rows in the reverse order,
+    where the empty rows come last."""
     weight = LogWeight(0.3, 1.0, M=150, L=HALF_L)
     coords, x_star, A, D, d_grid = frame = _frame(weight, WIDTH)
     assert len(D) == 3
@@ -683,7 +686,6 @@ def test_a_constant_factor_of_the_weight_scales_every_bin_and_no_mean(M):
     of 40 grains (X = 1, against the exact histogram too) and for the slices of 3000.
     C puts every bin below e^-50, where an empty bin counted as a weight of 1, or any
     other offset, would show."""
-    import copy
     weight = LogWeight(0.3, 1.0, M=M, L=HALF_L)
     peak = tilted_peak(weight, 1.0, 0.0)
     assert (len(_frame(weight, WIDTH)[3]) == 4) == (M == 40)
@@ -726,15 +728,13 @@ class _GaussianHalf:
 
 @pytest.mark.parametrize("pull", [0.0, 2.0, -2.0])
 def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bin(pull):
-    """Every group of the built Gaussian half is integrated (s = 10, each 14 sigma from
-    n = 0); its slice density is then exact (a Gaussian integral by the trapezoid rule,
+    """Every group of the built Gaussian half is integrated (s = 10, each at least 14 s
+    from n = 0); its slice density is then exact (a Gaussian integral by the trapezoid rule,
     its ln a parabola, which the cubic spline reproduces), so each bin's H is the
     Gaussian's integral over the bin up to the midpoint rule's error on its SUBBINS
     sub-bins of width h, h^2 / 24 (x^2 - 1) / sigma_u^2 at x sigma_u from the mean
     (measured: 2.2e-4 at x = 3.06 in bins of sigma_u / 5, 2.5e-5 at the mean), under a
     tilt e^{tau u} of pull / sigma_u or none."""
-    from scipy.special import ndtr
-    from tapcell.theory.joint_partition import SUBBINS
     weight = _GaussianHalf([260, 220, 200, 180, 140], 10.0, c=AREA_COEFFICIENTS)
     kappa = 0.1
     mean_u = kappa * weight.c @ weight.centre
