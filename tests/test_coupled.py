@@ -19,8 +19,9 @@ from tapcell.theory.joint_partition import (SLICE_STEP, SUBBINS, _frame, _slice_
                                             bin_index, combine, constraint_values,
                                             exact_histogram, fast_histogram, fast_joint,
                                             tilted, tilted_peak)
-from tapcell.theory.model import AREA_COEFFICIENTS, LogWeight
+from tapcell.theory.model import LogWeight
 from tapcell.theory.partition import STEP, WIDTH, compositions_of, exact_sum, fast_sum
+from tests.built_weights import Flat, Gaussian
 
 HALF_L = 34.5
 
@@ -705,27 +706,6 @@ def test_a_constant_factor_of_the_weight_scales_every_bin_and_no_mean(M):
         np.testing.assert_allclose(scaled.mean_n, high.mean_n, rtol=1e-10, atol=1e-12)
 
 
-class _GaussianHalf:
-    """A built ln w = -sum_i (n_i - centre_i)^2 / (2 s^2) + linear . n (tilted adds to
-    linear): u = kappa c . n is Gaussian, of mean kappa c . centre and variance
-    (kappa s)^2 sum_i (c_i - mean c)^2, and Z = (2 pi)^2 s^4 / sqrt(5) over the four free
-    groups (the integer sum is that integral to exp(-2 pi^2 s^2))."""
-
-    def __init__(self, centre, s, c):
-        self.centre, self.s, self.c = np.asarray(centre, float), s, np.asarray(c, float)
-        self.M = int(round(self.centre.sum()))
-        self.linear = np.zeros(5)
-
-    def __call__(self, n):
-        n = np.atleast_2d(n)
-        return -0.5 * (((n - self.centre) / self.s) ** 2).sum(axis=1) + n @ self.linear
-
-    def continuous(self, n):
-        d = np.asarray(n, float) - self.centre
-        return (float(-0.5 * ((d / self.s) ** 2).sum() + n @ self.linear),
-                -d / self.s ** 2 + self.linear, -np.eye(5) / self.s ** 2)
-
-
 @pytest.mark.parametrize("pull", [0.0, 2.0, -2.0])
 def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bin(pull):
     """Every group of the built Gaussian half is integrated (s = 10, each at least 14 s
@@ -735,7 +715,7 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
     sub-bins of width h, h^2 / 24 (x^2 - 1) / sigma_u^2 at x sigma_u from the mean
     (measured: 2.2e-4 at x = 3.06 in bins of sigma_u / 5, 2.5e-5 at the mean), under a
     tilt e^{tau u} of pull / sigma_u or none."""
-    weight = _GaussianHalf([260, 220, 200, 180, 140], 10.0, c=AREA_COEFFICIENTS)
+    weight = Gaussian([260, 220, 200, 180, 140], 10.0)
     kappa = 0.1
     mean_u = kappa * weight.c @ weight.centre
     sigma_u = kappa * weight.s * math.sqrt(((weight.c - weight.c.mean()) ** 2).sum())
@@ -759,32 +739,18 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
     assert len(ticks) == 13 and histogram.points % 13 ** 3 == 0 and histogram.points > 0
 
 
-class _FlatHalf:
-    """A built ln w = 0 of M grains with the paper's c_i: no curvature, so no Gaussian
-    width in u anywhere."""
-
-    def __init__(self, M):
-        self.M, self.c, self.linear = M, np.array([6.0, 4.5, 3.8, 3.0, 1.5]), np.zeros(5)
-
-    def __call__(self, n):
-        return np.zeros(len(np.atleast_2d(n)))
-
-    def continuous(self, n):
-        return 0.0, np.zeros(5), np.zeros((5, 5))
-
-
 def test_a_half_without_curvature_has_no_gaussian_width_in_u():
     """The precision of a flat weight is singular (exactly 0): the tilted peak's sigma_u
     is NaN, not an error, and the fast joint sum of two such halves says why it cannot
     sum.  One half's fast histogram falls back to the exact one, which counts the
     compositions of each bin (1001 of 10 grains in all)."""
-    peak = tilted_peak(_FlatHalf(10), 1.0, 0.0)
+    peak = tilted_peak(Flat(10), 1.0, 0.0)
     assert math.isnan(peak.sigma_u) and peak.n.sum() == pytest.approx(10)
     with pytest.raises(ArithmeticError, match="neither half has a Gaussian width"):
-        fast_joint(_FlatHalf(10), 1.0, _FlatHalf(10), 1.0, 1.5)
-    fast = fast_histogram(_FlatHalf(10), 1.0, 1.5, 0.0, 20.0, 50.0, 1.0)
+        fast_joint(Flat(10), 1.0, Flat(10), 1.0, 1.5)
+    fast = fast_histogram(Flat(10), 1.0, 1.5, 0.0, 20.0, 50.0, 1.0)
     n = compositions_of(10, 5)
-    counts = np.bincount(bin_index(n @ _FlatHalf(10).c, 1.5) - fast.first,
+    counts = np.bincount(bin_index(n @ Flat(10).c, 1.5) - fast.first,
                          minlength=len(fast.ln_h))
     assert fast.points == len(n) == math.comb(14, 4)
     np.testing.assert_allclose(np.exp(fast.ln_h), counts, rtol=1e-12)

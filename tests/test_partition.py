@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from tapcell.theory.partition import integer_grid
+from tests.built_weights import Flat, Gaussian
 
 
 def test_integer_grid_refuses_a_box_larger_than_its_limit():
@@ -249,28 +250,11 @@ def test_the_fast_sum_refines_its_step_only_when_asked():
     assert checked.ln_z == plain.ln_z            # the result is the coarse sum's either way
 
 
-class _Gaussian:
-    """A built ln w = -sum_i (n_i - c_i)^2 / (2 s^2): its sum over compositions is the
-    Gaussian integral over the four free groups, to exp(-2 pi^2 sigma^2) (Poisson)."""
-
-    def __init__(self, centre, s):
-        self.centre, self.s = np.asarray(centre, float), s
-        self.M = int(round(self.centre.sum()))
-
-    def __call__(self, n):
-        return -0.5 * (((np.atleast_2d(n) - self.centre) / self.s) ** 2).sum(axis=1)
-
-    def continuous(self, n):
-        d = np.asarray(n, float) - self.centre
-        return (float(-0.5 * ((d / self.s) ** 2).sum()), -d / self.s ** 2,
-                -np.eye(5) / self.s ** 2)
-
-
 def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     import math
     from tapcell.theory.partition import (CompositionCoordinates, fast_sum,
                                           narrow_groups, saddle_point)
-    weight = _Gaussian([260, 220, 200, 180, 140], s=10.0)         # M = 1000
+    weight = Gaussian([260, 220, 200, 180, 140], s=10.0)         # M = 1000
     n_star, hess5 = saddle_point(weight)
     np.testing.assert_allclose(n_star, weight.centre, atol=1e-6)
     coords = CompositionCoordinates(1000, 0)                        # a is the largest
@@ -286,23 +270,10 @@ def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-6)
 
 
-class _Flat:
-    """A built ln w = 0: no Gaussian peak anywhere, Z the number of compositions."""
-
-    def __init__(self, M):
-        self.M = M
-
-    def __call__(self, n):
-        return np.zeros(len(np.atleast_2d(n)))
-
-    def continuous(self, n):
-        return 0.0, np.zeros(5), np.zeros((5, 5))
-
-
 def test_a_summand_without_a_peak_is_summed_exactly_up_to_the_fallbacks_M(monkeypatch):
     import math
     from tapcell.theory import partition
     monkeypatch.setattr(partition, "EXACT_FALLBACK_M", 10)     # the exact sum kept small
-    assert partition.fast_sum(_Flat(10)).ln_z == pytest.approx(math.log(math.comb(14, 4)))
+    assert partition.fast_sum(Flat(10)).ln_z == pytest.approx(math.log(math.comb(14, 4)))
     with pytest.raises(ArithmeticError, match="no Gaussian maximum at M = 11"):
-        partition.fast_sum(_Flat(11))
+        partition.fast_sum(Flat(11))
