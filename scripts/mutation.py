@@ -32,8 +32,10 @@ import os
 import re
 import shlex
 import shutil
+import sqlite3
 import subprocess
 import sys
+from contextlib import closing
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -169,11 +171,16 @@ def run(command: list, cwd: Path, env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
 
 
+def read_only(session: Path, timeout: float = 5.0):
+    """A read-only connection to a cosmic-ray session, closed on leaving its `with`: a
+    running session can be read beside it (timeout: seconds to wait for its lock)."""
+    return closing(sqlite3.connect(f"file:{session}?mode=ro", uri=True, timeout=timeout))
+
+
 def progress(session: Path) -> tuple[int, int]:
     """(mutants run, mutants to run in all) of a cosmic-ray session: those of the
     operators left out (recorded as skipped) are in neither."""
-    import sqlite3
-    with sqlite3.connect(f"file:{session}?mode=ro", uri=True) as db:
+    with read_only(session) as db:
         skipped, run_ = db.execute(
             "SELECT COALESCE(SUM(worker_outcome = 'SKIPPED'), 0), "
             "COALESCE(SUM(worker_outcome != 'SKIPPED'), 0) FROM work_results").fetchone()
@@ -415,9 +422,7 @@ def session_results(session: Path) -> list[dict]:
     """Each mutant of a session that was run (not those skipped), sorted by name: its
     name, line, outcomes as cosmic-ray stores them, the end of its tests' output and its
     diff.  Read-only, so a running session can be read."""
-    import sqlite3
-    from contextlib import closing
-    with closing(sqlite3.connect(f"file:{session}?mode=ro", uri=True, timeout=60)) as db:
+    with read_only(session, timeout=60) as db:
         rows = db.execute(
             "SELECT s.operator_name, s.occurrence, s.start_pos_row, r.worker_outcome, "
             "r.test_outcome, r.output, r.diff FROM mutation_specs s JOIN work_results r "
@@ -443,7 +448,6 @@ def pack(module: str, out: Path, carry: Path) -> str:
     if not session.exists():
         raise SystemExit(f"mutation: {module}: no session to pack ({session})")
     check_unchanged(module, work)
-    import sqlite3
     try:
         results = session_results(session)
         total = progress(session)[1]
@@ -496,9 +500,6 @@ def unpack(module: str, carried: Path, work: Path, session: Path) -> str:
     cosmic-ray init and the operators' filter), with its equivalent.txt and retested.txt
     where work has none; refused, with nothing written, for a carry of another version of
     the module or of cosmic-ray, or one that names a mutant the session does not have."""
-    import sqlite3
-    from contextlib import closing
-
     def refuse(why):
         raise SystemExit(f"mutation: {carried}: {why}")
     try:
