@@ -657,7 +657,10 @@ def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_su
     (M = 150, X = 1: three narrow groups, one wide; on this grid 1070670 rows in 3
     blocks).  Under a floor on the first narrow group that empties the whole first
     block, the slice density is the one summed with the rows in the reverse order,
-    where the empty rows come last."""
+    where the empty rows come last.  Under w e^-C, every row's weight below the smallest
+    double, it is the same lowered by C: a sample's sum is referred to its own rows'
+    maximum in whichever block they first come (4 samples of this grid first come in a
+    block after one with weight elsewhere), never to e^0."""
     weight = LogWeight(0.3, 1.0, M=150, L=HALF_L)
     coords, x_star, A, D, d_grid = frame = _frame(weight, WIDTH)
     assert len(D) == 3
@@ -679,6 +682,14 @@ def test_a_block_of_the_slab_without_weight_leaves_the_blocks_after_it_in_the_su
     np.testing.assert_allclose(ln_s[finite], ln_r[finite], rtol=1e-12)
     np.testing.assert_allclose(mean[finite], mean_r[finite], rtol=1e-9)
     assert mean[finite, coords.free[D[0]]].min() >= least   # only the rows above the floor
+    C = math.ceil(ln_s[finite].max()) + 800.0
+    low = copy.copy(weight)
+    low.constant = weight.constant - C
+    ln_l, mean_l, _ = _slice_density(_Floor(low, coords.free[D[0]], least), 1.0, frame,
+                                     u_grid, WIDTH, STEP)
+    assert (np.isfinite(ln_l) == finite).all()
+    np.testing.assert_allclose(ln_l[finite], ln_s[finite] - C, rtol=0, atol=1e-9 * C)
+    np.testing.assert_allclose(mean_l[finite], mean[finite], rtol=1e-10)
 
 
 @pytest.mark.parametrize("M", [40, 3000])
