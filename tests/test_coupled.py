@@ -750,6 +750,31 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
     assert len(ticks) == 13 and histogram.points % 13 ** 3 == 0 and histogram.points > 0
 
 
+def test_a_built_gaussian_halfs_slice_density_is_the_gaussian_density_of_u_at_every_sample():
+    """The built Gaussian half's slices (no narrow group: one slab row of 13^3 points per
+    sample of u, the first row the lowest sample) at 32 samples within 4 sigma_u: ln of
+    the density is Z's Gaussian density of u, and the mean composition the conditional
+    mean centre + kappa s^2 (c - mean c) (u - <u>) / sigma_u^2, to the trapezoid rule's
+    error (e^{-2 pi^2 / 0.9^2} = 3e-11) and the cut of its four axes at 5.5 sigma
+    (2 Phi(-5.5) = 4e-8 each; measured 6e-9 in ln, 8e-8 grains)."""
+    weight = Gaussian([260, 220, 200, 180, 140], 10.0)
+    kappa = 0.1
+    mean_u = kappa * weight.c @ weight.centre
+    spread = weight.c - weight.c.mean()
+    sigma_u = kappa * weight.s * math.sqrt((spread ** 2).sum())
+    u_grid = np.arange(mean_u - 4 * sigma_u, mean_u + 4 * sigma_u, SLICE_STEP * sigma_u)
+    ln_s, mean, points = _slice_density(weight, kappa, _frame(weight, WIDTH), u_grid,
+                                        WIDTH, STEP)
+    assert len(u_grid) == 32 and points == 32 * 13 ** 3
+    x = (u_grid - mean_u) / sigma_u
+    ln_z = 2 * math.log(2 * math.pi) + 4 * math.log(weight.s) - 0.5 * math.log(5.0)
+    expected = ln_z - 0.5 * x ** 2 - math.log(math.sqrt(2 * math.pi) * sigma_u)
+    np.testing.assert_allclose(ln_s, expected, rtol=0, atol=1e-7)
+    conditional = weight.centre + np.outer(u_grid - mean_u,
+                                           kappa * weight.s ** 2 * spread / sigma_u ** 2)
+    np.testing.assert_allclose(mean, conditional, rtol=0, atol=1e-6)
+
+
 def test_a_half_without_curvature_has_no_gaussian_width_in_u():
     """The precision of a flat weight is singular (exactly 0): the tilted peak's sigma_u
     is NaN, not an error, and the fast joint sum of two such halves says why it cannot
