@@ -2,6 +2,8 @@
 interface of model.LogWeight as far as the sums use it (M, c, linear, a call on
 compositions and `continuous` for the saddle point; `linear` is what a tilt adds)."""
 
+import math
+
 import numpy as np
 
 from tapcell.theory.model import AREA_COEFFICIENTS
@@ -17,6 +19,17 @@ class Gaussian:
         self.centre, self.s, self.c = np.asarray(centre, float), s, np.asarray(c, float)
         self.M = int(round(self.centre.sum()))
         self.linear = np.zeros(5)
+
+    def ln_z(self):
+        """The Gaussian integral: the free groups' precision (I + 1 1^T) / s^2 has
+        determinant 5 / s^8, so ln Z = 2 ln(2 pi) + 4 ln s - ln(5) / 2."""
+        return 2 * math.log(2 * math.pi) + 4 * math.log(self.s) - 0.5 * math.log(5.0)
+
+    def u_moments(self, kappa):
+        """(mean, standard deviation) of u = kappa c . n, untilted."""
+        spread = self.c - self.c.mean()
+        return (float(kappa * self.c @ self.centre),
+                kappa * self.s * math.sqrt(float((spread ** 2).sum())))
 
     def __call__(self, n):
         n = np.atleast_2d(n)

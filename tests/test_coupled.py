@@ -728,8 +728,7 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
     tilt e^{tau u} of pull / sigma_u or none."""
     weight = Gaussian([260, 220, 200, 180, 140], 10.0)
     kappa = 0.1
-    mean_u = kappa * weight.c @ weight.centre
-    sigma_u = kappa * weight.s * math.sqrt(((weight.c - weight.c.mean()) ** 2).sum())
+    mean_u, sigma_u = weight.u_moments(kappa)
     peak = tilted_peak(weight, kappa, 0.0)
     assert peak.u == pytest.approx(mean_u) and peak.sigma_u == pytest.approx(sigma_u)
     assert _frame(weight, WIDTH)[3] == []
@@ -738,8 +737,7 @@ def test_a_built_gaussian_halfs_histogram_is_its_density_integrated_over_each_bi
                                mean_u + 3 * sigma_u, sigma_u)
     edges = (histogram.first + np.arange(len(histogram.ln_h) + 1)) * step
     x = (edges - mean_u) / sigma_u
-    ln_z = 2 * math.log(2 * math.pi) + 4 * math.log(weight.s) - 0.5 * math.log(5.0)
-    expected = ln_z + np.log(np.diff(ndtr(x)))
+    expected = weight.ln_z() + np.log(np.diff(ndtr(x)))
     assert len(expected) == 31
     x_far = np.maximum(np.abs(x[:-1]), np.abs(x[1:]))
     rule = (step / SUBBINS) ** 2 / 24 * (x_far ** 2 + 1) / sigma_u ** 2
@@ -759,17 +757,15 @@ def test_a_built_gaussian_halfs_slice_density_is_the_gaussian_density_of_u_at_ev
     (2 Phi(-5.5) = 4e-8 each; measured 6e-9 in ln, 8e-8 grains)."""
     weight = Gaussian([260, 220, 200, 180, 140], 10.0)
     kappa = 0.1
-    mean_u = kappa * weight.c @ weight.centre
-    spread = weight.c - weight.c.mean()
-    sigma_u = kappa * weight.s * math.sqrt((spread ** 2).sum())
+    mean_u, sigma_u = weight.u_moments(kappa)
     u_grid = np.arange(mean_u - 4 * sigma_u, mean_u + 4 * sigma_u, SLICE_STEP * sigma_u)
     ln_s, mean, points = _slice_density(weight, kappa, _frame(weight, WIDTH), u_grid,
                                         WIDTH, STEP)
     assert len(u_grid) == 32 and points == 32 * 13 ** 3
     x = (u_grid - mean_u) / sigma_u
-    ln_z = 2 * math.log(2 * math.pi) + 4 * math.log(weight.s) - 0.5 * math.log(5.0)
-    expected = ln_z - 0.5 * x ** 2 - math.log(math.sqrt(2 * math.pi) * sigma_u)
+    expected = weight.ln_z() - 0.5 * x ** 2 - math.log(math.sqrt(2 * math.pi) * sigma_u)
     np.testing.assert_allclose(ln_s, expected, rtol=0, atol=1e-7)
+    spread = weight.c - weight.c.mean()
     conditional = weight.centre + np.outer(u_grid - mean_u,
                                            kappa * weight.s ** 2 * spread / sigma_u ** 2)
     np.testing.assert_allclose(mean, conditional, rtol=0, atol=1e-6)

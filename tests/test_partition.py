@@ -251,7 +251,6 @@ def test_the_fast_sum_refines_its_step_only_when_asked():
 
 
 def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
-    import math
     from tapcell.theory.partition import (CompositionCoordinates, fast_sum,
                                           narrow_groups, saddle_point)
     weight = Gaussian([260, 220, 200, 180, 140], s=10.0)         # M = 1000
@@ -260,9 +259,7 @@ def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     coords = CompositionCoordinates(1000, 0)                        # a is the largest
     sigma = np.sqrt(np.diag(np.linalg.inv(-(coords.P.T @ hess5 @ coords.P))))
     assert narrow_groups(n_star[coords.free], sigma, 5.5) == []     # every one integrated
-    # The precision of the free groups is (I + 1 1^T) / s^2, of determinant 5 / s^8:
-    # ln Z = 2 ln(2 pi) + 4 ln s - ln(5) / 2.
-    expected = 2 * math.log(2 * math.pi) + 4 * math.log(10.0) - 0.5 * math.log(5.0)
+    expected = weight.ln_z()
     # The window's tails beyond 5.5 sigma (about 1e-8 of Z) and the trapezoid rule at
     # step 0.9 (exp(-2 pi^2 / 0.81), 3e-11) bound the error: measured 8e-9 and 1.2e-7.
     result = fast_sum(weight)
