@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The protocol scan's DEM runs (docs/protocol/README.md), in two lanes of one core each,
+# each lane a snakemake per protocol in turn.  Resumable: a run carried in
+# runs/protocol_scan/NAME/CELL/seedP is unpacked first (unless its folder exists), and
+# snakemake skips what is done.  From the repository root:
+#   nohup nice bash runs/protocol_scan/scan.sh > out/protocol_scan/scan.log 2>&1 &
+#   tapcell stop --config workflow/config/protocol_scan/NAME.yaml    (stops one protocol)
+set -uo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+lanes=("friction_0.2,restitution_0.75,kick_5dp" "friction_0.15,restitution_0.25,gravity_10g")
+[ $# -gt 0 ] && lanes=("$@")
+
+run_protocol() {
+  local name=$1 config=workflow/config/protocol_scan/$1.yaml
+  local out=out/protocol_scan/$name carry=runs/protocol_scan/$name
+  for cell in "$carry"/*/; do
+    [ -d "$cell" ] || continue
+    cell=$(basename "$cell")
+    for run in "$carry/$cell"/seed*/; do
+      [ -d "$run" ] || continue
+      [ -e "$out/runs/$cell/$(basename "$run")" ] && continue
+      tapcell carry unpack --dir "$out/runs/$cell" --carry "$carry/$cell" || return 1
+      break
+    done
+  done
+  targets=$(.venv/bin/python - "$config" <<'PY'
+import sys, yaml
+from tapcell.pipeline.study import study_runs
+cfg = yaml.safe_load(open(sys.argv[1]))
+taps, _ = study_runs(cfg)
+print(" ".join(f"{cfg['out']}/runs/{c}/seed{s}/stats.json" for c, s in sorted(taps)))
+PY
+)
+  echo "scan: $name: $(date -u +%FT%TZ)"
+  snakemake --cores 1 --configfile "$config" --rerun-incomplete $targets
+  echo "scan: $name: snakemake rc $? $(date -u +%FT%TZ)"
+}
+
+lane() {
+  local IFS=,
+  for name in $1; do run_protocol "$name"; done
+}
+
+pids=()
+for l in "${lanes[@]}"; do lane "$l" & pids+=($!); done
+for p in "${pids[@]}"; do wait "$p"; done
