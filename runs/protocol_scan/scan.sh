@@ -11,6 +11,7 @@ lanes=("friction_0.2,restitution_0.75,kick_5dp" "friction_0.15,restitution_0.25,
 [ $# -gt 0 ] && lanes=("$@")
 
 run_protocol() {
+  local IFS=$' \t\n'   # lane() splits on commas
   local name=$1 config=workflow/config/protocol_scan/$1.yaml
   local out=out/protocol_scan/$name carry=runs/protocol_scan/$name
   for cell in "$carry"/*/; do
@@ -32,7 +33,7 @@ print(" ".join(f"{cfg['out']}/runs/{c}/seed{s}/stats.json" for c, s in sorted(ta
 PY
 )
   echo "scan: $name: $(date -u +%FT%TZ)"
-  snakemake --cores 1 --configfile "$config" --rerun-incomplete $targets
+  snakemake $targets --cores 1 --rerun-incomplete --configfile "$config"
   echo "scan: $name: snakemake rc $? $(date -u +%FT%TZ)"
 }
 
