@@ -38,7 +38,8 @@ from pathlib import Path
 from ..errors import TapcellError
 from ..files import (DEM_LOCK, RUN_LOCK, finish_replacing, lock_holder, replace_folder,
                      write_file_atomic, write_text_atomic)
-from .runfolder import ROWS, RunFolder, RunFolderError, read_rows, taps_done, write_rows
+from .runfolder import (ROWS, SIDES, RunFolder, RunFolderError, read_rows, read_sides,
+                        taps_done, write_rows, write_sides)
 from .taptable import TapTableError
 
 RESTART = "tap.restart"
@@ -51,7 +52,7 @@ OPTIONAL = (RESTART_RECORD, "overlap_max.txt")
 RECORD = "record.json"
 # What unpack writes into a run folder; anything else there (a dump, a log) is another
 # run's, which the resumed run would append to.
-UNPACKED = (RESTART, ROWS, *COPIED, *OPTIONAL)
+UNPACKED = (RESTART, ROWS, SIDES, *COPIED, *OPTIONAL)
 LOCKS = (RUN_LOCK, DEM_LOCK)
 
 
@@ -182,6 +183,8 @@ def check_carried_run(run: Path, unrecorded: bool = False) -> int:
     try:
         done = taps_done(run)
         read_rows(run / ROWS)
+        if (run / SIDES).exists():
+            read_sides(run / SIDES)
     except RunFolderError as err:
         raise CarryError(f"{run}: {err}") from None
     if record is not None and done != taps:
@@ -239,11 +242,12 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
         _check_replaceable(run, carry / run.name)
         folder = RunFolder(run)
         try:                 # what the carry holds of the run, read before any is written
-            contents[run] = folder.taps_done, folder.series(folder.taps_done)
-        except (RunFolderError, TapTableError) as err:
+            contents[run] = (folder.taps_done, folder.series(folder.taps_done),
+                             folder.last_sides())
+        except (RunFolderError, TapTableError, ValueError) as err:
             raise CarryError(f"{run} cannot be read ({err}): nothing was packed") from None
     for run in runs:
-        taps, series = contents[run]
+        taps, series, sides = contents[run]
         target = carry / run.name
         staged = carry / f".{run.name}.packing"
         if staged.exists():             # left by a pack that was killed
@@ -253,6 +257,8 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
             for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
                 _copy(run / name, staged / name)
             write_rows(staged / ROWS, series.row_tap, series.columns)
+            if sides is not None:
+                write_sides(staged / SIDES, *sides)
             _compress(run / RESTART, staged / (RESTART + ".xz"))
             write_record(staged, taps)
             replace_folder(staged, target)
@@ -290,7 +296,7 @@ def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False) -> d
         target.mkdir(parents=True, exist_ok=True)
         _decompress(run / (RESTART + ".xz"), target / RESTART)
         # taps.txt last: a run folder unpacked half way has none, and unpacks again
-        optional = (n for n in OPTIONAL if (run / n).exists())
+        optional = (n for n in (*OPTIONAL, SIDES) if (run / n).exists())
         for name in (ROWS, *optional, "cell.txt", "taps.txt"):
             _copy(run / name, target / name)
         done[run.name] = taps_done(target)

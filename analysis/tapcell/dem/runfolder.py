@@ -2,7 +2,8 @@
 carry brings it back (rows.txt): the cell, the compute's columns per tap, the taps done,
 and the per-tap series of rho_a, grains per lattice row and, for the coupled cell, what
 else is read off a jammed state: the halves' tops and grains and the narrow half's
-30-degree triangle counts.
+30-degree triangle counts, and the grains that changed wall (front <-> rear) since the
+jammed state before.
 
 `RunFolder` reads each file once and keeps it; `Window` is the one rule for which taps
 an average takes (the last `length` taps up to S)."""
@@ -18,7 +19,7 @@ import numpy as np
 from ..errors import TapcellError
 from ..files import write_text_atomic
 from ..results import Results
-from .dump import dump_box_bounds, open_dump
+from .dump import dump_box_bounds, dump_columns, open_dump
 from .halves import half_tops, in_triangles
 from .rows import row_grains
 from .taptable import TapTable, TapTableError, read_tap_table
@@ -27,8 +28,13 @@ ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
 HALF_GRAINS = {"1": "grains1", "2": "grains2"}            # ... and of their grains
 TRIANGLES = tuple(f"tri_{g}" for g in "abcde")   # the narrow half's triangles, per group
-# Columns that a rows.txt may lack (NaN for its taps): the coupled state beyond the rows.
-LATER_COLUMNS = (*TOPS.values(), *HALF_GRAINS.values(), *TRIANGLES)
+SWITCHED = "switched"      # rows.txt's column of the grains that changed wall in the tap
+# The last jammed state's side of every grain, kept by a carry so that the first tap after
+# a resume on another machine (whose dump starts there) still counts its wall switches.
+SIDES = "sides.txt"
+# Columns that a rows.txt may lack (NaN for its taps): the coupled state beyond the rows,
+# and the wall switches.
+LATER_COLUMNS = (*TOPS.values(), *HALF_GRAINS.values(), *TRIANGLES, SWITCHED)
 
 
 class RunFolderError(TapcellError):
@@ -135,7 +141,8 @@ def write_rows(path: Path, taps, columns: dict) -> None:
     names = list(columns)
     lines = ["# per jammed state: grains per lattice row (tapcell.dem.rows) per part of the cell"
              " and, for a coupled cell, the top of each half (d_p), its grains and the narrow"
-             " half's 30-degree triangle grains per group",
+             " half's 30-degree triangle grains per group; the grains that changed wall in the"
+             " tap (switched; NaN where the state before is not known)",
              "tap " + " ".join(names)]
     for k, tap in enumerate(taps):
         lines.append(f"{int(tap)} " + " ".join(f"{columns[p][k]:.6f}" for p in names))
@@ -181,6 +188,32 @@ def merge_rows(frame_taps, frame_columns: dict, carried, end: int, optional=(),
                              f"of {start}..{end}, the first {missing[0]}")
     taps = np.arange(start, end + 1)
     return taps, {p: np.array([by_tap[t][p] for t in taps]) for p in frame_columns}
+
+
+def wall_switches(before: np.ndarray, after: np.ndarray) -> int:
+    """Grains whose side (0 front, 1 rear; one per grain in id order) differs between two
+    jammed states of the same grains."""
+    before, after = np.asarray(before), np.asarray(after)
+    if before.shape != after.shape:
+        raise RunFolderError(f"two jammed states of {before.size} and {after.size} grains: "
+                             "not the same grains")
+    return int(np.count_nonzero(before != after))
+
+
+def write_sides(path: Path, tap: int, side: np.ndarray) -> None:
+    """sides.txt: the tap of a jammed state and the side of each of its grains in id order,
+    one character each (0 front, 1 rear)."""
+    text = "".join("1" if s else "0" for s in np.asarray(side).astype(int))
+    write_text_atomic(path, f"# tapcell: side of every grain (id order, 0 front, 1 rear) "
+                            f"in the jammed state of tap {int(tap)}\n{int(tap)}\n{text}\n")
+
+
+def read_sides(path: Path) -> tuple[int, np.ndarray]:
+    """(tap, side per grain) from sides.txt."""
+    lines = [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
+    if len(lines) != 2 or not lines[0].isdigit() or set(lines[1]) - {"0", "1"}:
+        raise RunFolderError(f"{path}: expected a tap and a line of 0s and 1s")
+    return int(lines[0]), np.frombuffer(lines[1].encode(), dtype=np.uint8) - ord("0")
 
 
 def row_parts(cell: dict) -> dict:
@@ -272,28 +305,60 @@ class RunFolder:
         return read_rows(self.path / ROWS) if (self.path / ROWS).exists() else None
 
     @cached_property
-    def _dump_frames(self) -> list:
+    def _dump_states(self) -> list:
         """Every jammed state in jammed.dump whose step is a tap of the table, the first
         of a repeated step (a resumed run may write a frame twice): (tap, positions in m
-        with the box origin added, compute groups)."""
+        with the box origin added, compute groups, compute sides or None for a dump
+        without them)."""
         taps = self.table["tap"].astype(int)
         tap_of = dict(zip(self.table["step"].astype(int), taps))
         dump = self.path / "jammed.dump"
-        frames, seen = [], set()
+        states, seen = [], set()
         # a carried run has no dump, or an empty one if resumed and stopped before its
         # first new frame
         if not dump.exists() or dump.stat().st_size == 0:
-            return frames
-        universe = open_dump(dump, ["c_cg[2]"])
+            return states
+        has_side = "c_cg[3]" in dump_columns(dump)
+        universe = open_dump(dump, ["c_cg[2]", "c_cg[3]"] if has_side else ["c_cg[2]"])
         bounds = dump_box_bounds(dump)
         for frame, ts in enumerate(universe.trajectory):
             step = int(ts.data["step"])
             if step not in tap_of or step in seen:
                 continue
             seen.add(step)
-            frames.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
-                           np.asarray(ts.data["c_cg[2]"]).astype(int)))
-        return frames
+            states.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
+                           np.asarray(ts.data["c_cg[2]"]).astype(int),
+                           np.asarray(ts.data["c_cg[3]"]).astype(np.uint8) if has_side
+                           else None))
+        return states
+
+    @property
+    def _dump_frames(self) -> list:
+        """_dump_states without the sides: (tap, positions, groups)."""
+        return [state[:3] for state in self._dump_states]
+
+    @cached_property
+    def carried_sides(self):
+        """(tap, side per grain) of sides.txt, or None for a run without one."""
+        return read_sides(self.path / SIDES) if (self.path / SIDES).exists() else None
+
+    def last_sides(self):
+        """(tap, side per grain) of the latest jammed state this folder knows: the dump's
+        last frame with sides, else sides.txt; None if neither."""
+        known = [(tap, side) for tap, _, _, side in self._dump_states if side is not None]
+        if self.carried_sides is not None:
+            known.append(self.carried_sides)
+        return max(known, key=lambda k: k[0]) if known else None
+
+    def _switches(self, taps) -> np.ndarray:
+        """Wall switches of each tap in taps: against the dump frame of the tap before,
+        or the carried sides.txt of that tap; NaN where neither holds a side."""
+        side_of = {tap: side for tap, _, _, side in self._dump_states if side is not None}
+        if self.carried_sides is not None:
+            side_of.setdefault(*self.carried_sides)
+        return np.array([wall_switches(side_of[t - 1], side_of[t])
+                         if t in side_of and t - 1 in side_of else np.nan
+                         for t in taps], dtype=float)
 
     def frames(self, window: Window, complete: bool = True) -> list:
         """The dump's jammed states of the window's taps (see _dump_frames); raises if
@@ -316,8 +381,10 @@ class RunFolder:
         """(taps, columns) of the window's taps: frame_columns of the dump's frames, the
         carried rows.txt for taps without one (before the carry point)."""
         frames = self.frames(window, complete=False)
+        taps = [tap for tap, _, _ in frames]
+        columns = {**frame_columns(self.cell, frames), SWITCHED: self._switches(taps)}
         try:
-            return merge_rows([tap for tap, _, _ in frames], frame_columns(self.cell, frames),
+            return merge_rows(taps, columns,
                               self.carried_rows, window.end, optional=LATER_COLUMNS,
                               start=window.first)
         except RunFolderError as err:
