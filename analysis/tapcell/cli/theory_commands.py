@@ -1,4 +1,4 @@
-"""The commands of the theory: cij, edwards, coupled, fit, calibrate, mc, areas."""
+"""The commands of the theory: cij, edwards, coupled, readings, fit, calibrate, mc, areas."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from ..theory.configurations import CONFIGURATIONS, GROUPS
 from ..theory.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError, fit_compactivity,
                               grand_canonical, rho_dict)
 from ..theory.joint_ensemble import COUPLINGS, METHODS, CoupledEnsemble, paper_effect
+from ..theory import joint_readings
 from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
 from ..theory.pair_counts import pair_counts
@@ -119,6 +120,50 @@ def print_coupled(result: dict) -> None:
             print(f"  alone (pure halves at X1, X2): rho_a {e['alone']['1']:.4f} | "
                   f"{e['alone']['2']:.4f}; narrow orders more and wide less: "
                   f"{'yes' if e['shows_effect'] else 'no'}")
+
+
+def cmd_readings(args) -> dict:
+    import sys
+    names = None if args.reading == ["all"] else args.reading
+    for name in names or []:
+        require(name in joint_readings.READINGS or name in joint_readings.COUPLINGS_TOO,
+                f"--reading: unknown '{name}' (choose "
+                f"{', '.join([*joint_readings.READINGS, *joint_readings.COUPLINGS_TOO])}, all)")
+    require(args.roughness is None or args.roughness >= 0,
+            f"--roughness must be >= 0 (d_p), got {args.roughness}")
+    if args.roughness is None:
+        names = [n for n in (names or [*joint_readings.READINGS, *joint_readings.COUPLINGS_TOO])
+                 if n != "height-within-roughness"]
+    points = joint_readings.read_coupled_points(args.points)
+    if args.S:
+        points = [p for p in points if p.S in args.S]
+        require(points, f"--S: no coupled cell at S = {', '.join(map(str, args.S))} in the "
+                        "points file")
+    if args.method == "exact":
+        require(args.M // 2 <= joint_readings.EXACT_HALF_MAX,
+                f"--method exact: at most {2 * joint_readings.EXACT_HALF_MAX} grains (--M), "
+                f"got {args.M}")
+    progress = None if args.quiet else (lambda m: print(f"readings: {m}", file=sys.stderr,
+                                                        flush=True))
+    result = joint_readings.compare_readings(points, names, model=args.model,
+                                             method=args.method, M=args.M, L=args.L,
+                                             roughness=args.roughness, progress=progress)
+    return dict(result)
+
+
+def print_readings(result: dict) -> None:
+    print(f"readings of the joint calculation: model {result['model']}, method "
+          f"{result['method']}, M = {result['M']}, L = {result['L']:g} d_p"
+          + (f", roughness {result['roughness']:g} d_p" if result["roughness"] is not None
+             else ""))
+    print(f"{'reading':24s} {'cell':10s} {'S':>4s} {'X':>8s}  {'narrow':>6s} {'wide':>6s}  "
+          f"{'paper':>13s}  {'grains':>11s}  {'s':>6s}")
+    for r in result["rows"]:
+        paper = ("—" if r["paper"] is None else f"{r['paper'][0]:.3f}|{r['paper'][1]:.3f}")
+        cell = "|".join(f"{d:g}" for d in r["deltas"])
+        print(f"{r['reading']:24s} {cell:10s} {r['S']:4d} {r['X']:8.5g}  {r['rho_a'][0]:6.3f} "
+              f"{r['rho_a'][1]:6.3f}  {paper:>13s}  {r['grains'][0]:5.0f}|{r['grains'][1]:<5.0f}"
+              f"  {r['seconds']:6.2f}")
 
 
 def _fit_one(delta, rho_a, args) -> dict:
@@ -297,6 +342,25 @@ def add_parsers(sub) -> None:
                    help="fast (saddle point and quadrature; exchange, own-x: the saddle "
                         "point), exact (small M) or saddle (the constrained maximum)")
     p.set_defaults(func=cmd_coupled, printer=print_coupled)
+
+    p = sub.add_parser("readings", parents=[model_parent("grains of the whole cell (6000)"),
+                                            json_],
+                       help="the readings of the paper's joint calculation against its "
+                            "published coupled pairs (docs/coupled_reading.md)")
+    p.add_argument("--reading", nargs="+", default=["all"],
+                   help="readings (theory.joint_readings.READINGS) and couplings "
+                        f"({', '.join(joint_readings.COUPLINGS_TOO)}) to compute, or all")
+    p.add_argument("--S", type=int, nargs="+", help="only the points of these S")
+    p.add_argument("--points", help="a file of 'delta1 delta2 S X rho_a1 rho_a2' rows "
+                                    "(default: the paper's, data/paper_coupled.txt)")
+    p.add_argument("--method", choices=list(joint_readings.METHODS), default="saddle",
+                   help="saddle (the constrained maximum, M = 6000) or exact (every "
+                        "composition, small M)")
+    p.add_argument("--roughness", type=finite_float,
+                   help="the top's roughness in d_p, for height-within-roughness "
+                        "(without it that reading is left out)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_readings, printer=print_readings)
 
     p = sub.add_parser("fit", parents=[model, areas, json_],
                        help="compactivity X for a measured rho_a")

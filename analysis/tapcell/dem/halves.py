@@ -22,13 +22,27 @@ def in_triangles(x, z, xa, xb, top, dp):
     return inside & near & below_top
 
 
-def top_height(x, z, lo, hi, dp) -> float:
-    """Mean over columns one d_p wide in lo <= x < hi of the highest grain centre (m)."""
+def column_tops(x, z, lo, hi, dp) -> np.ndarray:
+    """The highest grain centre (m) of each column one d_p wide in lo <= x < hi that
+    holds a grain."""
     inside = (x >= lo) & (x < hi)
     columns = np.floor((x[inside] - lo) / dp).astype(int)
     tops = np.full(columns.max() + 1 if len(columns) else 0, -np.inf)
     np.maximum.at(tops, columns, z[inside])
-    return float(tops[np.isfinite(tops)].mean()) if np.isfinite(tops).any() else math.nan
+    return tops[np.isfinite(tops)]
+
+
+def top_height(x, z, lo, hi, dp) -> float:
+    """Mean over columns one d_p wide in lo <= x < hi of the highest grain centre (m)."""
+    tops = column_tops(x, z, lo, hi, dp)
+    return float(tops.mean()) if len(tops) else math.nan
+
+
+def top_roughness(x, z, lo, hi, dp) -> float:
+    """Standard deviation over the columns (column_tops) of their tops, in d_p: how far
+    the top of a jammed state departs from level."""
+    tops = column_tops(x, z, lo, hi, dp)
+    return float(tops.std(ddof=1) / dp) if len(tops) > 1 else math.nan
 
 
 def half_tops(pos: np.ndarray, L: float, dp: float) -> tuple:
