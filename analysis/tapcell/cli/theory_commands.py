@@ -145,10 +145,19 @@ def cmd_readings(args) -> dict:
                 f"got {args.M}")
     progress = None if args.quiet else (lambda m: print(f"readings: {m}", file=sys.stderr,
                                                         flush=True))
-    result = joint_readings.compare_readings(points, names, model=args.model,
-                                             method=args.method, M=args.M, L=args.L,
-                                             roughness=args.roughness, progress=progress)
-    return dict(result)
+    result = dict(joint_readings.compare_readings(points, names, model=args.model,
+                                                  method=args.method, M=args.M, L=args.L,
+                                                  roughness=args.roughness, progress=progress))
+    if args.plot:
+        from ..pipeline.plots import plot_readings
+        family = {}
+        for p in points:
+            if p.rho_a is not None and args.model == "paper" and args.method == "saddle":
+                family[p.S] = [joint_readings.ratio_pair(p.deltas, p.X, r, M=args.M, L=args.L)
+                               for r in np.linspace(0.96, 1.12, 17)]
+        plot_readings(result, args.plot, family)
+        result["plot"] = args.plot
+    return result
 
 
 def print_readings(result: dict) -> None:
@@ -164,6 +173,10 @@ def print_readings(result: dict) -> None:
         print(f"{r['reading']:24s} {cell:10s} {r['S']:4d} {r['X']:8.5g}  {r['rho_a'][0]:6.3f} "
               f"{r['rho_a'][1]:6.3f}  {paper:>13s}  {r['grains'][0]:5.0f}|{r['grains'][1]:<5.0f}"
               f"  {r['seconds']:6.2f}")
+    if result.get("plot"):
+        print(f"plot: {result['plot']}")
+    for s in result.get("skipped", []):
+        print(f"skipped {'|'.join(f'{d:g}' for d in s['deltas'])} at S = {s['S']}: {s['why']}")
 
 
 def _fit_one(delta, rho_a, args) -> dict:
@@ -360,6 +373,8 @@ def add_parsers(sub) -> None:
                    help="the top's roughness in d_p, for height-within-roughness "
                         "(without it that reading is left out)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--plot", help="PNG of the readings in the plane of the halves' rho_a, "
+                                  "beside the paper's pairs")
     p.set_defaults(func=cmd_readings, printer=print_readings)
 
     p = sub.add_parser("fit", parents=[model, areas, json_],

@@ -82,3 +82,43 @@ def plot_height(table: dict[str, np.ndarray], path) -> None:
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def plot_readings(result: dict, path, family=None) -> None:
+    """The readings of the joint calculation (theory.joint_readings.compare_readings) in
+    the plane of the halves' rho_a, one panel per cell and S that has the paper's pair;
+    family: optional {S: [(narrow, wide), ...]} of a one-parameter curve to draw."""
+    plt = _pyplot()
+    points = sorted({(tuple(r["deltas"]), r["S"]) for r in result["rows"]
+                     if r["paper"] is not None})
+    if not points:
+        raise ValueError("no row has the paper's pair to draw against")
+    names = list(dict.fromkeys(r["reading"] for r in result["rows"]))
+    markers = "osD^v<>phX*P+x"
+    fig, axes = plt.subplots(1, len(points), figsize=(4.2 * len(points) + 1.8, 4.2), dpi=120,
+                             squeeze=False)
+    for ax, (deltas, S) in zip(axes[0], points):
+        rows = [r for r in result["rows"] if tuple(r["deltas"]) == deltas and r["S"] == S]
+        ax.plot([0, 1], [0, 1], color="#cccccc", lw=0.8, zorder=0)
+        for k, name in enumerate(names):
+            for r in rows:
+                if r["reading"] == name:
+                    ax.plot(*r["rho_a"], markers[k % len(markers)], ms=6, ls="",
+                            color=f"C{k % 10}", label=name, alpha=0.85)
+        if family and S in family:
+            f = np.array(family[S])
+            ax.plot(f[:, 0], f[:, 1], "-", color="#888888", lw=1,
+                    label=r"$\sum n^1 c = r \sum n^2 c$")
+        paper = rows[0]["paper"]
+        ax.plot(*paper, "*", ms=16, color="k", label="paper", zorder=5)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_aspect("equal")
+        ax.set_xlabel(rf"narrow half ($\delta$ = {deltas[0]:g}) $\rho_a$")
+        ax.set_ylabel(rf"wide half ($\delta$ = {deltas[1]:g}) $\rho_a$")
+        ax.set_title(f"S = {S}, X = {rows[0]['X']:.4g} " + r"$d_p^2$", fontsize=10)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1 - 1.8 / (4.2 * len(points) + 1.8), 1))
+    save_figure(fig, path)
+    plt.close(fig)

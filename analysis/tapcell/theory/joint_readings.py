@@ -498,14 +498,19 @@ def compare_readings(points, names=None, model="paper", method="saddle", M=PAPER
     """Every reading (and the couplings COUPLINGS_TOO) at each point's X: rho_a per half,
     the difference from the paper's pair, and the seconds each took.
 
-    X is the point's (the paper's) for model "paper", text_compactivity for "text".
+    X is the point's (the paper's) for model "paper", text_compactivity for "text" (a
+    point without published pure rho_a is skipped, with the reason).
     Returns Results(rows=[{reading, S, X, rho_a: [narrow, wide], paper, difference,
-    grains, heights, seconds}], model, method, M, L, roughness)."""
+    grains, heights, seconds}], model, method, M, L, roughness, skipped)."""
     from .joint_ensemble import CoupledEnsemble
     names = list(names or [*READINGS, *COUPLINGS_TOO])
-    rows = []
+    rows, skipped = [], []
     for point in points:
-        X = point.X if str(model) == "paper" else text_compactivity(point)
+        try:
+            X = point.X if str(model) == "paper" else text_compactivity(point)
+        except ValueError as err:       # the literal model has no X without pure rho_a
+            skipped.append({"deltas": list(point.deltas), "S": point.S, "why": str(err)})
+            continue
         for name in names:
             if progress:
                 progress(f"{name} at S = {point.S} (X = {X:.5g})")
@@ -531,17 +536,21 @@ def compare_readings(points, names=None, model="paper", method="saddle", M=PAPER
                          [rho[0] - paper[0], rho[1] - paper[1]],
                          "grains": grains, "heights": heights, "seconds": seconds})
     return Results(rows=rows, model=str(model), method=method, M=int(M), L=float(L),
-                   roughness=roughness)
+                   roughness=roughness, skipped=skipped)
+
+
+def ratio_pair(deltas, X: float, r: float, model="paper", M=PAPER_M, L=PAPER_L) -> tuple:
+    """rho_a of each half at the saddle point of the constraint
+    sum_i n^1_i c_i = r sum_i n^2_i c_i, M/2 grains a half (equal-c for r = 1)."""
+    h = halves(READINGS["equal-height"], deltas, X, M, L, M // 2, model)
+    h1 = Half(h[0].weight, AREA_COEFFICIENTS.copy(), 0.0)
+    h2 = Half(h[1].weight, r * AREA_COEFFICIENTS, 0.0)
+    _, n = _saddle_pair(h1, h2, 0.0)
+    return float(n[0][0] / n[0].sum()), float(n[1][0] / n[1].sum())
 
 
 def effective_ratio(deltas, X: float, target, model="paper", M=PAPER_M, L=PAPER_L) -> float:
-    """The r of the constraint sum_i n^1_i c_i = r sum_i n^2_i c_i (equal-c for r = 1)
-    whose saddle point gives the narrow half's target rho_a: how far from equal-c a
-    constraint must be to give a published pair."""
-    def narrow(r):
-        h = halves(READINGS["equal-height"], deltas, X, M, L, M // 2, model)
-        h1 = Half(h[0].weight, AREA_COEFFICIENTS.copy(), 0.0)
-        h2 = Half(h[1].weight, r * AREA_COEFFICIENTS, 0.0)
-        _, n = _saddle_pair(h1, h2, 0.0)
-        return float(n[0][0] / n[0].sum()) - target
-    return float(brentq(narrow, 0.9, 1.3, xtol=1e-6))
+    """The r of ratio_pair whose narrow half has the target rho_a: how far from equal-c
+    a constraint must be to give a published pair."""
+    return float(brentq(lambda r: ratio_pair(deltas, X, r, model, M, L)[0] - target,
+                        0.9, 1.3, xtol=1e-6))
