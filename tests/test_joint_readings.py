@@ -200,3 +200,22 @@ def test_the_readings_command_prints_its_table_and_names_bad_input(capsys):
     assert "--reading: unknown 'bogus'" in capsys.readouterr().err
     assert main(["readings", "--S", "7"]) == 2
     assert "--S: no coupled cell at S = 7" in capsys.readouterr().err
+
+
+def test_the_papers_pairs_lie_on_one_tilt_of_equal_c_each():
+    """docs/coupled_reading.md: fitted to the narrow half, the tilt r of
+    sum n^1 c = r sum n^2 c gives the wide half of each published pair within 0.003."""
+    for point in jr.read_coupled_points()[:2]:
+        r = jr.effective_ratio(point.deltas, point.X, point.rho_a[0])
+        narrow, wide = jr.ratio_pair(point.deltas, point.X, r)
+        assert narrow == pytest.approx(point.rho_a[0], abs=1e-5)
+        assert wide == pytest.approx(point.rho_a[1], abs=3e-3)
+        assert 1.0 < r < 1.03          # within 3 % of equal-c, far from equal height's 2.29
+
+
+def test_the_readings_figure_is_written(tmp_path, capsys):
+    png = tmp_path / "readings.png"
+    assert main(["readings", "--S", "300", "--reading", "equal-c", "independent",
+                 "--quiet", "--plot", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert f"plot: {png}" in capsys.readouterr().out
