@@ -1,0 +1,289 @@
+"""The protocol scan (docs/protocol/README.md): the decks' tap, friction and restitution
+varied at full size, each protocol's rho_a against S beside the paper's pure triples,
+its wall switches and steps per tap by phase, and the choice by a rule written first.
+
+A protocol is the physics a run's cell.txt records (PROTOCOL_VARIABLES): runs of one
+protocol are averaged, runs of two are never.  The runs are read from their carries
+(runs/protocol_scan/NAME/CELL/seedP, and the decks' own runs in runs/paper_study) or
+from live run folders; `scan_result` gives the JSON the page shows, `plot_scan` its
+figure.
+
+    python -m tapcell.pipeline.protocol_scan --out docs/protocol
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
+from ..files import save_figure, write_text_atomic
+from ..stats import mean_and_error
+from ..theory.calibrate import paper_dem_values
+
+#: cell.txt words that make a protocol (the tap, the contact and the jam test)
+PROTOCOL_VARIABLES = ("energy", "gravity", "friction", "restitution", "youngs", "poisson",
+                      "dt", "tangential_damping", "threshold", "hold_time", "sample_time",
+                      "fill")
+WINDOW = 10                       # rho_a at S: the mean over taps S-9..S of a realisation
+ENDS = (50, 100, 300, 600)
+#: written before any scan result was looked at (docs/protocol/README.md, "The rule")
+RULE = ("the smallest rms over the paper's published pure triples (delta 0.2 and 0.3 at "
+        "S = 100, 300, 600; data/paper_dem_triples.txt) of the mean rho_a over "
+        "realisations, over the S every candidate reaches; a protocol within the combined "
+        "standard error of the best counts as equal, and of equals the one with the fewest "
+        "steps per tap is chosen")
+
+
+def tap_phases(cell: dict, steps) -> dict:
+    """Steps of each tap by phase, as fix tap runs it: the ballistic flight (jam test
+    off, ceil(2 sqrt(2 E d_p / g) / dt) steps), the settling up to the first quiet
+    sample of the final quiet spell, and that spell (the hold: hold steps rounded up to
+    whole samples, plus the recording step).  Tap 0, the settled filling, has no flight.
+    steps: the table's steps per tap, tap 0 first."""
+    steps = np.asarray(steps, dtype=float)
+    dt, g, dp = cell["dt"], cell["gravity"], cell["dp"]
+    flight = math.ceil(2.0 * math.sqrt(2.0 * cell["energy"] * dp / g) / dt - 1e-9)
+    every = _steps_in(cell["sample_time"], dt)
+    hold = every * math.ceil((_steps_in(cell["hold_time"], dt) - 1) / every) + 1
+    flights = np.full(len(steps), float(flight))
+    flights[0] = 0.0
+    holds = np.full(len(steps), float(hold))
+    return {"flight": flights, "settle": steps - flights - holds, "hold": holds}
+
+
+def _steps_in(seconds: float, dt: float) -> int:
+    """fix tap's steps_in: the nearest integer when the quotient is one up to rounding,
+    else rounded up; at least 1."""
+    quotient = seconds / dt
+    nearest = round(quotient)
+    steps = nearest if abs(quotient - nearest) <= 1e-9 * max(1.0, quotient) else math.ceil(quotient)
+    return max(1, int(steps))
+
+
+def protocol_of(cell: dict) -> dict:
+    """The protocol variables of a cell.txt (missing ones are the deck's defaults,
+    which a run without them had: None here)."""
+    return {k: cell.get(k) for k in PROTOCOL_VARIABLES}
+
+
+def run_summary(run) -> dict:
+    """One realisation: rho_a at each reached S of ENDS, the wall switches per tap over
+    each window (NaN where the carry has none), the steps per tap by phase and the
+    wall-clock seconds per tap, both over taps 1..done."""
+    folder = RunFolder.of(run)
+    cell, table = folder.cell, folder.table
+    done = folder.taps_done
+    series = folder.series(done)
+    rho = series.rho_a["cell"] if "cell" in series.rho_a else None
+    if rho is None:
+        raise RunFolderError(f"{folder}: the scan is of pure cells")
+    taps = np.asarray(series.tap, dtype=int)
+    switched = np.asarray(series.columns.get("switched", np.full(len(series.row_tap), np.nan)))
+    out = {"taps": done, "rho_a": {}, "wall_switches_per_tap": {}}
+    for S in ENDS:
+        if S > done:
+            continue
+        window = Window(S, WINDOW)
+        out["rho_a"][str(S)] = float(rho[window.contains(taps)].mean())
+        values = switched[window.contains(np.asarray(series.row_tap, dtype=int))]
+        out["wall_switches_per_tap"][str(S)] = (float(np.mean(values))
+                                                if np.isfinite(values).all() else None)
+    phases = tap_phases(cell, table["steps"])
+    tapped = table["tap"] >= 1
+    out["steps_per_tap"] = {k: float(v[tapped].mean()) for k, v in phases.items()}
+    out["steps_per_tap"]["total"] = float(table["steps"][tapped].mean())
+    # one rank: the wall-clock seconds of a tap are its core-seconds
+    out["core_seconds_per_tap"] = float(table["wall"][tapped].mean())
+    return out
+
+
+def find_runs(roots) -> dict:
+    """{(protocol name, cell name): [run folders]} of every run folder or carry under the
+    roots, {NAME: root}: root/NAME-or-CELL/.../seedP with a taps.txt and a cell.txt."""
+    runs = {}
+    for name, root in roots.items():
+        for table in sorted(Path(root).glob("**/seed*/taps.txt")):
+            folder = table.parent
+            if any(part.startswith(".") for part in folder.parts):
+                continue          # a carry being written or set aside
+            runs.setdefault((name, folder.parent.name), []).append(folder)
+    return runs
+
+
+def scan_result(roots, cells=("pure_0.2", "pure_0.3"), chosen=None) -> dict:
+    """The scan's JSON (docs/protocol/scan.json): per protocol its variables and per cell
+    its realisations; a protocol whose runs differ in a protocol variable is an error
+    naming the two runs."""
+    protocols = {}
+    for (name, cell_name), folders in sorted(find_runs(roots).items()):
+        if cell_name not in cells:
+            continue
+        entry = protocols.setdefault(name, {"cells": {}})
+        for folder in folders:
+            variables = protocol_of(read_cell(folder))
+            if "variables" not in entry:
+                entry["variables"], entry["first"] = variables, folder
+            elif variables != entry["variables"]:
+                differ = [k for k in variables if variables[k] != entry["variables"][k]]
+                raise ValueError(f"protocol {name}: {folder} differs from {entry['first']} "
+                                 f"in {', '.join(differ)}: not one protocol")
+            summary = run_summary(folder)
+            seed = int(read_cell(folder)["seed"])
+            c = entry["cells"].setdefault(cell_name, {"seeds": [], "runs": []})
+            c["seeds"].append(seed)
+            c["runs"].append(summary)
+    out = {"rule": RULE, "chosen": chosen, "window": WINDOW, "protocols": {}}
+    for name, entry in protocols.items():
+        v = entry["variables"]
+        p = {"lift": "kick", "flight_dp": v["energy"], "gravity_g": _in_g(v["gravity"]),
+             "friction": v["friction"], "restitution": v["restitution"],
+             "youngs": v["youngs"], "dt": v["dt"], "variables": v, "cells": {}}
+        for cell_name, c in entry["cells"].items():
+            runs = c["runs"]
+            ends = sorted({S for r in runs for S in r["rho_a"]}, key=int)
+            p["cells"][cell_name] = {
+                "seeds": c["seeds"], "taps": [r["taps"] for r in runs],
+                "rho_a": {S: [r["rho_a"][S] for r in runs if S in r["rho_a"]] for S in ends},
+                "wall_switches_per_tap": {S: [r["wall_switches_per_tap"][S] for r in runs
+                                              if S in r["wall_switches_per_tap"]]
+                                          for S in ends},
+                "steps_per_tap": {k: float(np.mean([r["steps_per_tap"][k] for r in runs]))
+                                  for k in ("flight", "settle", "hold", "total")},
+                "core_seconds_per_tap": float(np.mean([r["core_seconds_per_tap"]
+                                                        for r in runs]))}
+        out["protocols"][name] = p
+    return out
+
+
+def _in_g(gravity) -> float | None:
+    return None if gravity is None else round(float(gravity) / 9.81, 6)
+
+
+def rms_to_paper(protocol: dict, ends=None) -> tuple[float, float, list]:
+    """(rms of mean rho_a - paper, its standard error, the (delta, S) compared) over the
+    paper's pure triples that the protocol's runs reach (ends: only these S)."""
+    paper = paper_dem_values()
+    diffs, errs, used = [], [], []
+    for cell_name, c in protocol["cells"].items():
+        delta = cell_name.split("_", 1)[1]
+        for S, values in c["rho_a"].items():
+            if int(S) not in paper.get(delta, {}) or (ends and int(S) not in ends):
+                continue
+            mean, err = mean_and_error(values)
+            diffs.append(float(mean) - paper[delta][int(S)][1])
+            errs.append(float(err) if np.isfinite(err) else np.nan)
+            used.append((delta, int(S)))
+    if not diffs:
+        return math.nan, math.nan, used
+    d, e = np.array(diffs), np.array(errs)
+    rms = float(np.sqrt(np.mean(d**2)))
+    # error of the rms from the errors of its terms (linearised)
+    err = float(np.sqrt(np.nansum((d * e) ** 2)) / (len(d) * rms)) if rms > 0 else math.nan
+    return rms, err, used
+
+
+def choose(result: dict, ends=(100,)) -> dict:
+    """The RULE applied at the S every protocol reaches (ends): per protocol its rms and
+    error, and the chosen one."""
+    scores = {name: rms_to_paper(p, ends) for name, p in result["protocols"].items()}
+    scores = {k: v for k, v in scores.items() if math.isfinite(v[0])}
+    if not scores:
+        return {"scores": {}, "chosen": None}
+    best = min(scores, key=lambda k: scores[k][0])
+    b_rms, b_err, _ = scores[best]
+    equal = [k for k, (rms, err, _) in scores.items()
+             if rms - b_rms <= math.hypot(np.nan_to_num(err), np.nan_to_num(b_err))]
+    cost = {k: np.mean([c["steps_per_tap"]["total"]
+                        for c in result["protocols"][k]["cells"].values()]) for k in equal}
+    return {"scores": {k: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
+                       for k, v in scores.items()},
+            "equal_to_best": equal, "chosen": min(cost, key=cost.get)}
+
+
+def plot_scan(result: dict, path) -> None:
+    """rho_a against S (log axis) for every protocol, one panel per width: the mean over
+    realisations with a band of +- one standard error, each realisation as a dot, the
+    paper's published triples as stars."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cells = sorted({c for p in result["protocols"].values() for c in p["cells"]})
+    paper = paper_dem_values()
+    fig, axes = plt.subplots(1, len(cells), figsize=(5.2 * len(cells) + 1.5, 4), dpi=120,
+                             squeeze=False, sharey=True)
+    for ax, cell_name in zip(axes[0], cells):
+        for k, (name, p) in enumerate(sorted(result["protocols"].items())):
+            c = p["cells"].get(cell_name)
+            if not c:
+                continue
+            S = np.array([int(s) for s in c["rho_a"]])
+            stats = [mean_and_error(v) for v in c["rho_a"].values()]
+            mean = np.array([float(m) for m, _ in stats])
+            err = np.nan_to_num(np.array([float(e) for _, e in stats]))
+            colour = f"C{k % 10}"
+            ax.plot(S, mean, "o-", color=colour, label=name, ms=4)
+            ax.fill_between(S, mean - err, mean + err, color=colour, alpha=0.2, lw=0)
+            for s, values in zip(S, c["rho_a"].values()):
+                ax.plot([s] * len(values), values, ".", color=colour, ms=3, alpha=0.6)
+        delta = cell_name.split("_", 1)[1]
+        if delta in paper:
+            ps = sorted(paper[delta])
+            ax.plot(ps, [paper[delta][s][1] for s in ps], "*", color="k", ms=12,
+                    label="paper", zorder=5)
+        ax.set_xscale("log")
+        ax.set_xlabel("taps S")
+        ax.set_title(rf"pure $\delta$ = {delta}: $\rho_a$ over taps S-9..S", fontsize=10)
+    axes[0][0].set_ylabel(r"$\rho_a$")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(dict(zip(labels, handles)).values(), dict(zip(labels, handles)).keys(),
+               loc="center right", fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1 - 1.5 / (5.2 * len(cells) + 1.5), 1))
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def _cost_lines(result: dict) -> list[str]:
+    lines = ["| protocol | cell | R | taps | steps per tap: flight | settle | hold | total | "
+             "core-s per tap | wall switches per tap (S = 100) |", "|---" * 10 + "|"]
+    for name, p in sorted(result["protocols"].items()):
+        for cell_name, c in sorted(p["cells"].items()):
+            s = c["steps_per_tap"]
+            sw = [v for v in c["wall_switches_per_tap"].get("100", []) if v is not None]
+            lines.append(f"| {name} | {cell_name} | {len(c['seeds'])} | "
+                         f"{', '.join(map(str, c['taps']))} | {s['flight']:.0f} | "
+                         f"{s['settle']:.0f} | {s['hold']:.0f} | {s['total']:.0f} | "
+                         f"{c['core_seconds_per_tap']:.1f} | "
+                         f"{', '.join(f'{v:.0f}' for v in sw) or '—'} |")
+    return lines
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tapcell.pipeline.protocol_scan",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--scan", default="runs/protocol_scan",
+                        help="folder of the protocols' carries (one folder each)")
+    parser.add_argument("--decks", default="runs/paper_study",
+                        help="the decks' own runs (the paper study's carries)")
+    parser.add_argument("--out", default="docs/protocol", help="where scan.json, the "
+                        "figure and the cost table go")
+    args = parser.parse_args(argv)
+    roots = {"decks": args.decks}
+    roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
+    result = scan_result(roots)
+    result["choice_at_100"] = choose(result, ends=(100,))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "scan.json", json.dumps(result, indent=1, default=str) + "\n")
+    plot_scan(result, out / "rho_a_S.png")
+    write_text_atomic(out / "cost.md", "\n".join(_cost_lines(result)) + "\n")
+    print(f"protocol scan: {len(result['protocols'])} protocols -> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,87 @@
+"""The protocol scan's analysis (tapcell.pipeline.protocol_scan): a tap's phases in
+steps, the realisations of a protocol read from carries, the rms against the paper's
+triples and the choice by its rule."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tapcell.pipeline import protocol_scan as ps
+
+DECKS = {"dt": 2e-5, "gravity": 9.81, "dp": 0.002, "energy": 3, "hold_time": 3e-3,
+         "sample_time": 6e-5}
+
+
+def test_the_decks_tap_has_fix_taps_flight_and_hold():
+    """energy 3 m g d_p at 1 g: v0 = sqrt(2 g 3 d_p), 2 v0 / g = 0.06995 s, 3498 steps of
+    2e-5 s (fix tap prints 'flight 3498 steps'); a hold of 150 steps sampled every 3 ends
+    on the sample after its 149th step: 151."""
+    phases = ps.tap_phases(DECKS, [12000, 10000, 9000])
+    assert phases["flight"].tolist() == [0, 3498, 3498]
+    assert phases["hold"].tolist() == [151] * 3
+    assert phases["settle"].tolist() == [12000 - 151, 10000 - 3649, 9000 - 3649]
+    # ten times the gravity: the same flight height takes sqrt(10) less time
+    g10 = ps.tap_phases({**DECKS, "gravity": 98.1}, [0, 5000])
+    assert g10["flight"][1] == math.ceil(3498 / math.sqrt(10) - 1e-6)
+
+
+def test_steps_in_is_fix_taps():
+    assert ps._steps_in(3e-3, 6e-6) == 500          # one up to rounding, not 501
+    assert ps._steps_in(3e-3, 7e-6) == 429          # else rounded up
+    assert ps._steps_in(1e-9, 1e-5) == 1
+
+
+def _carry(folder, seed, friction, rho):
+    """A carried pure run with taps 0..len(rho)-1 at rho_a rho (taps.txt, cell.txt)."""
+    folder.mkdir(parents=True)
+    (folder / "cell.txt").write_text(
+        f"cell pure delta 0.3 dp 0.002 length 23 ngrains 276 energy 3 gravity 9.81 seed {seed} "
+        f"fill random dt 2e-5 youngs 5e6 poisson 0.45 restitution 0.5 friction {friction} "
+        "density 2500 threshold 1e-5 hold_time 3e-3 sample_time 6e-5 max_time 2.4\n")
+    from tests.conftest import layout_line
+    n = 14 + 6 * 9
+    lines = [layout_line(9, 0),
+             "tap step time jammed steps height top ke_trans ke_rot wall "
+             + " ".join(f"c_cg[{k}]" for k in range(1, n + 1))]
+    for t, r in enumerate(rho):
+        values = np.zeros(n)
+        values[1:6] = [r, 1 - r, 0, 0, 0]
+        lines.append(f"{t} {10000 * (t + 1)} {0.2 * t} 1 10000 30 31 0 0 2.5 "
+                     + " ".join(f"{v:g}" for v in values))
+    (folder / "taps.txt").write_text("\n".join(lines) + "\n")
+    (folder / "rows.txt").write_text("tap cell\n" + "".join(f"{t} 23\n" for t in range(len(rho))))
+
+
+def test_a_protocols_realisations_are_averaged_and_another_protocol_is_refused(tmp_path):
+    _carry(tmp_path / "a" / "pure_0.3" / "seed1", 1, 0.1, [0.5] * 51 + [0.6] * 50)
+    _carry(tmp_path / "a" / "pure_0.3" / "seed2", 2, 0.1, [0.4] * 101)
+    result = ps.scan_result({"a": tmp_path / "a"}, cells=("pure_0.3",))
+    cell = result["protocols"]["a"]["cells"]["pure_0.3"]
+    assert cell["seeds"] == [1, 2]
+    assert cell["rho_a"]["50"] == [pytest.approx(0.5), pytest.approx(0.4)]
+    assert cell["rho_a"]["100"] == [pytest.approx(0.6), pytest.approx(0.4)]
+    assert cell["steps_per_tap"]["total"] == 10000
+    assert result["protocols"]["a"]["friction"] == 0.1
+    _carry(tmp_path / "a" / "pure_0.3" / "seed3", 3, 0.2, [0.4] * 101)
+    with pytest.raises(ValueError, match=r"seed3 differs from .*seed1 in friction"):
+        ps.scan_result({"a": tmp_path / "a"}, cells=("pure_0.3",))
+
+
+def test_the_rule_takes_the_smallest_rms_and_of_equals_the_cheaper():
+    paper = ps.paper_dem_values()
+    near = paper["0.3"][100][1]
+    def protocol(values, steps):
+        return {"cells": {"pure_0.3": {"rho_a": {"100": values},
+                                       "steps_per_tap": {"total": steps}}}}
+    result = {"protocols": {"close": protocol([near + 0.01, near + 0.01], 9000),
+                            "closer": protocol([near + 0.002, near - 0.002], 12000),
+                            "far": protocol([near + 0.1, near + 0.1], 1000)}}
+    rms, err, used = ps.rms_to_paper(result["protocols"]["close"])
+    assert rms == pytest.approx(0.01) and used == [("0.3", 100)]
+    choice = ps.choose(result)
+    assert choice["chosen"] == "closer"               # 0.000 against 0.010: not equal
+    result["protocols"]["close"] = protocol([near + 0.03, near - 0.028], 9000)
+    choice = ps.choose(result)                        # within the combined error now
+    assert set(choice["equal_to_best"]) == {"close", "closer"}
+    assert choice["chosen"] == "close"                # the cheaper of the equals
