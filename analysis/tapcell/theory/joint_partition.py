@@ -75,7 +75,7 @@ def _merge(ln_a, mean_a, ln_b, mean_b):
     return ln, mean
 
 
-def _binned(ln_w, u, n, step, tau, first, count):
+def binned(ln_w, u, n, step, tau, first, count):
     """Per-bin ln of the summed weight and the mean composition.
 
     Bin k is referred to max(ln w + tau u) - tau k step: within a bin the summand then
@@ -114,7 +114,7 @@ def exact_histogram(weight: LogWeight, kappa: float, step: float,
     for n_a in range(M + 1):          # one block per n_a keeps memory small
         rest = compositions(M - n_a, 4)
         n = np.hstack([np.full((len(rest), 1), n_a, dtype=np.int64), rest])
-        block = _binned(weight(n), constraint_values(n, weight, kappa), n, step, tau,
+        block = binned(weight(n), constraint_values(n, weight, kappa), n, step, tau,
                         first, count)
         ln_h, mean_n = _merge(ln_h, mean_n, *block)
         points += len(n)
@@ -289,7 +289,7 @@ def fast_histogram(weight: LogWeight, kappa: float, step: float, tau: float,
             u = constraint_values(n, weight, kappa)
             keep = (u >= first * step) & (u < (last + 1) * step)
             if keep.any():
-                block = _binned(weight(n[keep]), u[keep], n[keep], step, tau, first, count)
+                block = binned(weight(n[keep]), u[keep], n[keep], step, tau, first, count)
                 ln_h, mean_n = _merge(ln_h, mean_n, *block)
                 points += int(keep.sum())
         return Histogram(first, ln_h, np.nan_to_num(mean_n), points)

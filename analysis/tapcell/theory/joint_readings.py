@@ -35,7 +35,7 @@ from scipy.optimize import brentq, minimize_scalar
 from scipy.special import logsumexp
 
 from ..results import Results
-from .joint_partition import _binned, bin_index
+from .joint_partition import binned, bin_index
 from .joint_saddle import ROW_HEIGHT, VISIBLE_SHARE, SaddleError, feasible_start, joint_saddle
 from .model import (AREA_COEFFICIENTS, VORONOI_SHARE, LogWeight, area_equilateral, area_gap,
                     check_delta)
@@ -215,7 +215,7 @@ def _exact_pair(h1: Half, h2: Half, step: float, band: int):
     k1, k2 = bin_index(e1[1], step), bin_index(e2[1], step)
     first = int(min(k1.min(), k2.min())) - band
     count = int(max(k1.max(), k2.max())) + band - first + 1
-    hist = [_binned(ln_w, u, n.astype(float), step, 0.0, first, count)
+    hist = [binned(ln_w, u, n.astype(float), step, 0.0, first, count)
             for ln_w, u, n in (e1, e2)]
     (ln1, mean1), (ln2, mean2) = hist
     # bins of half 2 within the band around each bin of half 1: a running log-sum
