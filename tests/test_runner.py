@@ -30,6 +30,9 @@ lines = ["{HEADER}"] + (rows if done >= 0 else [])
 for tap in range(done + 1, int(var["taps"]) + 1):
     lines.append(f"{{tap}} {{100 * tap}} 0 1 10 70 71 0 0 1")
 out.mkdir(parents=True, exist_ok=True)
+# the deck's check_cell records the cell and what it was given
+(out / "cell.txt").write_text("cell pure delta " + var["delta"] + "".join(
+    f" {{k}} {{var[k]}}" for k in ("seed", "friction", "ngrains") if k in var) + "\\n")
 table.write_text("\\n".join(lines) + "\\n")
 (out / "tap.restart").write_text("restart")
 """
@@ -60,8 +63,10 @@ def variables(command):
     return {command[i + 1]: command[i + 2] for i, w in enumerate(command) if w == "-var"}
 
 
-def write_table(folder, taps, restart=True, last=None):
+def write_table(folder, taps, restart=True, last=None, cell="cell pure delta 0.3"):
     folder.mkdir(parents=True, exist_ok=True)
+    if cell is not None:
+        (folder / "cell.txt").write_text(cell + "\n")
     rows = [HEADER] + [f"{t} {100 * t} 0 1 10 70 71 0 0 1" for t in taps]
     if last is not None:
         rows.append(last)
@@ -95,6 +100,45 @@ def test_a_finished_run_is_skipped(stand_in, tmp_path):
     run, commands = stand_in
     write_table(tmp_path / "run", [0, 1, 2, 3])
     assert run(tmp_path / "run") == "skipped" and commands() == []
+
+
+@pytest.mark.parametrize("held, asked, field", [
+    ("cell pure delta 0.2", {}, "delta 0.2, not 0.3"),
+    ("cell coupled delta1 0.2 delta2 0.3", {}, "cell coupled, not pure"),
+    ("cell pure delta 0.3 seed 10007", {"seed": 15485863}, "seed 10007, not 15485863"),
+    ("cell pure delta 0.3 friction 0.1", {"friction": 0.2}, "friction 0.1, not 0.2")])
+def test_a_finished_run_of_another_cell_seed_or_physics_is_an_error_not_a_skip(
+        stand_in, tmp_path, held, asked, field):
+    """tapcell dem on a folder whose run is done: the folder's cell.txt is compared with
+    what was asked, field by field, before anything is skipped (or resumed)."""
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2, 3], cell=held)
+    with pytest.raises(RunError, match=field):
+        run(tmp_path / "run", protocol=asked)
+    write_table(tmp_path / "run", [0, 1], cell=held)           # a resume likewise
+    with pytest.raises(RunError, match=field):
+        run(tmp_path / "run", protocol=asked)
+    assert commands() == []
+
+
+def test_a_finished_run_without_its_cell_is_not_skipped(stand_in, tmp_path):
+    run, commands = stand_in
+    write_table(tmp_path / "run", [0, 1, 2, 3], cell=None)
+    with pytest.raises(RunError, match="no cell.txt to check them against"):
+        run(tmp_path / "run")
+
+
+def test_a_deck_default_is_what_the_protocol_leaves_out(stand_in, tmp_path):
+    """A run made at the deck's default seed is the run asked for without --seed, and
+    another folder's seed is not."""
+    run, commands = stand_in
+    decks = tmp_path / "decks"
+    (decks / "tap_pure.in").write_text("variable seed index 15485863   # prime\n")
+    write_table(tmp_path / "run", [0, 1, 2, 3], cell="cell pure delta 0.3 seed 15485863")
+    assert run(tmp_path / "run") == "skipped"
+    write_table(tmp_path / "other", [0, 1, 2, 3], cell="cell pure delta 0.3 seed 32452843")
+    with pytest.raises(RunError, match="seed 32452843, not 15485863"):
+        run(tmp_path / "other")
 
 
 def test_only_the_settled_filling_is_started_again(stand_in, tmp_path):

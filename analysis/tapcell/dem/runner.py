@@ -16,7 +16,7 @@ from pathlib import Path
 from ..errors import TapcellError
 from ..files import DEM_LOCK, FolderBusy, hold_lock, process_name
 from .cell import Cell
-from .runfolder import RunFolderError, taps_done
+from .runfolder import RunFolderError, read_cell, taps_done
 
 REPO = Path(__file__).resolve().parents[3]
 # The decks of the checkout this package is installed from; `--decks` (and the
@@ -139,9 +139,45 @@ def run_cell(cell: Cell, folder: Path, taps: int, protocol: dict, ranks: int = 1
         lock.close()
 
 
-def _plan(cell: Cell, folder: Path, taps: int, protocol: dict):
-    """(done, resume, protocol) of the run in folder, or None when its taps are done."""
+def check_folder_cell(cell: Cell, folder: Path, protocol: dict, deck: Path) -> None:
+    """The run in folder is the one asked for: every word of its cell.txt against the
+    cell, the protocol, or, for what the protocol leaves to the deck, the deck's
+    default.  RunError naming the first field that differs: a folder of another cell,
+    seed or physics is never skipped as done, nor resumed."""
+    path = Path(folder) / "cell.txt"
+    if not path.exists():
+        raise RunError(f"{cell.name}: {folder} has taps but no cell.txt to check them "
+                       "against: move the folder away to start again")
+    try:
+        held = read_cell(Path(folder))
+    except ValueError as err:
+        raise RunError(f"{cell.name}: {err}") from None
+    asked = {**deck_defaults(deck), **{k: str(v) for k, v in cell.variables.items()},
+             **{k: str(v) for k, v in protocol.items()}, "cell": cell.kind}
+    for key, value in held.items():
+        if key not in asked:
+            continue
+        want = asked[key]
+        try:
+            same = math.isclose(float(value), float(want), rel_tol=1e-12, abs_tol=0.0)
+        except (TypeError, ValueError):
+            same = str(value) == str(want)
+        if not same:
+            raise RunError(f"{cell.name}: {folder} holds a run with {key} {_word(value)}, "
+                           f"not {want} as asked: not skipped or resumed (another folder, "
+                           "or move this one away)")
+
+
+def _word(value) -> str:
+    return f"{value:.12g}" if isinstance(value, float) else str(value)
+
+
+def _plan(cell: Cell, folder: Path, taps: int, protocol: dict, deck: Path | None = None):
+    """(done, resume, protocol) of the run in folder, or None when its taps are done;
+    a folder of another run (check_folder_cell) is an error either way."""
     done = _taps_done(cell, folder)
+    if done > 0 and deck is not None:
+        check_folder_cell(cell, folder, protocol, deck)
     if done >= taps:
         return None
     resume = done > 0 and (folder / "tap.restart").exists()
@@ -166,7 +202,7 @@ def check_run(cell: Cell, folder: Path, taps: int, protocol: dict, lmp: str = "l
     decks = Path(decks if decks is not None else DECKS).absolute()
     if not (decks / cell.deck).is_file():
         raise RunError(f"{cell.name}: no deck {decks / cell.deck} (--decks)")
-    plan = _plan(cell, folder, taps, protocol)
+    plan = _plan(cell, folder, taps, protocol, decks / cell.deck)
     if plan is None:
         return
     done, resume, protocol = plan
@@ -194,7 +230,7 @@ def _mpi_env() -> dict:
 
 def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks,
                 every=None, after_every=None) -> str:
-    plan = _plan(cell, folder, taps, protocol)
+    plan = _plan(cell, folder, taps, protocol, Path(decks) / cell.deck)
     if plan is None:
         echo(f"{cell.name}: {_taps_done(cell, folder)} taps there already")
         return "skipped"
@@ -206,7 +242,7 @@ def _run_locked(cell, folder, taps, protocol, ranks, lmp, mpirun, echo, decks,
                   echo, decks)
         if after_every is not None:
             after_every(_taps_done(cell, folder))
-        plan = _plan(cell, folder, taps, protocol)
+        plan = _plan(cell, folder, taps, protocol, Path(decks) / cell.deck)
     return "resumed" if resumed else "ran"
 
 
