@@ -25,10 +25,8 @@ mpirun -np "$ranks" lmp -in "$here/inputs/tap_coupled.in" \
   { grep --line-buffered -E "^(fix tap:|ERROR|WARNING)" || true; }
 echo "main job: DEM took $(( $(date +%s) - start )) s"
 tapcell taps "$out/taps.txt" --plot "$out/height.png"
-# The coupled cell's geometry as in inputs/tap_coupled.in (defaults): d_p = 2 mm,
-# L = 69 d_p, the narrow half (delta1 = 0.2) at L/4 <= x < 3L/4, delta2 = 0.3 outside.
-tapcell classify "$out/jammed.dump" --walls 0 0.0026 --rear 0.0345 0.1035 0.0024 \
-  --xrange 0.0345 0.1035 --xrange 0.1035 0.0345 \
+# The walls, the diameter and the halves come from the run's cell.txt beside the dump.
+tapcell classify "$out/jammed.dump" \
   --plot-state "$out/state.png" --plot-rho "$out/rho.png" | tee "$out/classify.txt"
 # Figures and a Markdown summary of the run (paper Fig. 4 per half, SM Figs. S2, S3).
 tapcell report "$out" --out "$out/report" --window $(( taps < 5 ? taps : 5 ))

@@ -90,9 +90,9 @@ def test_malformed_calibration_data(capsys, tmp_path, content, needle):
     assert code == 2 and needle in err
 
 
-def write_lattice_dump(path, frames):
+def write_lattice_dump(path, frames, rear_y=0.8):
     """A LAMMPS dump of triangular lattices in SI units (d_p = 2 mm, W = 1.3 d_p),
-    one frame per side pattern; x periodic over 12 d_p."""
+    one frame per side pattern (a rear grain at y = rear_y d_p); x periodic over 12 d_p."""
     import numpy as np
     dp, columns, rows = 0.002, 12, 8
     lines = []
@@ -102,7 +102,7 @@ def write_lattice_dump(path, frames):
             for i in range(columns):
                 x = dp * (i + 0.5 * (j % 2))
                 z = dp * (0.5 + j * np.sqrt(3) / 2)
-                y = 0.5 * dp if side_of(i, j) == 0 else 0.8 * dp
+                y = 0.5 * dp if side_of(i, j) == 0 else rear_y * dp
                 atoms.append((len(atoms) + 1, x, y, z))
         lines += ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(atoms)),
                   "ITEM: BOX BOUNDS pp ff ff", f"0 {columns * dp}", f"0 {1.3 * dp}",
@@ -129,6 +129,49 @@ def test_classify_reads_a_dump_and_draws(capsys, tmp_path):
     assert stripes["A"]["a"] == pytest.approx(0.5 * 3 ** 0.5, rel=1e-6)
     assert state.stat().st_size > 1000 and rho.stat().st_size > 1000
     assert len(stripes["stripes"]) == 9
+
+
+def test_classify_takes_the_walls_and_halves_from_the_runs_cell(capsys, tmp_path):
+    """Grains at y = 0.62 d_p are beyond the narrow half's midplane (rear at 1.2 d_p) and
+    before the wide half's (1.3 d_p): with the coupled cell.txt beside the dump, the
+    narrow half's are rear and each half is measured; without it, a uniform cell."""
+    dump = tmp_path / "jammed.dump"
+    write_lattice_dump(dump, [(100, lambda i, j: 1)], rear_y=0.62)
+    code, out, err = run(capsys, "classify", str(dump), "--json")
+    assert code == 0 and json.loads(out)["taps"][0]["rear_fraction"] == 0.0
+    assert "no cell.txt beside" in err
+    (tmp_path / "cell.txt").write_text("cell coupled delta1 0.2 delta2 0.3 dp 0.002 length 12\n")
+    code, out, err = run(capsys, "classify", str(dump), "--json")
+    tap = json.loads(out)["taps"][0]
+    assert code == 0 and 0.4 < tap["rear_fraction"] < 0.6      # the narrow half, of 12 d_p
+    assert len(tap["ranges"]) == 2 and err == ""
+    for argv, needle in ((["--walls", "0", "0.0028"], "--walls 0 0.0028 contradicts"),
+                         (["--rear", "0.006", "0.018", "0.0026"], "--rear contradicts"),
+                         (["--dp", "0.001"], "--dp 0.001 contradicts")):
+        code, _, err = run(capsys, "classify", str(dump), *argv)
+        assert code == 2 and needle in err and "cell.txt" in err
+    # what agrees with the cell is taken
+    code, _, _ = run(capsys, "classify", str(dump), "--walls", "0", "0.0026", "--dp", "0.002")
+    assert code == 0
+
+
+def test_fit_of_a_table_takes_delta_from_the_runs_cell(capsys, tmp_path):
+    table = tmp_path / "taps.txt"
+    rows = ["tap step time jammed steps height top ke_trans ke_rot wall c_cg[2]"]
+    rows += [f"{k} {1000 * k} 0 1 1000 70 71 0 0 1 0.55" for k in range(0, 11)]
+    table.write_text("\n".join(rows) + "\n")
+    code, _, err = run(capsys, "fit", str(table))
+    assert code == 2 and "--delta is needed: no cell.txt beside" in err
+    (tmp_path / "cell.txt").write_text("cell pure delta 0.2 dp 0.002 length 69\n")
+    code, out, _ = run(capsys, "fit", str(table), "--json")
+    by_cell = json.loads(out)["windows"][0]
+    code, out, _ = run(capsys, "fit", "--delta", "0.2", "--rho-a", "0.55", "--json")
+    assert by_cell["delta"] == 0.2 and by_cell["X"] == pytest.approx(json.loads(out)["X"])
+    code, _, err = run(capsys, "fit", "--delta", "0.3", str(table))
+    assert code == 2 and "--delta 0.3 contradicts" in err and "delta 0.2" in err
+    (tmp_path / "cell.txt").write_text("cell coupled delta1 0.2 delta2 0.3 dp 0.002 length 69\n")
+    code, _, err = run(capsys, "fit", str(table))
+    assert code == 2 and "coupled cell 0.2|0.3" in err
 
 
 def test_classify_errors(capsys, tmp_path):

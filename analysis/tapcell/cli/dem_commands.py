@@ -14,7 +14,7 @@ import numpy as np
 
 from ..defaults import GRAINS
 from ..dem.carry import CarryError, pack, pack_runs, unpack
-from ..dem.classify import CellWalls, classify_state
+from ..dem.classify import CellWalls, cell_halves, cell_walls, classify_state
 from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..dem.runfolder import taps_done
 from ..dem.cell import Cell
@@ -193,9 +193,51 @@ def print_impacts(result: dict) -> None:
               f"{r['spin_ratio']:8.4f}")
 
 
+def _run_cell_of(path) -> tuple[dict | None, Path]:
+    """The cell.txt of the run folder a file sits in (None if there is none)."""
+    from ..dem.runfolder import read_cell
+    folder = Path(path).parent
+    return (read_cell(folder) if (folder / "cell.txt").exists() else None), folder / "cell.txt"
+
+
+def _same(a, b) -> bool:
+    return len(a) == len(b) and all(abs(x - y) <= 1e-9 * max(1.0, abs(y)) for x, y in zip(a, b))
+
+
+def _walls_from_cell(args) -> CellWalls | None:
+    """The walls, the diameter and (coupled) the halves from the dump's cell.txt; an
+    explicit option that contradicts it is refused by name.  None without a cell.txt."""
+    cell, where = _run_cell_of(args.dump)
+    if cell is None:
+        return None
+    walls = cell_walls(cell)
+    if args.dp is not None:
+        require(_same([args.dp], [cell["dp"]]), f"--dp {args.dp:g} contradicts {where} "
+                f"(dp {cell['dp']:g}): leave it out, the run's cell.txt gives it")
+    args.dp = cell["dp"]
+    if args.walls:
+        require(_same(args.walls, [walls.yfront, walls.yrear]),
+                f"--walls {args.walls[0]:g} {args.walls[1]:g} contradicts {where} (front "
+                f"{walls.yfront:g}, rear {walls.yrear:g} m): leave it out")
+    if args.rear:
+        given = sorted(tuple(r) for r in args.rear)
+        require(len(given) == len(walls.rear_steps) and all(
+            _same(g, w) for g, w in zip(given, sorted(walls.rear_steps))),
+            f"--rear contradicts {where} ({', '.join(' '.join(f'{v:g}' for v in s) for s in walls.rear_steps) or 'no rear step'}): leave it out")
+    if not args.xrange:
+        args.xrange = [list(r) for r in cell_halves(cell)]
+    return walls
+
+
 def cmd_classify(args) -> dict:
     bounds = dump_box_bounds(args.dump)
     require(bool(bounds), f"{args.dump} has no dump frames")
+    from_cell = _walls_from_cell(args)
+    if from_cell is None and not args.walls and not args.rear:
+        print(f"classify: no cell.txt beside {args.dump}: the walls are its y bounds, a "
+              "uniform cell's (give --walls and --rear for a coupled cell)", file=sys.stderr)
+    if args.dp is None:
+        args.dp = 0.002
     require(args.dp > 0, f"--dp must be > 0, got {args.dp}")
     radii = first_frame_radii(args.dump)
     if len(radii):
@@ -204,9 +246,12 @@ def cmd_classify(args) -> dict:
         require(abs(diameter - args.dp) <= 0.01 * diameter,
                 f"--dp {args.dp:g} is not the diameter of the dump's grains ({diameter:g}, "
                 "from its radius column): give --dp in the dump's units")
-    yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
-    require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
-    walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
+    if from_cell is not None:
+        walls = from_cell
+    else:
+        yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
+        require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
+        walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
     from ..dem.configanalysis import ConfigGroupAnalysis   # MDAnalysis: only here
     ana = ConfigGroupAnalysis(args.dump, walls, args.dp, stripes=args.stripes,
                               xranges=[tuple(r) for r in args.xrange or []]).run()
@@ -410,9 +455,12 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("classify", parents=[json_],
                        help="configurations of every jammed state of a dump")
     p.add_argument("dump", help="a per-tap dump (one frame per jammed state)")
-    p.add_argument("--dp", type=finite_float, default=0.002, help="grain diameter, m (0.002)")
+    p.add_argument("--dp", type=finite_float, default=None,
+                   help="grain diameter, m (default: the run's cell.txt beside the dump, "
+                        "else 0.002)")
     p.add_argument("--walls", type=finite_float, nargs=2, metavar=("YFRONT", "YREAR"),
-                   help="wall positions, m (default: the dump's y bounds)")
+                   help="wall positions, m (default: the run's cell.txt beside the dump, "
+                        "else the dump's y bounds)")
     p.add_argument("--rear", type=finite_float, nargs=3, action="append",
                    metavar=("XLO", "XHI", "YREAR"), help="rear wall in an x-range (repeat)")
     p.add_argument("--xrange", type=finite_float, nargs=2, action="append",

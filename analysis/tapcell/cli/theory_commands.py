@@ -187,7 +187,30 @@ def _fit_one(delta, rho_a, args) -> dict:
             "halving_tolerance": PAPER_FIT_TOLERANCE}
 
 
+def _delta_of_table(args) -> None:
+    """delta from the cell.txt beside the table, when there is one: a --delta that
+    contradicts it is refused, and a coupled cell's table is not a pure cell's."""
+    from pathlib import Path
+    from ..dem.runfolder import read_cell
+    where = Path(args.table).parent / "cell.txt"
+    if not where.exists():
+        require(args.delta is not None, f"--delta is needed: no cell.txt beside {args.table}")
+        return
+    cell = read_cell(where.parent)
+    if cell["cell"] != "pure":
+        raise UsageError(f"{args.table} is the coupled cell {cell['delta1']:g}|"
+                         f"{cell['delta2']:g}'s ({where}): its rho_a is the whole cell's; fit "
+                         "each half's rho_a with --delta and --rho-a")
+    if args.delta is not None and abs(args.delta - cell["delta"]) > 1e-12:
+        raise UsageError(f"--delta {args.delta:g} contradicts {where} (delta "
+                         f"{cell['delta']:g}): leave it out, the run's cell.txt gives it")
+    args.delta = cell["delta"]
+
+
 def cmd_fit(args) -> dict:
+    if args.table is not None:
+        _delta_of_table(args)
+    require(args.delta is not None, "--delta is needed with --rho-a")
     delta_option(args.delta)
     check_model_args(args)
     if args.table is None:
@@ -379,7 +402,8 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("fit", parents=[model, areas, json_],
                        help="compactivity X for a measured rho_a")
-    p.add_argument("--delta", type=finite_float, required=True)
+    p.add_argument("--delta", type=finite_float,
+                   help="cell width (1 + delta) d_p; with a TABLE, the run's cell.txt beside it")
     p.add_argument("--rho-a", type=finite_float, dest="rho_a")
     p.add_argument("table", nargs="?", help="a per-tap table instead of --rho-a")
     p.add_argument("--column", default="c_cg[2]",

@@ -209,7 +209,7 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
     """The last jammed state in two shades and by group.  The groups and sides come
     from the dump's compute columns when it has them (nothing is classified again),
     else from the Python classifier."""
-    from ..dem.classify import CellWalls, classify_state
+    from ..dem.classify import cell_walls, classify_state
     from ..dem.dump import dump_columns, open_dump, read_jammed_states
     from .plots import plot_state
     dump = run / "jammed.dump"
@@ -220,15 +220,8 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
         group = np.rint(ts.data["c_cg[2]"]).astype(int)
         side = np.rint(ts.data["c_cg[3]"]).astype(int)
     else:
-        dp = cell["dp"]
-        if cell["cell"] == "pure":
-            walls = CellWalls(0.0, (1 + cell["delta"]) * dp)
-        else:
-            L = cell["length"] * dp
-            walls = CellWalls(0.0, (1 + cell["delta2"]) * dp,
-                              [(0.25 * L, 0.75 * L, (1 + cell["delta1"]) * dp)])
-        c = classify_state(state.positions, walls, state.box_hi[0] - state.box_lo[0], dp,
-                           xlo=state.box_lo[0])
+        c = classify_state(state.positions, cell_walls(cell),
+                           state.box_hi[0] - state.box_lo[0], cell["dp"], xlo=state.box_lo[0])
         group, side = c.group, c.side
     plot_state(state.positions, state.radii, side, group, path, dp=cell["dp"],
                title=f"{name}: last jammed state (step {state.step})")
