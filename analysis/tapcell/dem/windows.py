@@ -11,7 +11,7 @@ from ..stats import mean_and_error
 from .runfolder import HALF_GRAINS, TOPS, TRIANGLES, RunFolder, RunFolderError, Window
 
 
-def _areas(area: np.ndarray, rho: np.ndarray) -> np.ndarray:
+def present_areas(area: np.ndarray, rho: np.ndarray) -> np.ndarray:
     """Per-tap group areas, NaN where the group has no grain (the compute reports 0)."""
     return np.where(rho > 0, area, np.nan)
 
@@ -25,7 +25,7 @@ def measure(run, window: Window) -> Results:
     out = Results(kind=cell["cell"], cell=cell, taps=(window.first, window.end))
     if out.kind == "pure":
         out.rho, out.rho_err = mean_and_error(stats["rho"][rows])
-        out.area, out.area_err = mean_and_error(_areas(stats["area"][rows],
+        out.area, out.area_err = mean_and_error(present_areas(stats["area"][rows],
                                                         stats["rho"][rows]))
     else:
         if len(stats["range_rho"]) < 2:
@@ -33,7 +33,7 @@ def measure(run, window: Window) -> Results:
         out.halves = {}
         for key, r in (("1", 0), ("2", 1)):
             rho, rho_err = mean_and_error(stats["range_rho"][r][rows])
-            area, area_err = mean_and_error(_areas(stats["range_area"][r][rows],
+            area, area_err = mean_and_error(present_areas(stats["range_area"][r][rows],
                                                     stats["range_rho"][r][rows]))
             out.halves[key] = Results(rho=rho, rho_err=rho_err, area=area, area_err=area_err)
     out.height = float(run.table["height"][rows].mean())

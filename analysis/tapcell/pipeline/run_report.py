@@ -19,13 +19,37 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dem.cell import Cell
 from ..dem.runfolder import RunFolder, Window
+from ..dem.windows import present_areas
 from ..files import save_figure, write_text_atomic
 from ..theory.configurations import GROUPS
 
+#: the report's record of the files it wrote, so that a report made again removes its
+#: own figures of runs it no longer shows, and nothing else
+MANIFEST = "report_files.json"
 
 
+def run_label(folder: RunFolder) -> str:
+    """A run's name in a report: CELL/seedP as the study lays runs out, from its
+    cell.txt (the folder's name where the cell.txt has no seed)."""
+    cell = folder.cell
+    deltas = (cell["delta"],) if cell["cell"] == "pure" else (cell["delta1"], cell["delta2"])
+    name = Cell(cell["cell"], tuple(float(d) for d in deltas)).name
+    return f"{name}/seed{int(cell['seed'])}" if "seed" in cell else f"{name}/{folder.path.name}"
 
+
+def report_stems(folders) -> list[tuple[str, str]]:
+    """(label, file stem) per run: the stem is the label with '/' as '_', and a label
+    that two runs share (one cell and seed at two protocols) gets a count, so that no
+    run's figure overwrites another's."""
+    seen, out = {}, []
+    for folder in folders:
+        label = run_label(folder)
+        seen[label] = seen.get(label, 0) + 1
+        stem = label.replace("/", "_") + (f"_{seen[label]}" if seen[label] > 1 else "")
+        out.append((label, stem))
+    return out
 
 def fitted_compactivities(cache_path: Path, delta: float, taps, rho_a,
                           model="paper") -> np.ndarray:
@@ -69,12 +93,14 @@ def _plot_rho_against_area(path, panels):
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), dpi=120,
                              squeeze=False)
     for ax, (title, area, rho, calc_area, calc_rho) in zip(axes[0], panels):
-        ax.plot(area, rho, "o:", color="#1f77b4", label="DEM")
+        present = np.isfinite(area) & (rho > 0)      # a group without grains has no area
+        ax.plot(area[present], rho[present], "o:", color="#1f77b4", label="DEM")
         if calc_area is not None:
             ax.plot(calc_area, calc_rho, "s--", color="#d62728", label="Edwards, fitted X")
         for k, g in enumerate(GROUPS):
-            ax.annotate(g, (area[k], rho[k]), textcoords="offset points", xytext=(4, 4),
-                        color=GROUP_COLOURS[k], fontsize=9)
+            if present[k]:
+                ax.annotate(g, (area[k], rho[k]), textcoords="offset points", xytext=(4, 4),
+                            color=GROUP_COLOURS[k], fontsize=9)
         ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
         ax.set_ylabel(r"$\rho_i$")
         ax.set_title(title, fontsize=9)
@@ -130,10 +156,11 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# tapcell report", ""]
     summary = {"runs": []}
-    for folder in map(RunFolder, runs):
+    folders = [RunFolder(r) for r in runs]
+    written = []
+    for folder, (label, name) in zip(folders, report_stems(folders)):
         run, cell = folder.path, folder.cell
         stats = folder.stats
-        name = run.name
         tapped = stats["tap"] > 0
         if window > tapped.sum():
             # The settled filling (tap 0) is no jammed state of tapping: never averaged.
@@ -142,12 +169,12 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
         last = Window(folder.taps_done, window).mask(stats["tap"])
         taps = stats["tap"]
         rho_mean = stats["rho"][last].mean(axis=0)
-        area_mean = stats["area"][last].mean(axis=0)
-        entry = {"run": str(run), "cell": cell["cell"], "taps": int(taps.max()),
+        area_mean = _mean_area(stats["area"][last], stats["rho"][last])
+        entry = {"run": str(run), "name": label, "cell": cell["cell"], "taps": int(taps.max()),
                  "window": [int(taps[last][0]), int(taps[last][-1])],
                  "rho": dict(zip(GROUPS, map(float, rho_mean))),
                  "A": dict(zip(GROUPS, map(float, area_mean)))}
-        lines += [f"## {name} ({cell['cell']} cell)", "",
+        lines += [f"## {label} ({cell['cell']} cell)", "", f"Run folder: `{run}`", "",
                   "Cell: " + ", ".join(f"{k} = {_number(v)}" for k, v in cell.items()
                                       if k != "cell"), "",
                   f"Taps recorded: {int(taps.max())}; averages over taps "
@@ -178,7 +205,7 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
             entry["halves"] = {}
             for (label, delta), rho_r, area_r in zip(halves, stats["range_rho"],
                                                      stats["range_area"]):
-                rm, am = rho_r[last].mean(axis=0), area_r[last].mean(axis=0)
+                rm, am = rho_r[last].mean(axis=0), _mean_area(area_r[last], rho_r[last])
                 entry["halves"][label] = {"delta": delta, "rho": dict(zip(GROUPS, map(float, rm)))}
                 panels.append((f"{name}: {label}, delta = {delta:g}", am, rm, None, None))
                 lines += [f"{label} (delta = {delta:g}):", ""] + _rho_table(rm, am, None, None)
@@ -193,7 +220,10 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
             _snapshot(run, cell, out / f"{name}_state.png", name)
             figures.append(f"{name}_state.png")
         lines += [f"![{f}]({f})" for f in figures] + [""]
+        entry["figures"] = figures
+        written += figures
         summary["runs"].append(entry)
+    _remove_stale(out, written)
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=float))
     return summary
@@ -227,13 +257,42 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
                title=f"{name}: last jammed state (step {state.step})")
 
 
+def _mean_area(area, rho) -> np.ndarray:
+    """<A_i> over a window's taps, each tap's area counted only where the group has
+    grains; NaN for a group absent from every tap (the compute writes 0 for it)."""
+    values = present_areas(area, rho)
+    with np.errstate(invalid="ignore"):
+        counts = np.isfinite(values).sum(axis=0)
+        return np.where(counts > 0, np.nansum(values, axis=0) / np.maximum(counts, 1), np.nan)
+
+
+def _remove_stale(out: Path, written) -> None:
+    """Removes the figures an earlier report wrote into out (its MANIFEST) that this one
+    did not write again, and records this report's; files it never wrote are kept."""
+    manifest = out / MANIFEST
+    try:
+        before = json.loads(manifest.read_text()) if manifest.exists() else []
+    except ValueError:
+        before = []
+    for name in set(before if isinstance(before, list) else []) - set(written):
+        target = out / Path(str(name)).name          # never outside out
+        if target.suffix == ".png" and target.is_file():
+            target.unlink()
+    write_text_atomic(manifest, json.dumps(sorted(written), indent=0))
+
+
+def _cell_text(value: float, present: bool) -> str:
+    return f"{value:.4f}" if present else "—"
+
+
 def _rho_table(rho, area, calc_rho, calc_area) -> list:
     head = "| group | rho (DEM) | <A> (DEM) |" + (" rho (Edwards) | <A> (Edwards) |"
                                                  if calc_rho is not None else "")
     rule = "|---|---|---|" + ("---|---|" if calc_rho is not None else "")
     rows = []
     for k, g in enumerate(GROUPS):
-        row = f"| {g} | {rho[k]:.4f} | {area[k]:.4f} |"
+        present = bool(rho[k] > 0 and np.isfinite(area[k]))
+        row = f"| {g} | {rho[k]:.4f} | {_cell_text(area[k], present)} |"
         if calc_rho is not None:
             row += f" {calc_rho[k]:.4f} | {calc_area[k]:.4f} |"
         rows.append(row)
