@@ -424,6 +424,22 @@ def test_the_paper_effect_needs_the_narrow_half_more_ordered_and_the_wide_less()
                       deltas=(0.3, 0.2)).shows_effect
 
 
+def test_an_effect_within_the_numerical_error_is_no_yes():
+    """A coupled half that moves by 4e-4 from its pure ensemble, below the sums' error
+    (EFFECT_TOLERANCE, 1e-3), is no evidence of the coupling effect either way."""
+    from tapcell.theory.joint_ensemble import EFFECT_TOLERANCE, effect_verdict
+    assert EFFECT_TOLERANCE == 1e-3
+    alone = [EdwardsEnsemble(d, M=3000, L=34.5).compute(x).rho[0]
+             for d, x in ((0.2, 0.15), (0.3, 0.25))]
+    small = _effect_of((alone[0] + 4e-4, alone[1] - 4e-4))
+    assert small.verdict == "within the numerical error" and small.shows_effect is False
+    assert _effect_of((alone[0] + 2e-3, alone[1] - 2e-3)).verdict == "yes"
+    assert _effect_of((alone[0] - 2e-3, alone[1] - 4e-4)).verdict == "no"
+    # one half beyond the tolerance and the other within it: not both, no verdict
+    assert effect_verdict({"1": 0.5, "2": 0.5}, {"1": 0.503, "2": 0.4995}, "1", "2") == \
+        "within the numerical error"
+
+
 def test_whole_number_cells_and_a_length_of_zero():
     whole = CoupledEnsemble(0.2, 0.3, M=6000.0, coupling="independent").compute(0.3)
     assert whole.M == 6000 and whole.half_M == 3000

@@ -20,6 +20,12 @@ from .common import (UsageError, areas_parent, check_model_args, delta_option, f
                      json_parent, model_parent, require)
 
 
+#: what --grand prints with its numbers (docs/methods.md, "Grand canonical check")
+GRAND_CAVEAT = ("an artefact of the formula as written: ln Z(N) falls monotonically with "
+                "N for both presets, so <N> sits at the smallest N summed, not at L; the "
+                "paper and every other command use N = L (canonical)")
+
+
 def cmd_cij(args) -> dict:
     C = pair_counts()
     return {"groups": list(GROUPS), "C": C.tolist(), "sum": int(C.sum()),
@@ -43,7 +49,8 @@ def cmd_edwards(args) -> dict:
     result = _ensemble_result(ens)
     if args.grand:
         g = grand_canonical(args.delta, args.X, M=args.M, L=args.L, model=args.model)
-        result["grand"] = {"mean_N": g.mean_N, "most_probable_N": g.most_probable_N,
+        result["grand"] = {"caveat": GRAND_CAVEAT,
+                           "mean_N": g.mean_N, "most_probable_N": g.most_probable_N,
                            "N_range": [float(g.rows[0]), float(g.rows[-1])]}
     return result
 
@@ -119,7 +126,7 @@ def print_coupled(result: dict) -> None:
             e = r["effect"]
             print(f"  alone (pure halves at X1, X2): rho_a {e['alone']['1']:.4f} | "
                   f"{e['alone']['2']:.4f}; narrow orders more and wide less: "
-                  f"{'yes' if e['shows_effect'] else 'no'}")
+                  f"{e['verdict']} (tolerance {e['tolerance']:g} in rho_a)")
 
 
 def cmd_readings(args) -> dict:

@@ -246,10 +246,31 @@ class CoupledEnsemble(HasResults):
         return found.n, None, dict(tension=float(-found.multipliers[1]))
 
 
+#: the numerical error of a half's rho_a in the couplings' sums: exact against fast
+#: 2.5e-4 (equal-c), the saddle point against the histogram sums 8.4e-4 at M = 6003
+#: (docs/methods.md); a change of rho_a within it says nothing
+EFFECT_TOLERANCE = 1e-3
+
+
+def effect_verdict(alone: dict, coupled: dict, narrow: str, wide: str,
+                   tolerance: float = EFFECT_TOLERANCE) -> str:
+    """'yes' when the narrow half orders more than alone and the wide half less, both by
+    more than the tolerance; 'no' when either moves the other way by more; else 'within
+    the numerical error'."""
+    up = coupled[narrow] - alone[narrow]
+    down = alone[wide] - coupled[wide]
+    if up > tolerance and down > tolerance:
+        return "yes"
+    if up < -tolerance or down < -tolerance:
+        return "no"
+    return "within the numerical error"
+
+
 def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
     """The paper's qualitative result for one computed coupling: does the narrow half
-    order more than it does alone, and the wide half less?  'Alone' is the pure
-    ensemble of each half (M/2 grains, length L/2) at its own X_s."""
+    order more than it does alone, and the wide half less, beyond the numerical error
+    (EFFECT_TOLERANCE)?  'Alone' is the pure ensemble of each half (M/2 grains, length
+    L/2) at its own X_s."""
     from .edwards import EdwardsEnsemble
     deltas = result.deltas
     narrow, wide = ("1", "2") if deltas[0] < deltas[1] else ("2", "1")
@@ -257,9 +278,9 @@ def paper_effect(result, X1: float, X2: float, model="paper") -> Results:
                         .compute(x).rho[0])
              for key, d, x in (("1", deltas[0], X1), ("2", deltas[1], X2))}
     coupled = {key: float(result.halves[key].rho[0]) for key in ("1", "2")}
-    return Results(alone=alone, coupled=coupled, narrow=narrow,
-                   shows_effect=bool(coupled[narrow] > alone[narrow]
-                                     and coupled[wide] < alone[wide]))
+    verdict = effect_verdict(alone, coupled, narrow, wide)
+    return Results(alone=alone, coupled=coupled, narrow=narrow, verdict=verdict,
+                   tolerance=EFFECT_TOLERANCE, shows_effect=verdict == "yes")
 
 
 def joint_prediction(delta1: float, rho_a1: float, delta2: float, rho_a2: float,
