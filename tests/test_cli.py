@@ -329,3 +329,27 @@ def test_a_compactivity_error_names_the_options_on_the_command_line(capsys):
     assert "give --X, or --X1 and --X2, not both" in capsys.readouterr().err
     with pytest.raises(ValueError, match=r"^give X, or both X1 and X2$"):   # in Python
         mean_compactivity(X1=0.1)
+
+
+def test_every_help_shows_its_defaults_and_the_model_its_units(capsys):
+    for argv, needles in ((["classify", "--help"], ["(default: 9)"]),
+                          (["mc", "--help"], ["(default: 10)", "(default: 120)"]),
+                          (["edwards", "--help"], ["compactivity, d_p^3", "in d_p^2",
+                                                   "artefact"]),
+                          (["coupled", "--help"], ["(default: equal-height)", "d_p^3"])):
+        with pytest.raises(SystemExit):
+            main(argv)
+        out = " ".join(capsys.readouterr().out.split())
+        for needle in needles:
+            assert needle in out, (argv, needle)
+    with pytest.raises(SystemExit):
+        main(["fit", "--help"])
+    assert "(default: None)" not in capsys.readouterr().out    # no default is no default
+
+
+def test_every_option_says_what_it_is():
+    from tapcell.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
+    silent = [(name, a.option_strings) for name, p in sub.choices.items() for a in p._actions
+              if a.option_strings and not a.help and a.dest != "help"]
+    assert silent == []

@@ -15,7 +15,7 @@ import sys
 
 from ..errors import TapcellError
 from . import dem_commands, theory_commands
-from .common import UsageError, finite_float, print_plain
+from .common import HelpFormatter, UsageError, finite_float, print_plain
 
 __all__ = ["main", "build_parser", "UsageError", "finite_float"]
 
@@ -30,6 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     theory_commands.add_parsers(sub)
     dem_commands.add_parsers(sub)
+    for command in sub.choices.values():       # every command's help shows its defaults
+        command.formatter_class = HelpFormatter
     return parser
 
 

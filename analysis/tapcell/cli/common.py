@@ -12,6 +12,27 @@ from ..dem.runner import check_deck_variable
 from ..theory.model import check_delta
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, unless there is none (None, False) or the
+    help names it already."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (default is None or default is False or default is argparse.SUPPRESS
+                or "default" in text.lower() or f"({default})" in text
+                or not action.option_strings):
+            return text
+        return text + " (default: %(default)s)"
+
+
+#: the units of the model's quantities, for the commands' help
+UNITS = ("Units: lengths in d_p; areas A (the Voronoi area of a grain's configuration in "
+         "the x-z plane) in d_p^2; the free volume V_f (what the cell has beyond a "
+         "perfect triangular packing: areas times the width (1 + delta) d_p) and the "
+         "compactivity X, the volume that plays the part of a temperature, in d_p^3.")
+
+
 class UsageError(Exception):
     """Bad input that the user can fix: printed as one line, exit code 2."""
 

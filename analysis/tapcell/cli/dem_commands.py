@@ -376,10 +376,12 @@ def add_parsers(sub) -> None:
     p.add_argument("--cell", required=True, help="pure_DELTA or coupled_DELTA1_DELTA2")
     p.add_argument("--dir", required=True, help="the run's folder")
     p.add_argument("--taps", type=int, required=True, help="taps S")
-    p.add_argument("--grains", type=int, default=GRAINS)
+    p.add_argument("--grains", type=int, default=GRAINS,
+                   help="grains, rounded by the deck to whole rows of L")
     p.add_argument("--seed", type=int, help="prime > 10000 (the realisation)")
-    p.add_argument("--ranks", type=int, default=1)
-    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"))
+    p.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="a deck variable (inputs/tap_*.in; repeat), SI units")
     p.add_argument("--status", help="write the outcome here as JSON and exit 0 even when "
                                     "the run failed (a failed run does not stop a workflow)")
     p.add_argument("--carry", help="with --carry-every: pack the run into CARRY/<run folder "
@@ -401,7 +403,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--ranks", type=int, default=1, help="MPI ranks per DEM run (1)")
     p.add_argument("--var", nargs=2, action="append", metavar=("NAME", "VALUE"),
                    help="a further deck variable, e.g. --var energy 3 (repeat)")
-    p.add_argument("--model", default="paper", choices=["paper", "text"])
+    p.add_argument("--model", default="paper", choices=["paper", "text"],
+                   help="Edwards model conventions (paper: calibrated; text: literal)")
     p.add_argument("--out", default=None, help="folder for tables and figures (DIR/results; "
                    "the committed results only when named: --out docs/results)")
     p.add_argument("--prefix", default="coupling", help="file name prefix (coupling)")
@@ -418,7 +421,8 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("impact", parents=[json_],
                        help="impacts of a grain on the wall or on a grain at the decks' "
                             "contact settings: restitution, rebound, spin, contact steps")
-    p.add_argument("--target", nargs="+", choices=["wall", "grain"], default=["wall", "grain"])
+    p.add_argument("--target", nargs="+", choices=["wall", "grain"], default=["wall", "grain"],
+                   help="what the grain hits")
     p.add_argument("--speed", nargs="+", type=finite_float, default=[0.1, 0.34],
                    help="impact speeds, m/s (0.1 0.34; the decks' lift gives 0.343)")
     p.add_argument("--angle", nargs="+", type=finite_float, default=[0, 30, 45, 60],
@@ -428,7 +432,7 @@ def add_parsers(sub) -> None:
                    help="material: dp, youngs, poisson, restitution, friction, density; "
                    "tangential_damping on|off")
     p.add_argument("--dir", default="out/impact", help="folder of the impact runs")
-    p.add_argument("--lmp", default="lmp")
+    p.add_argument("--lmp", default="lmp", help="the lmp to run")
     p.add_argument("--decks", default=None, help="folder of impact.in (default: inputs/)")
     p.set_defaults(func=cmd_impact, printer=print_impacts)
 
@@ -466,7 +470,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--xrange", type=finite_float, nargs=2, action="append",
                    metavar=("XLO", "XHI"),
                    help="measure this x-range on its own (repeat; XLO > XHI wraps)")
-    p.add_argument("--stripes", type=int, default=9)
+    p.add_argument("--stripes", type=int, default=9,
+                   help="horizontal stripes of the statistics (paper SM: 9)")
     p.add_argument("--plot-state", help="PNG of a jammed state (see --frame)")
     p.add_argument("--frame", type=int, default=-1, help="frame for --plot-state (-1: last)")
     p.add_argument("--plot-rho", help="PNG of rho_i against tap")

@@ -16,7 +16,7 @@ from ..theory import joint_readings
 from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
 from ..theory.pair_counts import pair_counts
-from .common import (UsageError, areas_parent, check_model_args, delta_option, finite_float,
+from .common import (UNITS, UsageError, areas_parent, check_model_args, delta_option, finite_float,
                      json_parent, model_parent, require)
 
 
@@ -361,19 +361,21 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_cij)
 
     p = sub.add_parser("edwards", parents=[model, areas, json_],
-                       help="<rho_i>, <A_i>, <V_f> of the pure cell at X")
-    p.add_argument("--delta", type=finite_float, required=True)
-    p.add_argument("--X", type=finite_float, required=True, help="compactivity")
+                       help="<rho_i>, <A_i>, <V_f> of the pure cell at X", epilog=UNITS)
+    p.add_argument("--delta", type=finite_float, required=True, help="cell width W = (1 + delta) d_p, 0 < delta < 0.45")
+    p.add_argument("--X", type=finite_float, required=True, help="compactivity, d_p^3")
     p.add_argument("--grand", action="store_true",
-                   help="also sum Z(N) over grains per row N and report <N>")
+                   help="also sum Z(N) over grains per row N and report <N> (an artefact "
+                        "of the formula as written: see docs/methods.md)")
     p.set_defaults(func=cmd_edwards)
 
     p = sub.add_parser("coupled", parents=[model_parent("grains of the whole cell (6000)"),
                                            json_],
-                       help="joint ensemble of the coupled cell: rho_i per half")
+                       help="joint ensemble of the coupled cell: rho_i per half",
+                       epilog=UNITS)
     p.add_argument("--delta1", type=finite_float, required=True, help="delta of half 1")
     p.add_argument("--delta2", type=finite_float, required=True, help="delta of half 2")
-    p.add_argument("--X", type=finite_float, help="compactivity")
+    p.add_argument("--X", type=finite_float, help="compactivity, d_p^3")
     p.add_argument("--X1", type=finite_float,
                    help="pure compactivity of half 1 (with --X2: their mean; own-x: each "
                         "half's own)")
@@ -389,7 +391,8 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("readings", parents=[model_parent("grains of the whole cell (6000)"),
                                             json_],
                        help="the readings of the paper's joint calculation against its "
-                            "published coupled pairs (docs/coupled_reading.md)")
+                            "published coupled pairs (docs/coupled_reading.md)",
+                       epilog=UNITS)
     p.add_argument("--reading", nargs="+", default=["all"],
                    help="readings (theory.joint_readings.READINGS) and couplings "
                         f"({', '.join(joint_readings.COUPLINGS_TOO)}) to compute, or all")
@@ -408,10 +411,11 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_readings, printer=print_readings)
 
     p = sub.add_parser("fit", parents=[model, areas, json_],
-                       help="compactivity X for a measured rho_a")
+                       help="compactivity X for a measured rho_a", epilog=UNITS)
     p.add_argument("--delta", type=finite_float,
                    help="cell width (1 + delta) d_p; with a TABLE, the run's cell.txt beside it")
-    p.add_argument("--rho-a", type=finite_float, dest="rho_a")
+    p.add_argument("--rho-a", type=finite_float, dest="rho_a",
+                   help="the measured order parameter rho_a, 0 < rho_a < 1")
     p.add_argument("table", nargs="?", help="a per-tap table instead of --rho-a")
     p.add_argument("--column", default="c_cg[2]",
                    help="the table's column holding rho_a (default c_cg[2]: the decks' "
@@ -422,20 +426,21 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("calibrate", parents=[json_],
                        help="fit s and lambda to (delta, X, rho_a) triples")
     p.add_argument("data", help="file of 'delta X rho_a [S]' rows")
-    p.add_argument("--M", type=int, default=GRAINS)
-    p.add_argument("--L", type=finite_float, default=float(LENGTH))
+    p.add_argument("--M", type=int, default=GRAINS, help="grains of the cells")
+    p.add_argument("--L", type=finite_float, default=float(LENGTH), help="cell length, d_p")
     p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("mc", parents=[json_],
                        help="Monte Carlo spin model: rho_a against dA (Fig. 5)")
-    p.add_argument("--delta", type=finite_float, nargs="+", default=[0.2, 0.3])
+    p.add_argument("--delta", type=finite_float, nargs="+", default=[0.2, 0.3],
+                   help="cell widths (1 + delta) d_p, one curve each")
     p.add_argument("--dA", type=finite_float, nargs="+", default=[-2, -1, -0.5, 0, 0.5, 1, 1.5, 2],
                    help="thresholds in units of A1 - A2 (or LO HI STEP with --dA-range)")
-    p.add_argument("--dA-range", action="store_true")
-    p.add_argument("--runs", type=int, default=10)
+    p.add_argument("--dA-range", action="store_true", help="--dA is LO HI STEP")
+    p.add_argument("--runs", type=int, default=10, help="independent runs per point")
     p.add_argument("--size", type=int, default=120, help="lattice of size x size grains")
-    p.add_argument("--seed", type=int, default=SEED)
+    p.add_argument("--seed", type=int, default=SEED, help="random seed")
     p.add_argument("--areas", choices=["computed", "paper"], default="computed",
                    help="minimal areas per configuration (tapcell areas; the paper's "
                         "Methods; default), or the paper's five group areas")
@@ -453,7 +458,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("areas", parents=[json_],
                        help="minimal Voronoi area of each configuration at delta")
-    p.add_argument("--delta", type=finite_float, required=True)
+    p.add_argument("--delta", type=finite_float, required=True, help="cell width W = (1 + delta) d_p, 0 < delta < 0.45")
     p.add_argument("--starts", type=int, default=30, help="random starts per configuration")
-    p.add_argument("--seed", type=int, default=SEED)
+    p.add_argument("--seed", type=int, default=SEED, help="random seed")
     p.set_defaults(func=cmd_areas, printer=print_areas)

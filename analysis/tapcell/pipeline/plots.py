@@ -116,7 +116,7 @@ def plot_readings(result: dict, path, family=None) -> None:
         ax.set_aspect("equal")
         ax.set_xlabel(rf"narrow half ($\delta$ = {deltas[0]:g}) $\rho_a$")
         ax.set_ylabel(rf"wide half ($\delta$ = {deltas[1]:g}) $\rho_a$")
-        ax.set_title(f"S = {S}, X = {rows[0]['X']:.4g} " + r"$d_p^2$", fontsize=10)
+        ax.set_title(f"S = {S}, X = {rows[0]['X']:.4g} " + r"$d_p^3$", fontsize=10)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0, 1 - 1.8 / (4.2 * len(points) + 1.8), 1))
