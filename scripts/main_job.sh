@@ -30,4 +30,6 @@ tapcell classify "$out/jammed.dump" \
   --plot-state "$out/state.png" --plot-rho "$out/rho.png" | tee "$out/classify.txt"
 # Figures and a Markdown summary of the run (paper Fig. 4 per half, SM Figs. S2, S3).
 tapcell report "$out" --out "$out/report" --window $(( taps < 5 ? taps : 5 ))
+# The jammed states as a movie (frames and MP4), dark front and light rear grains.
+tapcell movie "$out" --out "$out/movie"
 echo "main job: report in $out/report/report.md"

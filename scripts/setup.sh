@@ -9,7 +9,7 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 packages=(liggghts libliggghts-dev openmpi-bin libopenmpi-dev libeigen3-dev
-          cmake ninja-build g++ libgtest-dev python3 python3-venv python3-pip)
+          cmake ninja-build g++ libgtest-dev python3 python3-venv python3-pip ffmpeg)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

@@ -368,6 +368,34 @@ def cmd_report(args) -> dict:
     return summary
 
 
+def cmd_movie(args) -> dict:
+    from ..pipeline.movie import make_movie
+    for name in ("cell.txt", "taps.txt", "jammed.dump"):
+        require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
+                                                   "tap_pure.in or tap_coupled.in is needed)")
+    require(args.fps > 0, f"--fps must be > 0, got {args.fps}")
+    require(args.first >= 0, f"--first must be >= 0, got {args.first}")
+    require(args.last is None or args.last >= args.first,
+            f"--last {args.last} is before --first {args.first}")
+    out = Path(args.out) if args.out else Path(args.run) / "movie"
+    echo = None if args.quiet else (lambda m: print(f"movie: {m}", file=sys.stderr, flush=True))
+    try:
+        result = make_movie(args.run, out, color=args.color, fps=args.fps,
+                            mp4=not args.frames_only, first=args.first, last=args.last,
+                            echo=echo)
+    except RuntimeError as err:
+        raise UsageError(str(err)) from None
+    result.pop("layout")
+    return result
+
+
+def print_movie(result: dict) -> None:
+    print(f"movie: {len(result['frames'])} frames (taps {result['taps'][0]}.."
+          f"{result['taps'][-1]}) in {Path(result['frames'][0]).parent}")
+    if result["movie"]:
+        print(f"movie: {result['movie']}")
+
+
 def add_parsers(sub) -> None:
     json_, dem = json_parent(), dem_parent()
 
@@ -455,6 +483,19 @@ def add_parsers(sub) -> None:
     p.add_argument("--no-snapshots", action="store_true", help="skip the state pictures")
     p.set_defaults(func=cmd_report,
                    printer=lambda r: print(f"report: {r['report']} ({len(r['runs'])} runs)"))
+
+    p = sub.add_parser("movie", parents=[json_],
+                       help="the jammed states of a run as PNG frames and an MP4")
+    p.add_argument("run", help="a run folder (cell.txt, taps.txt, jammed.dump)")
+    p.add_argument("--out", help="folder of the frames and movie.mp4 (default: RUN/movie)")
+    p.add_argument("--color", choices=["sides", "group"], default="sides",
+                   help="sides: dark front, light rear, as the paper's photos; group: a..e")
+    p.add_argument("--fps", type=finite_float, default=4.0, help="frames per second")
+    p.add_argument("--first", type=int, default=0, help="first tap")
+    p.add_argument("--last", type=int, help="last tap (default: the last in the dump)")
+    p.add_argument("--frames-only", action="store_true", help="PNG frames, no MP4 (no ffmpeg)")
+    p.add_argument("--quiet", action="store_true", help="no progress per frame on stderr")
+    p.set_defaults(func=cmd_movie, printer=print_movie)
 
     p = sub.add_parser("classify", parents=[json_],
                        help="configurations of every jammed state of a dump")
