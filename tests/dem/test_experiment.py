@@ -174,7 +174,7 @@ def test_carried_runs_resume_and_analyse_without_their_dumps(experiment, tmp_pat
     assert main(["carry", "pack", "--dir", str(folder), "--carry", str(carry)]) == 0
     for cell in coupling_cells(0.2, 0.3):
         files = sorted(p.name for p in (carry / cell.name).iterdir())
-        assert files == ["cell.txt", "record.json", "rows.txt", "tap.restart.check",
+        assert files == ["cell.txt", "record.json", "rows.txt", "sides.txt", "tap.restart.check",
                          "tap.restart.xz", "taps.txt"]
     assert main(["carry", "unpack", "--dir", str(again), "--carry", str(carry)]) == 0
     before = {c.name: RunFolder(folder / c.name).series(3) for c in coupling_cells(0.2, 0.3)}

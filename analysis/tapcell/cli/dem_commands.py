@@ -389,6 +389,18 @@ def cmd_movie(args) -> dict:
     return result
 
 
+def cmd_export(args) -> dict:
+    from ..pipeline.export import export_run
+    for name in ("cell.txt", "taps.txt", "jammed.dump"):
+        require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
+                                                   "tap_pure.in or tap_coupled.in is needed)")
+    require(args.first >= 0, f"--first must be >= 0, got {args.first}")
+    require(args.last is None or args.last >= args.first,
+            f"--last {args.last} is before --first {args.first}")
+    out = Path(args.out) if args.out else Path(args.run) / "export"
+    return export_run(args.run, out, args.format, args.first, args.last)
+
+
 def print_movie(result: dict) -> None:
     print(f"movie: {len(result['frames'])} frames (taps {result['taps'][0]}.."
           f"{result['taps'][-1]}) in {Path(result['frames'][0]).parent}")
@@ -496,6 +508,18 @@ def add_parsers(sub) -> None:
     p.add_argument("--frames-only", action="store_true", help="PNG frames, no MP4 (no ffmpeg)")
     p.add_argument("--quiet", action="store_true", help="no progress per frame on stderr")
     p.set_defaults(func=cmd_movie, printer=print_movie)
+
+    p = sub.add_parser("export", parents=[json_],
+                       help="a run's jammed states with named per-grain properties (side, "
+                            "configuration, group, area, half) as extxyz or VTK, and its "
+                            "table as taps.csv")
+    p.add_argument("run", help="a run folder (cell.txt, taps.txt, jammed.dump)")
+    p.add_argument("--format", choices=["extxyz", "vtk"], default="extxyz",
+                   help="extxyz: one file (OVITO, ASE); vtk: a .vtu per state (ParaView)")
+    p.add_argument("--out", help="folder of the export (default: RUN/export)")
+    p.add_argument("--first", type=int, default=0, help="first tap")
+    p.add_argument("--last", type=int, help="last tap (default: the last in the dump)")
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("classify", parents=[json_],
                        help="configurations of every jammed state of a dump")

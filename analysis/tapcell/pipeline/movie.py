@@ -19,7 +19,7 @@ import numpy as np
 
 from ..dem.runfolder import RunFolder, RunFolderError
 from ..files import save_figure
-from .plots import GROUP_COLOURS, _pyplot
+from .plots import GROUP_COLOURS, pyplot
 
 FRONT, REAR = "#303030", "#c8c8c8"        # the paper's photos: dark front, light rear
 COLOURS = ("sides", "group")
@@ -79,7 +79,7 @@ def draw_frame(path, layout: FrameLayout, positions, side, group, title: str,
     x of the coupled cell's steps (d_p) and the halves' labels."""
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle
-    plt = _pyplot()
+    plt = pyplot()
     fig = plt.figure(figsize=layout.size_inches, dpi=DPI)
     ax = fig.add_axes(layout.axes_rect())
     ax.set_xlim(0, layout.length)
@@ -166,5 +166,5 @@ def make_movie(run, out: Path, color: str = "sides", fps: float = 4.0, mp4: bool
             raise RuntimeError(f"ffmpeg failed ({done.returncode}): "
                                f"{done.stderr.strip().splitlines()[-1:] or 'no output'}")
         partial.replace(movie)
-    return {"run": str(run.path), "frames": frames, "taps": [s[0] for s in states],
+    return {"run": str(run.path), "frames": frames, "taps": [int(s[0]) for s in states],
             "movie": None if movie is None else str(movie), "layout": layout}

@@ -12,7 +12,7 @@ from ..theory.configurations import GROUPS
 GROUP_COLOURS = ["#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd"]
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -24,7 +24,7 @@ def plot_state(positions, radii, side, group, path, dp=0.002, title="jammed stat
     (right; unclassified grains white)."""
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle
-    plt = _pyplot()
+    plt = pyplot()
     xz = positions[:, [0, 2]] / dp
     r = radii / dp
     width = np.ptp(xz[:, 0]) + 1
@@ -55,7 +55,7 @@ def plot_state(positions, radii, side, group, path, dp=0.002, title="jammed stat
 
 def plot_fractions(taps, rho, path, title="configuration groups"):
     """rho_a..rho_e against tap number."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
     for k, g in enumerate(GROUPS):
         ax.plot(taps, rho[:, k], "o-", ms=3, color=GROUP_COLOURS[k], label=rf"$\rho_{g}$")
@@ -88,7 +88,7 @@ def plot_readings(result: dict, path, family=None) -> None:
     """The readings of the joint calculation (theory.joint_readings.compare_readings) in
     the plane of the halves' rho_a, one panel per cell and S that has the paper's pair;
     family: optional {S: [(narrow, wide), ...]} of a one-parameter curve to draw."""
-    plt = _pyplot()
+    plt = pyplot()
     points = sorted({(tuple(r["deltas"]), r["S"]) for r in result["rows"]
                      if r["paper"] is not None})
     if not points:
