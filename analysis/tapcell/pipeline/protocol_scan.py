@@ -236,6 +236,8 @@ def plot_scan(result: dict, path) -> None:
             ax.plot(ps, [paper[delta][s][1] for s in ps], "*", color="k", ms=12,
                     label="paper", zorder=5)
         ax.set_xscale("log")
+        ax.set_xticks(ENDS, [str(s) for s in ENDS])
+        ax.minorticks_off()
         ax.set_xlabel("taps S")
         ax.set_title(rf"pure $\delta$ = {delta}: $\rho_a$ over taps S-9..S", fontsize=10)
     axes[0][0].set_ylabel(r"$\rho_a$")
