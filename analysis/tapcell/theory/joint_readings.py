@@ -36,7 +36,8 @@ from scipy.special import logsumexp
 
 from ..results import Results
 from .joint_partition import binned, bin_index
-from .joint_saddle import ROW_HEIGHT, VISIBLE_SHARE, SaddleError, feasible_start, joint_saddle
+from .joint_saddle import (ROW_HEIGHT, VISIBLE_SHARE, SaddleError, doubling_root,
+                           feasible_start, joint_saddle)
 from .model import (AREA_COEFFICIENTS, VORONOI_SHARE, LogWeight, area_equilateral, area_gap,
                     check_delta)
 from .partition import compositions, fast_sum, saddle_point
@@ -305,12 +306,7 @@ def _mean_height(h1: Half, h2: Half, method: str):
         (n1, _), (n2, _) = tilted_means(tau)
         return float(n1 @ h1.a + h1.b - n2 @ h2.a - h2.b)
 
-    lo, hi = -1.0, 1.0
-    while gap(lo) * gap(hi) > 0:
-        lo, hi = 2 * lo, 2 * hi
-        if hi > 1e7:
-            raise ArithmeticError("no multiplier makes the mean heights equal")
-    tau = brentq(gap, lo, hi, xtol=1e-12, rtol=1e-12)
+    tau = doubling_root(gap, 1e7, "no multiplier makes the mean heights equal")
     (n1, z1), (n2, z2) = tilted_means(tau)
     return z1 + z2, (n1, n2), tau
 

@@ -258,14 +258,20 @@ def exact_exchange(deltas, Xs, M: int, L: float, model="paper",
         def gap(tau):
             tops = moments(tau)[2]
             return tops[0] - tops[1]
-        lo, hi = -1.0, 1.0
-        while gap(lo) * gap(hi) > 0:
-            lo, hi = 2 * lo, 2 * hi
-            if hi > 1e6:
-                raise SaddleError("no tension brings the two mean tops together")
-        tau = brentq(gap, lo, hi, xtol=1e-12, rtol=1e-12)
+        tau = doubling_root(gap, 1e6, "no tension brings the two mean tops together")
     ln_z, mean_n, tops = moments(tau)
     return ExactExchange(mean_n, tops, float(tau), float(ln_z))
+
+
+def doubling_root(gap, cap: float, message: str) -> float:
+    """The root of gap(tau), bracketed from [-1, 1] by doubling until gap changes sign;
+    SaddleError(message) when |tau| would pass cap."""
+    lo, hi = -1.0, 1.0
+    while gap(lo) * gap(hi) > 0:
+        lo, hi = 2 * lo, 2 * hi
+        if hi > cap:
+            raise SaddleError(message)
+    return brentq(gap, lo, hi, xtol=1e-12, rtol=1e-12)
 
 
 def feasible_start(B, b, guess) -> np.ndarray:
