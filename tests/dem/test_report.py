@@ -99,3 +99,15 @@ def test_a_window_longer_than_the_run_is_refused(pure_run, tmp_path, capsys):
     from tapcell.cli import main
     assert main(["report", str(pure_run), "--out", str(tmp_path / "r"), "--window", "5"]) == 2
     assert "more than the 4 taps" in capsys.readouterr().err
+
+
+def test_a_report_says_what_it_is_doing_unless_quiet(pure_run, tmp_path, capsys):
+    from tapcell.cli import main
+    assert main(["report", str(pure_run), "--out", str(tmp_path / "r"), "--window", "2",
+                 "--no-snapshots"]) == 0
+    err = capsys.readouterr().err
+    assert "report: pure_0.3/seed15485863: the compactivity of 4 taps" in err
+    assert "report: pure_0.3/seed15485863: figures" in err
+    assert main(["report", str(pure_run), "--out", str(tmp_path / "r"), "--window", "2",
+                 "--no-snapshots", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

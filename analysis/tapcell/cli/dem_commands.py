@@ -362,8 +362,10 @@ def cmd_report(args) -> dict:
             require((Path(run) / name).exists(), f"{run}: no {name} (a run folder of "
                                                  "tap_pure.in or tap_coupled.in is needed)")
     require(args.window >= 1, f"--window must be >= 1, got {args.window}")
+    echo = None if args.quiet else (lambda m: print(f"report: {m}", file=sys.stderr,
+                                                    flush=True))
     summary = make_report(args.runs, Path(args.out), window=args.window,
-                          snapshots=not args.no_snapshots)
+                          snapshots=not args.no_snapshots, echo=echo)
     summary["report"] = str(Path(args.out) / "report.md")
     return summary
 
@@ -493,6 +495,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", default="report", help="folder for report.md and the PNGs")
     p.add_argument("--window", type=int, default=10, help="average over the last taps (10)")
     p.add_argument("--no-snapshots", action="store_true", help="skip the state pictures")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_report,
                    printer=lambda r: print(f"report: {r['report']} ({len(r['runs'])} runs)"))
 

@@ -150,8 +150,10 @@ def _plot_stripes(path, stripe_rho, whole, title):
 
 
 def make_report(runs, out: Path, window: int = 10, model="paper",
-                snapshots: bool = True) -> dict:
-    """Writes out/report.md and the PNG figures; returns the summary numbers."""
+                snapshots: bool = True, echo=None) -> dict:
+    """Writes out/report.md and the PNG figures; returns the summary numbers.  echo(text)
+    says what is under way: per run, its fits and its figures."""
+    echo = echo or (lambda text: None)
     from ..theory.edwards import EdwardsEnsemble
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# tapcell report", ""]
@@ -160,6 +162,7 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
     written = []
     for folder, (label, name) in zip(folders, report_stems(folders)):
         run, cell = folder.path, folder.cell
+        echo(f"{label}: reading {run}")
         stats = folder.stats
         tapped = stats["tap"] > 0
         if window > tapped.sum():
@@ -182,6 +185,7 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
         panels = []
         if cell["cell"] == "pure":
             delta = cell["delta"]
+            echo(f"{label}: the compactivity of {int(tapped.sum())} taps (cached in fits.json)")
             X_taps = fitted_compactivities(Path(out) / "fits.json", delta, taps[tapped],
                                            stats["rho"][tapped, 0], model)
             X = np.full(len(taps), np.nan)
@@ -211,6 +215,7 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
                 lines += [f"{label} (delta = {delta:g}):", ""] + _rho_table(rm, am, None, None)
             _plot_order_and_X(out / f"{name}_order.png", taps, stats["rho"][:, 0], None,
                               f"{name}: order parameter (whole cell)")
+        echo(f"{label}: figures")
         _plot_rho_against_area(out / f"{name}_rho_area.png", panels)
         stripe_mean = stats["stripe_rho"][last].mean(axis=0)
         _plot_stripes(out / f"{name}_stripes.png", stripe_mean, rho_mean,
