@@ -53,19 +53,34 @@ def unexpected_skips(reports, allowed) -> list[str]:
     return out
 
 
+def unexpected_xfails(reports, allowed) -> list[str]:
+    """The tests that failed or passed as expected-to-fail (xfail, xpass) with a reason
+    that starts with none of the allowed ones: an xfail hides a failure as a skip does."""
+    out = []
+    for report in reports:
+        reason = str(getattr(report, "wasxfail", "") or "").removeprefix("reason: ")
+        if not any(reason.startswith(a) for a in allowed):
+            out.append(f"{report.nodeid}: xfail {reason!r}")
+    return out
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_sessionfinish(session, exitstatus):
-    """In CI (TAPCELL_REQUIRE_LMP=1) a skip that is not on tests/skips_allowed.txt
-    fails the run: a test that quietly stops running is a hole in the suite."""
+    """In CI (TAPCELL_REQUIRE_LMP=1) a skip or an xfail that is not on
+    tests/skips_allowed.txt fails the run: a test that quietly stops running, or quietly
+    fails, is a hole in the suite."""
     if os.environ.get("TAPCELL_REQUIRE_LMP") != "1":
         return
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     if reporter is None:
         return
-    bad = unexpected_skips(reporter.stats.get("skipped", []), allowed_skips())
+    allowed = allowed_skips()
+    bad = unexpected_skips(reporter.stats.get("skipped", []), allowed)
+    bad += unexpected_xfails(reporter.stats.get("xfailed", []) + reporter.stats.get("xpassed", []),
+                             allowed)
     if bad:
-        reporter.write_line("skips not on tests/skips_allowed.txt (CI fails on them):",
-                            red=True)
+        reporter.write_line("skips and xfails not on tests/skips_allowed.txt (CI fails on "
+                            "them):", red=True)
         for line in bad:
             reporter.write_line(f"  {line}", red=True)
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
