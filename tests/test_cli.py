@@ -353,3 +353,17 @@ def test_every_option_says_what_it_is():
     silent = [(name, a.option_strings) for name, p in sub.choices.items() for a in p._actions
               if a.option_strings and not a.help and a.dest != "help"]
     assert silent == []
+
+
+def test_numpy_values_in_a_result_print_as_json_numbers(capsys, monkeypatch):
+    """A command whose result holds numpy numbers, arrays or NaN prints strict JSON, never
+    a traceback (a run's taps come from numpy tables)."""
+    import math
+    import numpy as np
+    from tapcell.cli import theory_commands
+    monkeypatch.setattr(theory_commands, "cmd_cij", lambda args: {
+        "tap": np.int64(3), "rho": np.array([0.5, 0.25]), "X": np.float64(math.nan),
+        "taps": [np.int64(1), np.int64(2)]})
+    assert main(["cij", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"tap": 3, "rho": [0.5, 0.25], "X": None,
+                                                    "taps": [1, 2]}

@@ -35,7 +35,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _plain(value):
+    """numpy numbers and arrays, and paths, as JSON has them (json.dumps' default)."""
+    import numpy as np
+    from pathlib import PurePath
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, PurePath):
+        return str(value)
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
 def _finite_or_null(value):
+    import numpy as np
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = _plain(value)
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
@@ -60,7 +76,8 @@ def main(argv=None) -> int:
             return 2
         if getattr(args, "json", False):
             # strict JSON: a value the model could not give (NaN) is null
-            print(json.dumps(_finite_or_null(result), indent=1, allow_nan=False))
+            print(json.dumps(_finite_or_null(result), indent=1, allow_nan=False,
+                             default=_plain))
         else:
             getattr(args, "printer", print_plain)(result)
         sys.stdout.flush()
