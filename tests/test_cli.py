@@ -367,3 +367,33 @@ def test_numpy_values_in_a_result_print_as_json_numbers(capsys, monkeypatch):
     assert main(["cij", "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == {"tap": 3, "rho": [0.5, 0.25], "X": None,
                                                     "taps": [1, 2]}
+
+
+def test_long_commands_say_what_they_do_on_stderr_unless_quiet(capsys, tmp_path, monkeypatch):
+    from types import SimpleNamespace
+    from tapcell.cli import theory_commands
+    code, out, err = run(capsys, "mc", "--delta", "0.2", "--runs", "1", "--size", "12",
+                         "--dA", "0", "--areas", "paper", "--json")
+    assert code == 0 and "mc: delta 0.2: 1 runs of 12 x 12 grains" in err
+    json.loads(out)                                           # stdout stays the JSON
+    code, _, err = run(capsys, "mc", "--delta", "0.2", "--runs", "1", "--size", "12",
+                       "--dA", "0", "--areas", "paper", "--quiet")
+    assert code == 0 and err == ""
+    # the minimal areas: one line before they are computed, none once cached
+    monkeypatch.setenv("TAPCELL_CACHE", str(tmp_path))
+    args = SimpleNamespace(quiet=False)
+    theory_commands._say_if_not_cached("areas", 0.3, 40, 15485863, args)
+    assert "areas: minimising the 13 configurations' areas at delta 0.3" in capsys.readouterr().err
+    (tmp_path / "minimal_areas_0.3_40_15485863.json").write_text("{}")
+    theory_commands._say_if_not_cached("areas", 0.3, 40, 15485863, args)
+    assert capsys.readouterr().err == ""
+
+
+def test_calibrate_reports_each_evaluation():
+    import numpy as np
+    from tapcell.theory.calibrate import calibrate
+    lines = []
+    triples = np.array([[0.2, 0.0996, 0.545], [0.3, 0.2355, 0.565]])
+    fit = calibrate(triples, M=300, L=69.0 * 300 / 6000, start=(0.8, 8.0), progress=lines.append)
+    assert len(lines) >= 3 and lines[0].startswith("evaluation 1: s = 0.80000, lambda = 8.0000")
+    assert fit["success"]

@@ -26,6 +26,14 @@ GRAND_CAVEAT = ("an artefact of the formula as written: ln Z(N) falls monotonica
                 "paper and every other command use N = L (canonical)")
 
 
+def _progress(command: str, args):
+    """A progress line on stderr per step of a long command, none with --quiet."""
+    import sys
+    if getattr(args, "quiet", False):
+        return None
+    return lambda text: print(f"{command}: {text}", file=sys.stderr, flush=True)
+
+
 def cmd_cij(args) -> dict:
     C = pair_counts()
     return {"groups": list(GROUPS), "C": C.tolist(), "sum": int(C.sum()),
@@ -257,7 +265,8 @@ def _fit_table(args) -> dict:
 
 
 def cmd_calibrate(args) -> dict:
-    result = calibrate(read_triples(args.data), M=args.M, L=args.L)
+    result = calibrate(read_triples(args.data), M=args.M, L=args.L,
+                       progress=_progress("calibrate", args))
     if args.write_preset:
         write_preset(result, args.write_preset,
                      source=f"tapcell calibrate {args.data} --M {args.M} --L {args.L}")
@@ -265,9 +274,21 @@ def cmd_calibrate(args) -> dict:
     return result
 
 
+def _say_if_not_cached(command, delta, starts, seed, args) -> None:
+    """One line before the minimal areas of a width are computed (tens of seconds, then
+    cached for every command that uses them)."""
+    from ..theory.minimal_areas import cache_folder
+    say = _progress(command, args)
+    path = cache_folder() / f"minimal_areas_{float(delta)!r}_{int(starts)}_{int(seed)}.json"
+    if say and not path.exists():
+        say(f"minimising the 13 configurations' areas at delta {delta:g} ({starts} starts "
+            f"each, about 30 s; kept in {path.parent} for the next command)")
+
+
 def cmd_areas(args) -> dict:
     delta_option(args.delta)
     require(args.starts >= 1, f"--starts must be >= 1, got {args.starts}")
+    _say_if_not_cached("areas", args.delta, args.starts, args.seed, args)
     table = minimal_area_table(args.delta, starts=args.starts, seed=args.seed)
     paper = minimal_areas(args.delta)
     computed = minimal_areas(args.delta, group_area_coefficients(
@@ -308,19 +329,32 @@ def cmd_mc(args) -> dict:
     else:
         thresholds = args.dA
 
+    say = _progress("mc", args)
+
     def per_configuration(delta):
-        return None if args.areas == "paper" else minimal_area_table(delta)
+        if args.areas == "paper":
+            return None
+        _say_if_not_cached("mc", delta, 40, SEED, args)
+        return minimal_area_table(delta)
+
+    def announced(delta):
+        if say:
+            say(f"delta {delta:g}: {args.runs} runs of {args.size} x {args.size} grains"
+                " (the first compiles the kernel, numba, once per machine)")
+        return delta
 
     if args.temperature:
         for t in args.temperature:
             require(t > 0 and np.isfinite(t),
                     f"--temperature must be finite numbers > 0, got {t}")
-        curves = [temperature_curve(d, args.temperature, runs=args.runs, size=args.size,
-                                    seed=args.seed, per_configuration=per_configuration(d))
+        curves = [temperature_curve(announced(d), args.temperature, runs=args.runs,
+                                    size=args.size, seed=args.seed,
+                                    per_configuration=per_configuration(d))
                   for d in args.delta]
     else:
-        curves = [order_parameter_curve(d, thresholds, runs=args.runs, size=args.size,
-                                        seed=args.seed, per_configuration=per_configuration(d),
+        curves = [order_parameter_curve(announced(d), thresholds, runs=args.runs,
+                                        size=args.size, seed=args.seed,
+                                        per_configuration=per_configuration(d),
                                         rule_at_zero=args.rule_at_zero)
                   for d in args.delta]
     result = {"curves": curves, "areas": args.areas, "rule_at_zero": args.rule_at_zero}
@@ -429,6 +463,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--M", type=int, default=GRAINS, help="grains of the cells")
     p.add_argument("--L", type=finite_float, default=float(LENGTH), help="cell length, d_p")
     p.add_argument("--write-preset", help="write the result as a model preset (JSON)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("mc", parents=[json_],
@@ -454,11 +489,15 @@ def add_parsers(sub) -> None:
     p.add_argument("--flips", action="store_true",
                    help="also the mean area change of a flip per group")
     p.add_argument("--plot", help="PNG of rho_a against dA")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_mc, printer=print_mc)
 
     p = sub.add_parser("areas", parents=[json_],
                        help="minimal Voronoi area of each configuration at delta")
     p.add_argument("--delta", type=finite_float, required=True, help="cell width W = (1 + delta) d_p, 0 < delta < 0.45")
-    p.add_argument("--starts", type=int, default=30, help="random starts per configuration")
+    p.add_argument("--starts", type=int, default=40,
+                   help="random starts per configuration (40: the table mc and "
+                        "edwards --areas computed use, one cache for all)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--seed", type=int, default=SEED, help="random seed")
     p.set_defaults(func=cmd_areas, printer=print_areas)

@@ -88,10 +88,12 @@ START_S = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
 START_LAMBDA = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 
 
-def calibrate(triples: np.ndarray, M: int = GRAINS, L: float = LENGTH, start=None) -> dict:
+def calibrate(triples: np.ndarray, M: int = GRAINS, L: float = LENGTH, start=None,
+              progress=None) -> dict:
     """Least-squares (s, lambda) for the triples; returns the fit and its residuals.
 
-    Without a start, the best point of a coarse (s, lambda) grid starts the fit."""
+    Without a start, the best point of a coarse (s, lambda) grid starts the fit.
+    progress(text), when given, hears of every evaluation of the model."""
     triples = np.asarray(triples, dtype=float)
     distinct = len({tuple(row[:3]) for row in triples})
     if distinct < 2:
@@ -99,8 +101,15 @@ def calibrate(triples: np.ndarray, M: int = GRAINS, L: float = LENGTH, start=Non
         raise ValueError(f"calibrate fits 2 parameters (s, lambda) and needs at least 2 "
                          f"distinct 'delta X rho_a' triples, got {distinct}")
 
+    evaluations = [0]
+
     def residuals(params):
-        return model_rho_a(triples, params[0], params[1], M, L) - triples[:, 2]
+        r = model_rho_a(triples, params[0], params[1], M, L) - triples[:, 2]
+        evaluations[0] += 1
+        if progress:
+            progress(f"evaluation {evaluations[0]}: s = {params[0]:.5f}, lambda = "
+                     f"{params[1]:.4f}, rms(rho_a) = {float(np.sqrt(np.mean(r**2))):.2e}")
+        return r
 
     if start is None:
         grid = [(s, lam) for s in START_S for lam in START_LAMBDA]
