@@ -567,3 +567,29 @@ def test_an_unpack_names_the_first_of_another_runs_files(tmp_path):
         (stale / name).write_text("x")
     with pytest.raises(CarryError, match="holds jammed.dump of another run"):
         unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
+def test_a_whole_study_is_unpacked_by_cell_as_the_workflow_lays_it_out(tmp_path, capsys):
+    """tapcell carry unpack --study STUDY --out OUT: every CELL/seedP of the study's carry
+    into OUT/runs/CELL/seedP; made again, what is there already is left alone."""
+    from tapcell.cli import main
+    for cell in ("coupled_0.2_0.3", "coupled_0.25_0.35"):
+        (tmp_path / "runs" / cell).mkdir(parents=True)
+        _packable_run(tmp_path / "runs" / cell / "seed1", 3)
+        assert pack(tmp_path / "runs" / cell, tmp_path / "study" / cell,
+                    echo=lambda m: None) == {"seed1": 3}
+    assert main(["carry", "unpack", "--study", str(tmp_path / "study"), "--out",
+                 str(tmp_path / "out"), "--json"]) == 0
+    import json
+    out = json.loads(capsys.readouterr().out)
+    assert out["taps"] == {"coupled_0.2_0.3/seed1": 3, "coupled_0.25_0.35/seed1": 3}
+    assert (tmp_path / "out" / "runs" / "coupled_0.2_0.3" / "seed1" / "tap.restart").exists()
+    assert main(["carry", "unpack", "--study", str(tmp_path / "study"), "--out",
+                 str(tmp_path / "out"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["taps"] == {}
+    assert main(["carry", "unpack", "--study", str(tmp_path / "nothing"), "--out", "x"]) == 2
+    assert "--study: no folder" in capsys.readouterr().err
+    assert main(["carry", "pack", "--study", str(tmp_path / "study"), "--out", "x"]) == 2
+    assert "--study is for unpack" in capsys.readouterr().err
+    assert main(["carry", "unpack", "--carry", "x"]) == 2
+    assert "give --dir and --carry" in capsys.readouterr().err

@@ -134,13 +134,48 @@ def cmd_experiment(args) -> dict:
             "scores": {str(S): w.scores for S, w in exp.results.windows.items()}}
 
 
+def _unpack_study(args, echo) -> dict:
+    """Every cell of a study's carry (STUDY/CELL/seedP) into OUT/runs/CELL, as the
+    workflow lays its runs out; a cell folder there already is left as it is."""
+    study, out = Path(args.study), Path(args.out)
+    cells = sorted(p for p in study.iterdir() if p.is_dir() and not p.name.startswith(".")
+                   and any(q.is_dir() and (q / "taps.txt").exists() for q in p.iterdir()))
+    require(bool(cells), f"--study: {study} holds no cell folders of carried runs "
+                         "(CELL/seedP with a taps.txt)")
+    done = {}
+    for cell in cells:
+        runs = out / "runs" / cell.name
+        fresh = [r.name for r in cell.iterdir() if r.is_dir() and (r / "taps.txt").exists()
+                 and not (runs / r.name / "taps.txt").exists()]
+        if not fresh:
+            echo(f"carry: {cell.name}: every run is in {runs} already")
+            continue
+        if any((runs / name).exists() for name in fresh):
+            raise UsageError(f"{runs} holds part of a run of {cell.name} without its "
+                             "taps.txt: unpack that cell by hand (tapcell carry unpack "
+                             "--dir ... --carry ...)")
+        for name, taps in unpack(cell, runs, echo=echo, unrecorded=args.unrecorded,
+                                 only=fresh).items():
+            done[f"{cell.name}/{name}"] = taps
+    return {"action": "unpack", "study": str(study), "out": str(out), "taps": done}
+
+
 def cmd_carry(args) -> dict:
     """Pack stopped runs into a carry folder, or unpack one to resume (tapcell.dem.carry)."""
+    stream = sys.stderr if args.json else sys.stdout
+    if args.study is not None:
+        require(args.action == "unpack", "--study is for unpack (pack a study's runs with "
+                                         "tapcell dem --carry, or per cell)")
+        require(args.out is not None and args.dir is None and args.carry is None,
+                "--study goes with --out (the workflow's out folder), without --dir and --carry")
+        require(Path(args.study).is_dir(), f"--study: no folder {args.study}")
+        return _unpack_study(args, lambda m: print(m, file=stream, flush=True))
+    require(args.dir is not None and args.carry is not None,
+            "give --dir and --carry (or, to unpack a whole study, --study and --out)")
     source, target = ((args.dir, args.carry) if args.action == "pack"
                       else (args.carry, args.dir))
     require(Path(source).is_dir(),
             f"{'--dir' if args.action == 'pack' else '--carry'}: no folder {source}")
-    stream = sys.stderr if args.json else sys.stdout
     echo = lambda m: print(m, file=stream, flush=True)      # noqa: E731
     require(not (args.unrecorded and args.action == "pack"),
             "--unrecorded is for unpack (pack always writes the carry's record)")
@@ -482,8 +517,11 @@ def add_parsers(sub) -> None:
                        help="pack stopped DEM runs into a folder small enough to commit "
                             "(restart, table, row counts), or unpack one to resume")
     p.add_argument("action", choices=["pack", "unpack"])
-    p.add_argument("--dir", required=True, help="the folder of the runs (one per cell)")
-    p.add_argument("--carry", required=True, help="the carry folder")
+    p.add_argument("--dir", help="the folder of the runs (one per cell)")
+    p.add_argument("--carry", help="the carry folder")
+    p.add_argument("--study", help="unpack: a study's carry (CELL/seedP, as runs/paper_study), "
+                                   "every cell into --out/runs/CELL")
+    p.add_argument("--out", help="with --study: the workflow's out folder (its config's out)")
     p.add_argument("--unrecorded", action="store_true",
                    help="unpack a carry that has no record.json (packed without one), "
                         "checked as far as it can be")

@@ -270,14 +270,15 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
     return done
 
 
-def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False) -> dict:
-    """Every run of carry into folder/<run>, ready to resume; every run of the carry is
-    checked (check_carried_run) before any is written, and a run folder that holds
-    anything of another run (a table, a dump, a log) is not touched."""
+def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False,
+           only=None) -> dict:
+    """Every run of carry (or those named in only) into folder/<run>, ready to resume;
+    every one is checked (check_carried_run) before any is written, and a run folder
+    that holds anything of another run (a table, a dump, a log) is not touched."""
     folder = Path(folder)
     done = {}
     finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
-    runs = _runs(carry)
+    runs = [r for r in _runs(carry) if only is None or r.name in only]
     for run in runs:        # every run is checked before any run is written
         check_carried_run(run, unrecorded=unrecorded)
         target = folder / run.name
