@@ -3,12 +3,9 @@ its flight, hold and sampling as it prints them, at a protocol other than the de
 
 import re
 
-import pytest
-
 from tapcell.dem.runfolder import RunFolder
 from tapcell.pipeline.protocol_scan import tap_phases
 
-pytestmark = pytest.mark.dem
 
 def test_the_phases_of_a_tap_are_fix_taps_flight_and_hold(lmp, repo, tmp_path):
     out = tmp_path / "run"
