@@ -333,6 +333,12 @@ class RunFolder:
         return states
 
     @property
+    def jammed_states(self) -> list:
+        """(tap, positions in m, groups, sides or None) of every jammed state in the dump
+        whose step is a tap of the table, in tap order as written."""
+        return self._dump_states
+
+    @property
     def _dump_frames(self) -> list:
         """_dump_states without the sides: (tap, positions, groups)."""
         return [state[:3] for state in self._dump_states]

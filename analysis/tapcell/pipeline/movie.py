@@ -63,7 +63,7 @@ def frame_states(run: RunFolder, first: int = 0, last: int | None = None) -> lis
     """(tap, positions in d_p, group, side) of every jammed state in the dump from tap
     first to last, with its compute's sides; RunFolderError if the dump has none."""
     dp = run.cell["dp"]
-    states = [(tap, pos / dp, group, side) for tap, pos, group, side in run._dump_states
+    states = [(tap, pos / dp, group, side) for tap, pos, group, side in run.jammed_states
               if tap >= first and (last is None or tap <= last)]
     if not states:
         raise RunFolderError(f"{run.path / 'jammed.dump'} holds no jammed state of taps "
