@@ -33,6 +33,15 @@ UNITS = ("Units: lengths in d_p; areas A (the Voronoi area of a grain's configur
          "compactivity X, the volume that plays the part of a temperature, in d_p^3.")
 
 
+def quiet_progress(command: str, args):
+    """A progress line on stderr per step of a long command (stdout keeps its table or
+    JSON); None with --quiet."""
+    import sys
+    if getattr(args, "quiet", False):
+        return None
+    return lambda text: print(f"{command}: {text}", file=sys.stderr, flush=True)
+
+
 class UsageError(Exception):
     """Bad input that the user can fix: printed as one line, exit code 2."""
 

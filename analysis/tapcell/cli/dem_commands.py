@@ -28,7 +28,7 @@ from ..pipeline.plots import plot_fractions, plot_height, plot_state
 from ..pipeline.run_report import make_report
 from ..theory.configurations import GROUPS
 from .common import (UsageError, deck_variables, dem_parent, finite_float, json_parent,
-                     require, study_parent)
+                     quiet_progress, require, study_parent)
 
 # Deck variables the commands set themselves.
 CELL_VARIABLES = ("taps", "out", "resume", "delta", "delta1", "delta2")
@@ -397,8 +397,7 @@ def cmd_report(args) -> dict:
             require((Path(run) / name).exists(), f"{run}: no {name} (a run folder of "
                                                  "tap_pure.in or tap_coupled.in is needed)")
     require(args.window >= 1, f"--window must be >= 1, got {args.window}")
-    echo = None if args.quiet else (lambda m: print(f"report: {m}", file=sys.stderr,
-                                                    flush=True))
+    echo = quiet_progress("report", args)
     summary = make_report(args.runs, Path(args.out), window=args.window,
                           snapshots=not args.no_snapshots, echo=echo)
     summary["report"] = str(Path(args.out) / "report.md")
@@ -415,7 +414,7 @@ def cmd_movie(args) -> dict:
     require(args.last is None or args.last >= args.first,
             f"--last {args.last} is before --first {args.first}")
     out = Path(args.out) if args.out else Path(args.run) / "movie"
-    echo = None if args.quiet else (lambda m: print(f"movie: {m}", file=sys.stderr, flush=True))
+    echo = quiet_progress("movie", args)
     try:
         result = make_movie(args.run, out, color=args.color, fps=args.fps,
                             mp4=not args.frames_only, first=args.first, last=args.last,

@@ -16,22 +16,14 @@ from ..theory import joint_readings
 from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
 from ..theory.pair_counts import pair_counts
-from .common import (UNITS, UsageError, areas_parent, check_model_args, delta_option, finite_float,
-                     json_parent, model_parent, require)
+from .common import (UNITS, UsageError, areas_parent, check_model_args, delta_option,
+                     finite_float, json_parent, model_parent, quiet_progress, require)
 
 
 #: what --grand prints with its numbers (docs/methods.md, "Grand canonical check")
 GRAND_CAVEAT = ("an artefact of the formula as written: ln Z(N) falls monotonically with "
                 "N for both presets, so <N> sits at the smallest N summed, not at L; the "
                 "paper and every other command use N = L (canonical)")
-
-
-def _progress(command: str, args):
-    """A progress line on stderr per step of a long command, none with --quiet."""
-    import sys
-    if getattr(args, "quiet", False):
-        return None
-    return lambda text: print(f"{command}: {text}", file=sys.stderr, flush=True)
 
 
 def cmd_cij(args) -> dict:
@@ -138,7 +130,6 @@ def print_coupled(result: dict) -> None:
 
 
 def cmd_readings(args) -> dict:
-    import sys
     names = None if args.reading == ["all"] else args.reading
     for name in names or []:
         require(name in joint_readings.READINGS or name in joint_readings.COUPLINGS_TOO,
@@ -158,8 +149,7 @@ def cmd_readings(args) -> dict:
         require(args.M // 2 <= joint_readings.EXACT_HALF_MAX,
                 f"--method exact: at most {2 * joint_readings.EXACT_HALF_MAX} grains (--M), "
                 f"got {args.M}")
-    progress = None if args.quiet else (lambda m: print(f"readings: {m}", file=sys.stderr,
-                                                        flush=True))
+    progress = quiet_progress("readings", args)
     result = dict(joint_readings.compare_readings(points, names, model=args.model,
                                                   method=args.method, M=args.M, L=args.L,
                                                   roughness=args.roughness, progress=progress))
@@ -266,7 +256,7 @@ def _fit_table(args) -> dict:
 
 def cmd_calibrate(args) -> dict:
     result = calibrate(read_triples(args.data), M=args.M, L=args.L,
-                       progress=_progress("calibrate", args))
+                       progress=quiet_progress("calibrate", args))
     if args.write_preset:
         write_preset(result, args.write_preset,
                      source=f"tapcell calibrate {args.data} --M {args.M} --L {args.L}")
@@ -277,9 +267,9 @@ def cmd_calibrate(args) -> dict:
 def _say_if_not_cached(command, delta, starts, seed, args) -> None:
     """One line before the minimal areas of a width are computed (tens of seconds, then
     cached for every command that uses them)."""
-    from ..theory.minimal_areas import cache_folder
-    say = _progress(command, args)
-    path = cache_folder() / f"minimal_areas_{float(delta)!r}_{int(starts)}_{int(seed)}.json"
+    from ..theory.minimal_areas import cache_path
+    say = quiet_progress(command, args)
+    path = cache_path(delta, starts, seed)
     if say and not path.exists():
         say(f"minimising the 13 configurations' areas at delta {delta:g} ({starts} starts "
             f"each, about 30 s; kept in {path.parent} for the next command)")
@@ -329,7 +319,7 @@ def cmd_mc(args) -> dict:
     else:
         thresholds = args.dA
 
-    say = _progress("mc", args)
+    say = quiet_progress("mc", args)
 
     def per_configuration(delta):
         if args.areas == "paper":

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..theory.configurations import CONFIG_OF_CODE, GROUP_OF_CONFIG
+from .runfolder import row_parts
 
 
 def in_xrange(x, lo, hi):
@@ -68,8 +69,7 @@ def cell_halves(cell: dict) -> list:
     none for a pure cell."""
     if cell["cell"] == "pure":
         return []
-    L = cell["length"] * cell["dp"]
-    return [(0.25 * L, 0.75 * L), (0.75 * L, 0.25 * L)]
+    return [(lo * cell["dp"], hi * cell["dp"]) for lo, hi in row_parts(cell).values()]
 
 
 @dataclass

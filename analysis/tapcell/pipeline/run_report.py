@@ -23,6 +23,7 @@ from ..dem.cell import Cell
 from ..dem.runfolder import RunFolder, Window
 from ..dem.windows import present_areas
 from ..files import save_figure, write_text_atomic
+from ..stats import mean_and_error
 from ..theory.configurations import GROUPS
 
 #: the report's record of the files it wrote, so that a report made again removes its
@@ -265,10 +266,7 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
 def _mean_area(area, rho) -> np.ndarray:
     """<A_i> over a window's taps, each tap's area counted only where the group has
     grains; NaN for a group absent from every tap (the compute writes 0 for it)."""
-    values = present_areas(area, rho)
-    with np.errstate(invalid="ignore"):
-        counts = np.isfinite(values).sum(axis=0)
-        return np.where(counts > 0, np.nansum(values, axis=0) / np.maximum(counts, 1), np.nan)
+    return mean_and_error(present_areas(area, rho))[0]
 
 
 def _remove_stale(out: Path, written) -> None:

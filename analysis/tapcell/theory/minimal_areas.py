@@ -128,12 +128,17 @@ def cache_folder() -> Path:
     return Path(base) / "tapcell"
 
 
+def cache_path(delta: float, starts: int, seed: int) -> Path:
+    """The file that keeps the table of (delta, starts, seed) between runs."""
+    return cache_folder() / f"minimal_areas_{float(delta)!r}_{int(starts)}_{int(seed)}.json"
+
+
 @lru_cache(maxsize=16)
 def _table(delta: float, starts: int, seed: int) -> tuple:
     """The 13 minimal areas, from the disk cache when this (delta, starts, seed) was
     computed before (a table costs seconds of optimisation), else computed and kept.
     A cache that cannot be read or written is only a warning."""
-    path = cache_folder() / f"minimal_areas_{delta!r}_{starts}_{seed}.json"
+    path = cache_path(delta, starts, seed)
     try:
         values = json.loads(path.read_text())["areas"]
         # an area is a positive finite number: anything else in the cache is recomputed
