@@ -593,3 +593,49 @@ def test_a_whole_study_is_unpacked_by_cell_as_the_workflow_lays_it_out(tmp_path,
     assert "--study is for unpack" in capsys.readouterr().err
     assert main(["carry", "unpack", "--carry", "x"]) == 2
     assert "give --dir and --carry" in capsys.readouterr().err
+
+
+def test_a_pack_leaves_another_runs_replacement_under_way_alone(tmp_path):
+    """Two runs of a cell pack into one carry folder at the same time: while run a's
+    carry is set aside (.a.replaced, between replace_folder's two renames), packing run
+    b must not give it its name back, which would make a's second rename fail."""
+    from tapcell.dem.carry import pack_runs
+    carry = _two_run_carry(tmp_path)
+    os.rename(carry / "a", carry / ".a.replaced")
+    pack_runs([tmp_path / "runs" / "b"], carry, echo=lambda m: None)
+    assert (carry / ".a.replaced").is_dir() and not (carry / "a").exists()
+    # a's own pack mends its own name (a replacement that was killed half way)
+    pack_runs([tmp_path / "runs" / "a"], carry, echo=lambda m: None)
+    assert (carry / "a" / "taps.txt").exists() and not (carry / ".a.replaced").exists()
+
+
+def test_stage_statuses_travel_with_the_carry_in_stage_order(tmp_path):
+    """A run's status_S<taps>.json and status.json are carried when they are statuses of
+    the carried taps (a later or unreadable one is left out, and said so) and come
+    back with their times in stage order, the run's status last: Snakemake takes an
+    output older than its input for out of date."""
+    import json
+    from tapcell.dem.carry import pack_runs
+    (tmp_path / "runs").mkdir()
+    run = _packable_run(tmp_path / "runs" / "seed1", 3)
+    for name, done in (("status_S10.json", 10), ("status_S1.json", 1), ("status_S3.json", 3),
+                       ("status.json", 3)):
+        (run / name).write_text(json.dumps({"status": "ok", "taps_done": done}))
+    (run / "status_S2.json").write_text("{not json")
+    said = []
+    pack_runs([run], tmp_path / "carry", echo=said.append)
+    carried = tmp_path / "carry" / "seed1"
+    assert sorted(p.name for p in carried.glob("status*")) == [
+        "status.json", "status_S1.json", "status_S3.json"]
+    assert any("status_S10.json" in m and "left out" in m for m in said)
+    assert any("status_S2.json" in m for m in said)
+    assert "status_S3.json" in json.loads((carried / "record.json").read_text())["files"]
+    unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None)
+    back = tmp_path / "back" / "seed1"
+    times = [(back / n).stat().st_mtime_ns
+             for n in ("status_S1.json", "status_S3.json", "status.json")]
+    assert times == sorted(times) and len(set(times)) == 3
+    # a status file in a folder being unpacked is the unpack's own, not another run's
+    (back / "taps.txt").unlink()
+    unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None)
+    assert (back / "taps.txt").exists()

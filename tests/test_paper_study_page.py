@@ -10,8 +10,8 @@ import pytest
 
 from tapcell.pipeline.paper_study_analysis import coupled_entry, pure_entry
 from tapcell.pipeline.paper_study_figures import series_band
-from tapcell.pipeline.paper_study_page import (_nan_to_null, area_lines, findings_lines,
-                                               page_lines, read_result, realisation_lines,
+from tapcell.pipeline.paper_study_page import (_nan_to_null, area_lines, details_lines,
+                                               findings_lines, read_result, realisation_lines,
                                                summary_lines)
 from tapcell.theory.calibrate import paper_dem_values
 from tests.conftest import REPO
@@ -149,7 +149,8 @@ def _one_realisation_coupled():
     """coupled_entry for one realisation: measured errors NaN, a prediction that lies
     far from the measurement in every coupling."""
     nan = [math.nan] * 5
-    halves = {k: {"rho": {"mean": [0.55, 0.25, 0.18, 0.015, 0.005], "stderr": nan}}
+    halves = {k: {"rho": {"mean": [0.55, 0.25, 0.18, 0.015, 0.005], "stderr": nan},
+                  "area": {"mean": [0.82, 0.83, 0.84, 0.85, 0.86], "stderr": nan}}
               for k in ("1", "2")}
     window = {"halves": halves, "height": {"mean": 71.7, "stderr": math.nan}, "seeds": [11]}
     couplings = {c: {"rho": {k: [0.70, 0.20, 0.08, 0.015, 0.005] for k in ("1", "2")},
@@ -224,7 +225,8 @@ def test_two_realisations_give_the_spread_beside_the_error():
     realisations 0.54 and 0.56 per half: mean 0.55, sd 0.0141, error 0.01."""
     runs = [[0.54, 0.26, 0.18, 0.015, 0.005], [0.56, 0.24, 0.18, 0.015, 0.005]]
     halves = {k: {"rho": {"mean": np.mean(runs, axis=0).tolist(),
-                          "stderr": (np.std(runs, axis=0, ddof=1) / math.sqrt(2)).tolist()}}
+                          "stderr": (np.std(runs, axis=0, ddof=1) / math.sqrt(2)).tolist()},
+                  "area": {"mean": [0.85] * 5, "stderr": [0.001] * 5}}
               for k in ("1", "2")}
     window = {"halves": halves, "height": {"mean": 71.7, "stderr": 0.1}, "seeds": [11, 13]}
     couplings = {"equal-c": {"rho": {k: [0.55, 0.25, 0.18, 0.015, 0.005] for k in ("1", "2")},
@@ -237,11 +239,11 @@ def test_two_realisations_give_the_spread_beside_the_error():
     entry = coupled_entry(window, prediction, extras)
     assert entry["measured_sd"]["1"]["a"] == pytest.approx(0.02 / math.sqrt(2))
     assert entry["agree"] == {"equal-c": True}
-    lines = page_lines({"pure": {}, "coupled": {"0.25|0.35": {100: entry}}, "grains": 6000,
+    lines = details_lines({"pure": {}, "coupled": {"0.25|0.35": {100: entry}}, "grains": 6000,
                         "window": 10}, "cmd", "abc1234", {})
     assert "### 0.25|0.35, S = 100 (2 realisations, mean X = 0.2600 ± 0.0020)" in lines
     assert "| 1 | DEM | 0.550 ± 0.010 (sd 0.014) | 0.250 ± 0.010 |" in "\n".join(lines)
-    one = page_lines({"pure": {}, "coupled": {"0.25|0.35": {100: _one_realisation_coupled()}},
+    one = details_lines({"pure": {}, "coupled": {"0.25|0.35": {100: _one_realisation_coupled()}},
                       "grains": 6000, "window": 10}, "cmd", "abc1234", {})
     assert "### 0.25|0.35, S = 100 (1 realisation, mean X = 0.2600 ± 0.0020)" in one
     assert "| 1 | DEM | 0.550 | 0.250 |" in "\n".join(one)

@@ -205,7 +205,8 @@ def test_a_failed_fit_predicts_nothing_for_every_coupling():
         assert np.isnan(out[c]["rho"]).all() and np.isnan(out[c]["top"]).all()
         # the shapes of an answer: (half, group) and (half,)
         assert {q: out[c][q].shape for q in out[c]} == {
-            "rho": (2, 5), "grains": (2,), "grains_per_half_row": (2,), "top": (2,)}
+            "rho": (2, 5), "area": (2, 5), "grains": (2,), "grains_per_half_row": (2,),
+            "top": (2,)}
 
 
 def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_processes(
@@ -739,7 +740,8 @@ def test_the_top_difference_error_is_the_spread_of_the_resampled_differences(mon
     difference = 2.0 * (1.0 + np.arange(resamples))
 
     def prediction(top):
-        return {"independent": {"rho": np.full((2, 5), 0.2), "grains": np.full(2, 100.0),
+        return {"independent": {"rho": np.full((2, 5), 0.2), "area": np.full((2, 5), 0.85),
+                                "grains": np.full(2, 100.0),
                                 "grains_per_half_row": np.full(2, 10.0),
                                 "top": np.asarray(top, dtype=float)}}
 
@@ -849,3 +851,14 @@ def test_a_window_end_of_zero_is_named_as_no_whole_number_of_taps():
     with pytest.raises(ValueError, match=re.escape("config: windows must be a whole number "
                                                    ">= 1, got 0")):
         validate_config(config)
+
+
+def test_a_couplings_areas_are_each_halfs_mean_areas_at_its_rho():
+    """Fig. 6 draws rho_i against <A_i>: the predicted <A_i> of each half is the
+    model's mean area at the half's own rho and width, so a wider half has larger areas."""
+    import tapcell.pipeline.study as study
+    from tapcell.theory.model import mean_areas
+    out = study.joint_at(0.2, 0.1, 0.3, 0.25, couplings=("independent",))["independent"]
+    for k, delta in enumerate((0.2, 0.3)):
+        np.testing.assert_allclose(out["area"][k], mean_areas(out["rho"][k], delta), rtol=1e-12)
+    assert (out["area"][1] != out["area"][0]).all()

@@ -67,12 +67,15 @@ def replace_folder(staged, target) -> None:
         shutil.rmtree(aside)
 
 
-def finish_replacing(folder, echo=print) -> None:
+def finish_replacing(folder, echo=print, only=None) -> None:
     """Mend what a replace_folder stopped half way left in folder: an old folder set
     aside whose successor never took its name gets its name back; one whose successor
-    did is removed."""
+    did is removed.  only: mend these names alone (a writer's own, while other
+    processes may be replacing theirs in the same folder)."""
     for aside in sorted(Path(folder).glob(".*" + ASIDE)):
         target = aside.with_name(aside.name[1:-len(ASIDE)])
+        if only is not None and target.name not in only:
+            continue
         if _mend(target):
             echo(f"{target}: restored as it was before an interrupted replacement")
 

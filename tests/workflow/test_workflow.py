@@ -71,8 +71,19 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     assert set(coupled["agree"]) == set(coupled["predicted"])
     files = write_outputs(result, tmp_path, "test", "abc")
     page = (tmp_path / "paper_study.md").read_text()
-    assert "| 0.3 | 4 | 2 |" in page and "equal-c" in page and "## Realisations" in page
-    assert "The halves' shape" in page and "| own-x |" in page
+    details = (tmp_path / "paper_study_details.md").read_text()
+    assert "| 0.3 | 4 | 2 |" in details and "equal-c" in details
+    assert "## Realisations" in details
+    assert "The halves' shape" in details and "| own-x |" in details
+    # the page at a glance: the comparison, each half a row, every figure linked
+    assert "| pure 0.3 | 4 | 2 | — |" in page and "| 0.2|0.3 wide | 4 | 2 |" in page
+    assert all(f"]({Path(name).name})" in page for key, name in files.items()
+               if key not in ("page", "details", "json", "stripes"))
+    assert len(page.splitlines()) <= 120
+    # Fig. 6 draws rho_i against <A_i>: every coupling's areas per half
+    assert len(coupled["predicted"]["equal-c"]["1"]["area"]) == 5
+    assert coupled["area"]["1"]["a"] == \
+        agg["coupled_0.2_0.3"]["windows"]["4"]["halves"]["1"]["area"]["mean"][0]
     back = json.loads((tmp_path / "paper_study.json").read_text())
     assert back["pure"]["0.2"]["4"]["realisations"] == 2
     assert {"fig4", "series", "stripes", "fig6 0.2|0.3"} <= set(files)
@@ -84,7 +95,7 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     page says it has not finished."""
     import yaml
     from tapcell.pipeline.paper_study_analysis import analyse, run_record
-    from tapcell.pipeline.paper_study_page import page_lines
+    from tapcell.pipeline.paper_study_page import details_lines
     from tapcell.pipeline.study import study_runs
     study = tmp_path / "study"
     shutil.copytree(straight / "runs", study / "runs")
@@ -104,7 +115,7 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
         agg["pure_0.3"]["windows"]["4"]["rho"]["mean"][0], abs=1e-12)
     assert result["runs_finished"] == 3 and result["runs_planned"] == 4
     assert result["runs_in_progress"] == {"pure_0.3/seed15485867": 4}
-    page = "\n".join(page_lines(result, "test", "abc", {}))
+    page = "\n".join(details_lines(result, "test", "abc", {}))
     assert "pure_0.3/seed15485867 (4 taps)" in page
     # Finished but its statistics not made yet (the workflow's status only): finished.
     (going / "status.json").write_text(json.dumps({"status": "ok", "taps_done": 4}))
@@ -223,3 +234,47 @@ def test_tapcell_stop_ends_the_study_it_names_and_it_goes_on_afterwards(tmp_path
             if l[:1].isdigit()]
     assert taps == list(range(31))
     assert (out / "report" / "report.md").exists()
+
+
+def _dem_jobs(out: str) -> int:
+    """The dem jobs a dry run plans (0 when its job table has none)."""
+    for line in out.splitlines():
+        if line.split()[:1] == ["dem"] and len(line.split()) == 2:
+            return int(line.split()[1])
+    return 0
+
+
+def test_an_unpacked_study_plans_only_the_stages_left(tmp_path):
+    """The stage statuses travel with the carry: a study carried after its first stage
+    and unpacked elsewhere (tapcell carry unpack --study) plans its second stage and
+    not its first; carried to the end, it plans no DEM at all."""
+    config = tmp_path / "staged.yaml"
+    config.write_text(f"out: {tmp_path}/study\ngrains: 276\nwindow: 1\nranks: 1\n"
+                      "pure: [0.2]\ncoupled: []\ntaps: 3\nwindows: [1, 3]\n"
+                      f"seeds: [15485863, 32452843]\ncarry: {tmp_path}/carry\ncarry_every: 1\n"
+                      "deck: {length: 23}\nbootstrap: 2\n")
+    first = [f"{tmp_path}/study/runs/pure_0.2/seed{s}/status_S1.json"
+             for s in (15485863, 32452843)]
+    code, log = snakemake("--cores", "2", "--configfile", str(config), "--", *first)
+    assert code == 0, log[-4000:]
+    carried = tmp_path / "carry" / "pure_0.2" / "seed15485863"
+    assert (carried / "status_S1.json").exists() and not (carried / "status_S3.json").exists()
+
+    def unpacked_plan(name):
+        out = tmp_path / name
+        code = subprocess.run(["tapcell", "carry", "unpack", "--study", str(tmp_path / "carry"),
+                               "--out", str(out)], capture_output=True, text=True).returncode
+        assert code == 0
+        code, plan = snakemake("-n", "--configfile", str(config), "--config", f"out={out}")
+        assert code == 0, plan[-3000:]
+        return plan
+
+    plan = unpacked_plan("elsewhere")
+    assert _dem_jobs(plan) == 2
+    assert "wildcards: cell=pure_0.2, seed=15485863, stage=3" in plan
+    assert "stage=1" not in plan
+    code, log = snakemake("--cores", "2", "--configfile", str(config))
+    assert code == 0, log[-4000:]
+    assert (carried / "status_S3.json").exists(), log[-6000:]
+    assert json.loads((carried / "status_S3.json").read_text())["taps_done"] == 3
+    assert _dem_jobs(unpacked_plan("finished")) == 0

@@ -95,9 +95,25 @@ def cmd_dem(args) -> dict:
     status["seconds"] = time.time() - start
     if args.status:
         write_text_atomic(args.status, json.dumps(status, indent=1))
+        if args.carry is not None and status["status"] == "ok":
+            _carry_status(folder, Path(args.status), Path(args.carry), echo)
     elif status["status"] != "ok":
         raise UsageError(status["error"])
     return status
+
+
+def _carry_status(folder: Path, status: Path, carry: Path, echo) -> None:
+    """The run packed once more, now that its stage's status is written, so that the
+    status travels with the carry (tapcell.dem.carry).  The stage is done either way: a
+    pack that fails leaves the carry a stage behind, which the workflow runs again as a
+    skip, and is only reported."""
+    if status.resolve().parent != folder.resolve():
+        return          # a status outside the run folder is not the run's to carry
+    try:
+        pack_runs([folder], carry, echo=echo)
+    except (CarryError, OSError) as err:
+        echo(f"WARNING: the stage's status was not carried ({err}); the carry holds the "
+             "taps, and the stage runs again as a skip where it is unpacked")
 
 
 def cmd_experiment(args) -> dict:

@@ -10,7 +10,10 @@ per run, what resuming it and analysing it later need:
 - ``rows.txt``: grains per lattice row of every tap whose jammed state is in the run's dump
   (or came with an earlier carry), and for the coupled cell the top and the grains of
   each half and the narrow half's 30-degree triangle counts, so that the per-tap series
-  and the triangle statistics survive without the dump (tapcell.dem.runfolder).
+  and the triangle statistics survive without the dump (tapcell.dem.runfolder);
+- the workflow's stage statuses (``status_S<taps>.json``, ``status.json``) of the
+  stages the carried taps have finished, so that Snakemake on the unpacked study plans
+  only the stages left.
 
 The dump stays behind: what else needs it (classify, the per-grain figures) is for the
 taps after the carry point.
@@ -31,7 +34,10 @@ from __future__ import annotations
 import hashlib
 import json
 import lzma
+import os
+import re
 import shutil
+import time
 import zlib
 from pathlib import Path
 
@@ -54,6 +60,9 @@ RECORD = "record.json"
 # run's, which the resumed run would append to.
 UNPACKED = (RESTART, ROWS, SIDES, *COPIED, *OPTIONAL)
 LOCKS = (RUN_LOCK, DEM_LOCK)
+# The workflow's status of each stage of a run (rule dem's output), and of the whole run.
+STAGE_STATUS = re.compile(r"status_S([0-9]+)\.json")
+RUN_STATUS = "status.json"
 
 
 class CarryError(TapcellError):
@@ -67,6 +76,39 @@ def _runs(folder: Path) -> list[Path]:
     if not runs:
         raise CarryError(f"{folder}: no run folders (with a taps.txt) in it")
     return runs
+
+
+def is_status(name: str) -> bool:
+    """A stage's status file (status_S<taps>.json) or the run's (status.json)."""
+    return name == RUN_STATUS or STAGE_STATUS.fullmatch(name) is not None
+
+
+def _status_order(name: str) -> tuple:
+    """Stages in the order of their taps, the run's status (a copy of its last
+    stage's) after them: the order Snakemake needs their times in."""
+    match = STAGE_STATUS.fullmatch(name)
+    return (0, int(match.group(1))) if match else (1, 0)
+
+
+def stage_statuses(run: Path, taps: int, echo=print) -> list[str]:
+    """The status files of run that the carry of its first `taps` taps may hold: each
+    a JSON object whose taps_done is at most taps (a status of taps the carry does not
+    hold would tell Snakemake a stage is done that the unpacked run has not done)."""
+    names = []
+    for path in sorted(Path(run).iterdir(), key=lambda p: _status_order(p.name)):
+        if not (path.is_file() and is_status(path.name)):
+            continue
+        try:
+            status = json.loads(path.read_text())
+            done = status["taps_done"]
+            carried = done is not None and int(done) <= taps
+        except (OSError, ValueError, KeyError, TypeError):
+            carried = False
+        if carried:
+            names.append(path.name)
+        else:
+            echo(f"carry: {path} is not a status of the carried taps 0..{taps}: left out")
+    return names
 
 
 def _check_replaceable(run: Path, target: Path) -> None:
@@ -197,6 +239,18 @@ def _copy(source: Path, target: Path) -> None:
         write_file_atomic(target, lambda out: shutil.copyfileobj(src, out))
 
 
+def _copy_statuses(run: Path, target: Path) -> None:
+    """The carried status files into target, their times a millisecond apart in stage
+    order: Snakemake takes an output older than its input for out of date, and files
+    written within one clock tick of the kernel share a time."""
+    names = sorted((p.name for p in run.iterdir() if is_status(p.name)), key=_status_order)
+    start = time.time_ns() - 1_000_000 * len(names)
+    for k, name in enumerate(names):
+        _copy(run / name, target / name)
+        stamp = start + 1_000_000 * k
+        os.utime(target / name, ns=(stamp, stamp))
+
+
 def _compress(source: Path, target: Path) -> None:
     def fill(out):
         with open(source, "rb") as src, lzma.LZMAFile(out, "wb") as packed:
@@ -223,7 +277,10 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
     done, contents = {}, {}
     runs = [Path(run) for run in runs]
     if carry.is_dir():
-        finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"))
+        # only these runs' own: the workflow packs other runs of a cell into the same
+        # folder at the same time, each under its own run's lock
+        finish_replacing(carry, echo=lambda m: echo(f"carry: {m}"),
+                         only={run.name for run in runs})
     for run in runs:        # every run is checked before any carry is written
         for lock in (RUN_LOCK,) if own_lock else (RUN_LOCK, DEM_LOCK):
             holder = lock_holder(run / lock)
@@ -256,6 +313,8 @@ def pack_runs(runs, carry: Path, echo=print, own_lock: bool = False) -> dict:
         try:
             for name in COPIED + tuple(n for n in OPTIONAL if (run / n).exists()):
                 _copy(run / name, staged / name)
+            for name in stage_statuses(run, taps, echo):
+                _copy(run / name, staged / name)
             write_rows(staged / ROWS, series.row_tap, series.columns)
             if sides is not None:
                 write_sides(staged / SIDES, *sides)
@@ -287,7 +346,8 @@ def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False,
         if target.is_dir():
             # files a half-done unpack left are its own; anything else is another run's
             foreign = sorted(p.name for p in target.iterdir() if p.name not in UNPACKED
-                             and p.name not in LOCKS and not p.name.endswith(".partial"))
+                             and not is_status(p.name) and p.name not in LOCKS
+                             and not p.name.endswith(".partial"))
             if foreign:
                 raise CarryError(f"{target} holds {foreign[0]} of another run (a resumed run "
                                  "would go on writing into it): move it away, nothing was "
@@ -298,8 +358,10 @@ def unpack(carry: Path, folder: Path, echo=print, unrecorded: bool = False,
         _decompress(run / (RESTART + ".xz"), target / RESTART)
         # taps.txt last: a run folder unpacked half way has none, and unpacks again
         optional = (n for n in (*OPTIONAL, SIDES) if (run / n).exists())
-        for name in (ROWS, *optional, "cell.txt", "taps.txt"):
+        for name in (ROWS, *optional, "cell.txt"):
             _copy(run / name, target / name)
+        _copy_statuses(run, target)
+        _copy(run / "taps.txt", target / "taps.txt")
         done[run.name] = taps_done(target)
         echo(f"carry: {run.name}: {done[run.name]} taps unpacked into {target}")
     return done

@@ -234,12 +234,15 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
     judged = len(extras) > 1
     measured = {k: rho_dict(window["halves"][k]["rho"]["mean"]) for k in ("1", "2")}
     measured_err = {k: rho_dict(window["halves"][k]["rho"]["stderr"]) for k in ("1", "2")}
+    # <A_i> / d_p^2 per half: Fig. 6 draws rho_i against it
+    area = {k: rho_dict(window["halves"][k]["area"]["mean"]) for k in ("1", "2")}
+    area_err = {k: rho_dict(window["halves"][k]["area"]["stderr"]) for k in ("1", "2")}
     predicted, predicted_err, agree, rms = {}, {}, {}, {}
     for coupling, c in prediction["couplings"].items():
         predicted[coupling] = {k: rho_dict(c["rho"][k]) for k in ("1", "2")}
         errors = c["stderr"] or {k: [math.nan] * 5 for k in ("1", "2")}
         predicted_err[coupling] = {k: rho_dict(errors[k]) for k in ("1", "2")}
-        for quantity in ("grains", "grains_per_half_row", "top"):
+        for quantity in ("area", "grains", "grains_per_half_row", "top"):
             if quantity in c:            # predictions made before the halves' shapes: none
                 err = c[quantity + "_stderr"] or {"1": math.nan, "2": math.nan}
                 for k in ("1", "2"):
@@ -257,7 +260,8 @@ def coupled_entry(window: dict, prediction: dict, extras: list) -> dict:
                 ok = ok and abs(d) <= AGREE_SIGMAS * sigma
         agree[coupling] = bool(ok) if judged else None
         rms[coupling] = float(np.sqrt(np.mean(np.square(diffs))))
-    entry = {"measured": measured, "measured_err": measured_err, "predicted": predicted,
+    entry = {"measured": measured, "measured_err": measured_err, "area": area,
+             "area_err": area_err, "predicted": predicted,
              "predicted_err": predicted_err, "X": prediction["X"],
              "X_err": prediction["X_spread"]["stderr"], "agree": agree, "rms": rms,
              "realisations": len(extras), "seeds": window.get("seeds"),

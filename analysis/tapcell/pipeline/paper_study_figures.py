@@ -1,5 +1,6 @@
-"""The paper study's figures (Fig. 4, Fig. 6, rho_a(S) over realisations, SM Fig. S3)
-from the result of paper_study_analysis.analyse."""
+"""The paper study's figures (Fig. 4 and Fig. 6 as the paper draws them, rho_a(S) per
+cell against the paper's points, SM Fig. S3) from the result of
+paper_study_analysis.analyse."""
 
 from __future__ import annotations
 
@@ -7,8 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dem.cell import Cell
 from ..files import save_figure
+from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
+from ..theory.joint_readings import read_coupled_points
+from .paper_study_compare import comparisons
 from .plots import GROUP_COLOURS
 
 
@@ -25,58 +30,79 @@ def _first_window(result: dict) -> int | None:
 
 
 def plot_fig4(path, result: dict, S: int | None = None) -> bool:
-    """rho_i against <A_i> of the pure cells at S (default: the first window): DEM with
-    error bars, the model at the fitted X (x: N = L; +: the measured N)."""
+    """Fig. 4, one panel per width as the paper draws it: rho_i against <A_i> of the
+    pure cells at S (default: the first window), the DEM with error bars, the model at
+    the fitted X (x: N = L; +: the measured N)."""
     S = S or _first_window(result)
     cells = [(d, e[S]) for d, e in sorted(result["pure"].items(), key=lambda kv: float(kv[0]))
              if S in e]
     if not cells:
         return False
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
-    for k, g in enumerate(GROUPS):
-        area = [e["area"][g] for _, e in cells]
-        ax.errorbar(area, [e["rho"][g] for _, e in cells],
-                    xerr=[e["area_err"][g] for _, e in cells],
-                    yerr=[e["rho_err"][g] for _, e in cells], fmt="o", ms=4,
-                    color=GROUP_COLOURS[k], label=f"{g} (DEM)")
-        for key, marker in (("", "x"), ("_at_N", "+")):
-            model = [(e["model_area" + key][g], e["model_rho" + key][g]) for _, e in cells
-                     if "model_rho" + key in e]
-            if model:
-                ax.plot(*zip(*model), marker, color=GROUP_COLOURS[k], ms=6)
-    ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
-    ax.set_ylabel(r"$\rho_i$")
-    ax.set_title(f"pure cells at S = {S}: DEM (dots) and the model at the fitted X "
+    fig, axes = plt.subplots(1, len(cells), figsize=(2.7 * len(cells) + 0.6, 3.2), dpi=120,
+                             squeeze=False, sharey=True)
+    for ax, (delta, e) in zip(axes[0], cells):
+        for k, g in enumerate(GROUPS):
+            if not np.isfinite(e["area"][g]):
+                continue              # a group with no grains has no <A_i>
+            ax.errorbar(e["area"][g], e["rho"][g], xerr=e["area_err"][g],
+                        yerr=e["rho_err"][g], fmt="o", ms=4, color=GROUP_COLOURS[k],
+                        label=g)
+            for key, marker in (("", "x"), ("_at_N", "+")):
+                if "model_rho" + key in e:
+                    ax.plot(e["model_area" + key][g], e["model_rho" + key][g], marker,
+                            color=GROUP_COLOURS[k], ms=6)
+        ax.set_title(f"delta = {delta} (R = {e['realisations']})", fontsize=8)
+        ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
+        ax.tick_params(labelsize=7)
+    axes[0][0].set_ylabel(r"$\rho_i$")
+    axes[0][0].legend(fontsize=7, title="group", title_fontsize=7)
+    fig.suptitle(f"pure cells at S = {S}: DEM (dots) and the model at the fitted X "
                  "(x: N = L, +: the measured N)", fontsize=8)
-    ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
     return True
 
 
+COUPLING_MARKERS = ("s", "^", "v", "D", "P", "X", "*")
+
+
 def plot_fig6(path, entries: dict) -> None:
-    """Coupled cell, per half and S: measured rho_i and every coupling's prediction."""
+    """Fig. 6 of a coupled cell, as the paper draws it: per S (rows) and half
+    (columns), rho_i against <A_i>, the DEM with error bars (dots, one colour per
+    group) and every coupling's prediction at its own <A_i> (open markers, one shape
+    per coupling, in the group's colour)."""
     plt = _pyplot()
     S_list = sorted(entries)
-    fig, axes = plt.subplots(len(S_list), 2, figsize=(8, 2.6 * len(S_list)), dpi=110,
+    fig, axes = plt.subplots(len(S_list), 2, figsize=(8, 3 * len(S_list)), dpi=110,
                              squeeze=False)
-    x = np.arange(5)
     for row, S in enumerate(S_list):
         e = entries[S]
         for col, k in enumerate(("1", "2")):
             ax = axes[row][col]
-            ax.errorbar(x, [e["measured"][k][g] for g in GROUPS],
-                        yerr=[e["measured_err"][k][g] for g in GROUPS], fmt="ko", ms=4,
-                        label="DEM")
+            for i, g in enumerate(GROUPS):
+                area = e.get("area", {}).get(k, {}).get(g, np.nan)
+                if not np.isfinite(area):
+                    continue
+                ax.errorbar(area, e["measured"][k][g], xerr=e["area_err"][k][g],
+                            yerr=e["measured_err"][k][g], fmt="o", ms=5,
+                            color=GROUP_COLOURS[i], label=f"{g} (DEM)")
             for n, c in enumerate(e["predicted"]):
-                ax.errorbar(x + 0.12 * (n + 1), [e["predicted"][c][k][g] for g in GROUPS],
-                            yerr=[e["predicted_err"][c][k][g] for g in GROUPS], fmt="s",
-                            mfc="none", ms=4, label=c)
-            ax.set_xticks(x, [rf"$\rho_{g}$" for g in GROUPS])
-            ax.set_title(f"S = {S}, half {k} ({'narrow' if k == '1' else 'wide'})", fontsize=8)
-            ax.legend(fontsize=6)
+                pred = e["predicted"][c][k]
+                if "area" not in pred:
+                    continue              # a prediction made before the halves' areas
+                marker = COUPLING_MARKERS[n % len(COUPLING_MARKERS)]
+                for i, g in enumerate(GROUPS):     # the group's colour, the coupling's mark
+                    ax.plot(pred["area"][i], pred[g], marker, mfc="none", ms=5,
+                            color=GROUP_COLOURS[i])
+                ax.plot([], [], marker, mfc="none", ms=5, color="#444444", label=c)
+            ax.set_title(f"S = {S}, half {k} ({'narrow' if k == '1' else 'wide'}), "
+                         f"R = {e['realisations']}", fontsize=8)
+            ax.set_xlabel(r"$\langle A_i \rangle / d_p^2$")
+            ax.set_ylabel(r"$\rho_i$")
+            ax.tick_params(labelsize=7)
+    axes[0][1].legend(fontsize=6, ncol=2)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
@@ -99,35 +125,71 @@ def series_band(per_seed: dict, part: str) -> tuple:
     return taps, mean, sd, count
 
 
-def plot_series(path, series: dict) -> None:
-    """rho_a per tap: mean over the realisations that reached the tap, with a band of
-    one standard deviation where there are two or more; on a linear and on a
-    logarithmic tap axis (tapped packings compact roughly as ln S, a straight line
-    there)."""
+def _panels(count: int):
+    """(rows, columns) of a grid of count panels, at most three a row."""
+    columns = min(count, 3)
+    return -(-count // columns), columns
+
+
+def plot_against_paper(path, result: dict) -> bool:
+    """rho_a(S) per cell on a logarithmic tap axis (tapped packings compact roughly as
+    ln S): the mean over the realisations that reached each tap with a band of one
+    standard deviation, our windows' means with their standard errors, and the
+    paper's points (its DEM for the pure cells; for the coupled cell its joint
+    calculation, per half)."""
+    series = result["series"]
+    if not series:
+        return False
+    paper = {}
+    for r in comparisons(result):
+        paper.setdefault(r.cell, []).append(r)
+    published = {f"pure {d}": sorted(v.items()) for d, v in paper_dem_values().items()}
+    for p in read_coupled_points():
+        if p.rho_a:
+            pair = "|".join(f"{d:g}" for d in p.deltas)
+            for k, half in enumerate(("narrow", "wide")):
+                published.setdefault(f"{pair} {half}", []).append((p.S, (p.X, p.rho_a[k])))
+    names = sorted(series, key=lambda n: (not n.startswith("pure"), n))
+    rows, columns = _panels(len(names))
     plt = _pyplot()
-    fig, (ax, log_ax) = plt.subplots(1, 2, figsize=(11, 4), dpi=120)
-    for cell, per_seed in sorted(series.items()):
+    fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 2.9 * rows), dpi=110,
+                             squeeze=False, sharey=True)
+    for ax in axes.flat[len(names):]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.flat, names):
+        per_seed = series[name]
+        cell_of = Cell.parse(name)
+        label = f"pure {cell_of.label}" if cell_of.kind == "pure" else cell_of.label
         parts = [p for p in next(iter(per_seed.values())) if p != "tap"]
         for part in parts:
             taps, mean, sd, count = series_band(per_seed, part)
-            label = cell if part == "cell" else f"{cell} half {part}"
-            runs = str(count.max()) if count.min() == count.max() else \
-                f"{count.max()}; {count[-1]} at tap {int(taps[-1])}"
-            line, = ax.plot(taps, mean, lw=1, label=f"{label} ({runs})")
-            ax.fill_between(taps, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
+            cell = label if part == "cell" else f"{label} {'narrow' if part == '1' else 'wide'}"
             tapped = taps >= 1                  # tap 0, the settled filling, has no ln S
-            log_ax.plot(taps[tapped], mean[tapped], lw=1, color=line.get_color())
-            log_ax.fill_between(taps[tapped], (mean - sd)[tapped], (mean + sd)[tapped],
-                                color=line.get_color(), alpha=0.2)
-    for axis in (ax, log_ax):
-        axis.set_xlabel("tap S")
-        axis.set_ylabel(r"$\rho_a$")
-    log_ax.set_xscale("log")
-    log_ax.set_title("logarithmic tap axis", fontsize=8)
-    ax.legend(fontsize=6, ncol=2, title="(realisations)", title_fontsize=6)
+            line, = ax.plot(taps[tapped], mean[tapped], lw=1,
+                            label=f"ours, {'' if part == 'cell' else cell.split()[-1] + ', '}"
+                                  f"R = {count.max()}")
+            ax.fill_between(taps[tapped], (mean - sd)[tapped], (mean + sd)[tapped],
+                            color=line.get_color(), alpha=0.2)
+            windows = paper.get(cell, [])
+            ax.errorbar([w.S for w in windows], [w.rho_a for w in windows],
+                        yerr=[w.rho_a_err for w in windows], fmt="o", ms=3,
+                        color=line.get_color())
+            points = published.get(cell, [])
+            if points:
+                source = "DEM" if part == "cell" else "calc."
+                ax.plot([S for S, _ in points], [v[1] for _, v in points], "*", ms=9,
+                        mfc="none", color=line.get_color(), label=f"paper ({source})")
+        ax.set_xscale("log")
+        ax.set_title(label, fontsize=8)
+        ax.set_xlabel("tap S", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6)
+    for row in axes:
+        row[0].set_ylabel(r"$\rho_a$")
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+    return True
 
 
 def plot_stripes(path, result: dict, S: int | None = None) -> bool:
@@ -167,8 +229,7 @@ def plot_figures(result: dict, out, prefix: str = "paper_study") -> dict:
     figures = {}
     if plot_fig4(out / f"{prefix}_fig4.png", result):
         figures["fig4"] = f"{prefix}_fig4.png"
-    if result["series"]:
-        plot_series(out / f"{prefix}_series.png", result["series"])
+    if plot_against_paper(out / f"{prefix}_series.png", result):
         figures["series"] = f"{prefix}_series.png"
     if plot_stripes(out / f"{prefix}_stripes.png", result):
         figures["stripes"] = f"{prefix}_stripes.png"

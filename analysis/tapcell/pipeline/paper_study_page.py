@@ -1,6 +1,7 @@
-"""The paper study's page (docs/results/paper_study.md), its JSON and README's summary
-table, from the result of paper_study_analysis.analyse; write_outputs writes them with
-the figures (paper_study_figures)."""
+"""The paper study's page (docs/results/paper_study.md: against the paper at a glance),
+its details page (every table), its JSON and README's summary table, from the result
+of paper_study_analysis.analyse; write_outputs writes them with the figures
+(paper_study_figures)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import numpy as np
 from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 from .paper_study_analysis import AGREE_SIGMAS
+from .paper_study_compare import comparison_lines, comparisons
 from .paper_study_figures import plot_figures
 from .study import int_windows
 
@@ -115,8 +117,42 @@ def findings_lines(result: dict) -> list[str]:
     return lines + [""]
 
 
-def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[str]:
+DETAILS = "{prefix}_details.md"
+
+
+def page_lines(result: dict, command: str, commit: str, figures: dict,
+               details: str = "paper_study_details.md") -> list[str]:
+    """The page at a glance: ours against the paper in one table, rho_a(S) per cell,
+    Fig. 4 and Fig. 6 as the paper draws them, and what agrees; every table behind
+    them is on the details page."""
     lines = ["# The paper's study with our DEM: five widths, realisations, S up to 600", "",
+             f"Command: `{command}`  ", f"Commit: `{commit}`  ",
+             f"{result['grains']} grains per cell, windows of the last {result['window']} "
+             "taps before S; ± is the standard error over realisations.  Runs finished: "
+             f"{result.get('runs_finished', '?')} of the study's "
+             f"{result.get('runs_planned', '?')}; a window counts the realisations that "
+             f"reached it (column R).  Every table, each realisation and the settings: "
+             f"[{details}]({details}).", "",
+             "## Against the paper", "", *comparison_lines(comparisons(result)), ""]
+    captions = {"series": "rho_a(S) per cell, ours (line: mean over realisations, band: "
+                          "one sd; dots: the windows) and the paper's (stars)",
+                "fig4": "Fig. 4: rho_i against <A_i> of the pure cells, DEM and model"}
+    for key in ("series", "fig4"):
+        if key in figures:
+            lines += [f"![{captions[key]}]({figures[key]})", ""]
+    for pair in sorted(result["coupled"]):
+        if f"fig6 {pair}" in figures:
+            lines += [f"![Fig. 6, {pair}: rho_i against <A_i> per half, DEM and every "
+                      f"coupling]({figures[f'fig6 {pair}']})", ""]
+    return lines + findings_lines(result)
+
+
+def details_lines(result: dict, command: str, commit: str, figures: dict,
+                  page: str = "paper_study.md") -> list[str]:
+    """Every table of the study: the pure cells, the areas, the coupled cells with every
+    coupling, the halves' shape, the drift and each realisation."""
+    lines = ["# The paper's study with our DEM: every table", "",
+             f"The page at a glance, against the paper: [{page}]({page}).", "",
              f"Command: `{command}`  ", f"Commit: `{commit}`  ",
              f"{result['grains']} grains per cell, windows of the last {result['window']} taps "
              "before S; ± is the standard error over realisations, sd their standard "
@@ -127,7 +163,6 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
              f"Runs finished: {result.get('runs_finished', '?')} of the study's "
              f"{result.get('runs_planned', '?')}; a window counts the realisations that "
              "reached it (column R)" + _in_progress_note(result) + ".", "",
-             *findings_lines(result),
              "## Pure cells", "",
              "| delta | S | R | rho_a | rho_b | rho_c | rho_d | rho_e | height (d_p) | grains "
              "per row | X (N = L) | X (measured N) |", "|---|---|---|" + "---|" * 9]
@@ -139,7 +174,7 @@ def page_lines(result: dict, command: str, commit: str, figures: dict) -> list[s
                          f"{_pm(e['grains_per_row'], e['grains_per_row_err'], 2)} | "
                          f"{_pm(e['X'], e['X_err'], 4)} | {_pm(e['X_at_N'], e['X_at_N_err'], 4)} |")
     lines += area_lines(result)
-    for key in ("fig4", "series", "stripes"):
+    for key in ("stripes",):
         if key in figures:
             lines += ["", f"![{key}]({figures[key]})"]
     lines += ["", "## Coupled cells", "",
@@ -348,13 +383,17 @@ def write_outputs(result: dict, out: Path, command: str, commit: str,
     """prefix.md, prefix.json and the figures in out; returns the files."""
     out = Path(out)
     figures = plot_figures(result, out, prefix)
-    write_text_atomic(out / f"{prefix}.md",
-                      "\n".join(page_lines(result, command, commit, figures)) + "\n")
+    page, details = f"{prefix}.md", DETAILS.format(prefix=prefix)
+    write_text_atomic(out / page, "\n".join(
+        page_lines(result, command, commit, figures, details=details)) + "\n")
+    write_text_atomic(out / details, "\n".join(
+        details_lines(result, command, commit, figures, page=page)) + "\n")
     saved = {**result, "command": command, "commit": commit}
     # Strict JSON (jq, JavaScript): a missing error is null, not NaN.
     write_text_atomic(out / f"{prefix}.json", json.dumps(_nan_to_null(saved), indent=1,
                                                          default=float, allow_nan=False))
-    return {"page": str(out / f"{prefix}.md"), "json": str(out / f"{prefix}.json"),
+    return {"page": str(out / page), "details": str(out / details),
+            "json": str(out / f"{prefix}.json"),
             **{k: str(out / v) for k, v in figures.items()}}
 
 

@@ -417,15 +417,16 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
 
 
 #: what a coupling predicts per half, as study.predictions carries it
-PREDICTED = ("rho", "grains", "grains_per_half_row", "top")
+PREDICTED = ("rho", "area", "grains", "grains_per_half_row", "top")
 
 
 def joint_at(d1: float, X1: float, d2: float, X2: float, couplings, method: str = "fast",
              **model) -> dict:
-    """Per coupling, of joint_prediction_at: "rho" (half, group), "grains",
-    "grains_per_half_row" and "top" (half,) arrays; NaN where an X is NaN (a failed
-    fit) or a coupling has no answer."""
-    nan = {c: {"rho": np.full((2, 5), np.nan), "grains": np.full(2, np.nan),
+    """Per coupling, of joint_prediction_at: "rho" and "area" (<A_i> / d_p^2) (half,
+    group), "grains", "grains_per_half_row" and "top" (half,) arrays; NaN where an X is
+    NaN (a failed fit) or a coupling has no answer."""
+    nan = {c: {"rho": np.full((2, 5), np.nan), "area": np.full((2, 5), np.nan),
+               "grains": np.full(2, np.nan),
                "grains_per_half_row": np.full(2, np.nan), "top": np.full(2, np.nan)}
            for c in couplings}
     if not (math.isfinite(X1) and math.isfinite(X2)):
@@ -440,6 +441,7 @@ def joint_at(d1: float, X1: float, d2: float, X2: float, couplings, method: str 
             continue
         halves = (res.halves["1"], res.halves["2"])
         out[coupling] = {"rho": np.array([h.rho for h in halves]),
+                         "area": np.array([h.mean_areas for h in halves]),
                          "grains": np.array([h.grains for h in halves]),
                          "grains_per_half_row": np.array([h.grains_per_half_row
                                                           for h in halves]),
