@@ -3,11 +3,13 @@ text goes to a temporary file beside it, is flushed to the disk, and only then t
 file's name (os.replace is atomic on one file system).  On failure the old file is as
 it was, the temporary one is removed and the OSError goes to the caller.  A folder of
 files that belong together (a carried run) is written whole beside its old self and then
-takes its name (replace_folder)."""
+takes its name (replace_folder).  strict_json writes what JSON can hold: NaN as null."""
 
 from __future__ import annotations
 
 import errno
+import json
+import math
 import os
 import shutil
 import tempfile
@@ -177,3 +179,35 @@ def lock_holder(path) -> str | None:
         except BlockingIOError:
             return handle.read().strip() or "a process"
     return None
+
+
+def _plain(value):
+    """numpy numbers and arrays, and paths, as JSON has them (json.dumps' default)."""
+    import numpy as np
+    from pathlib import PurePath
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, PurePath):
+        return str(value)
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
+def finite_or_null(value):
+    """value with every NaN or infinity (numpy's too) as None: JSON has no NaN."""
+    import numpy as np
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = _plain(value)
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_null(v) for v in value]
+    return value
+
+
+def strict_json(value, indent: int | None = 1) -> str:
+    """value as strict JSON (jq, JavaScript read it): NaN as null, numpy and paths plain."""
+    return json.dumps(finite_or_null(value), indent=indent, allow_nan=False, default=_plain)

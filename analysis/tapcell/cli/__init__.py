@@ -8,12 +8,11 @@ Each command's parser sits next to its handler: theory_commands, dem_commands.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import sys
 
 from ..errors import TapcellError
+from ..files import strict_json
 from . import dem_commands, theory_commands
 from .common import HelpFormatter, UsageError, finite_float, print_plain
 
@@ -35,32 +34,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _plain(value):
-    """numpy numbers and arrays, and paths, as JSON has them (json.dumps' default)."""
-    import numpy as np
-    from pathlib import PurePath
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, PurePath):
-        return str(value)
-    raise TypeError(f"not JSON: {type(value).__name__}")
-
-
-def _finite_or_null(value):
-    import numpy as np
-    if isinstance(value, (np.generic, np.ndarray)):
-        value = _plain(value)
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite_or_null(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_or_null(v) for v in value]
-    return value
-
-
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -76,8 +49,7 @@ def main(argv=None) -> int:
             return 2
         if getattr(args, "json", False):
             # strict JSON: a value the model could not give (NaN) is null
-            print(json.dumps(_finite_or_null(result), indent=1, allow_nan=False,
-                             default=_plain))
+            print(strict_json(result, indent=1))
         else:
             getattr(args, "printer", print_plain)(result)
         sys.stdout.flush()
