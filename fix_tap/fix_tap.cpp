@@ -519,6 +519,16 @@ void FixTap::write_table_header()
 // so that the table has every tap exactly once.
 void FixTap::keep_table_rows_up_to(long tap)
 {
+  // A table that does not hold the taps up to the restart's, once each in order, is
+  // another run's or a damaged one: appending to it would hide the gap.
+  std::ifstream check(settings_.file.c_str());
+  const std::string wrong = tapcell::table_rows_error(check, tap);
+  check.close();
+  if (!wrong.empty()) {
+    std::string message = "Fix tap 'file': cannot resume from tap " + std::to_string(tap) +
+                          ": " + settings_.file + ", " + wrong + " (nothing was written)";
+    error->one(FLERR, message.c_str());
+  }
   std::ifstream in(settings_.file.c_str());
   std::ostringstream kept;
   std::string line;

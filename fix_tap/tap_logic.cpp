@@ -3,6 +3,7 @@
 #include "tap_logic.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "style_arguments.h"
 
@@ -201,6 +202,43 @@ long long dump_cut_offset(std::istream &dump, long long step)
       return here;                                    // a step that cannot be read
     }
   }
+}
+
+std::string table_rows_error(std::istream &table, long tap)
+{
+  std::string line;
+  long expected = -1;           // the next row's tap; -1 before the first row
+  long later = -1;              // the first row of a tap after `tap`, where there is one
+  long number = 0;
+  while (std::getline(table, line)) {
+    ++number;
+    std::istringstream words(line);
+    std::string first;
+    if (!(words >> first) || first.find_first_not_of("0123456789") != std::string::npos)
+      continue;                 // a comment, the header, an empty line
+    const long row = std::stol(first);
+    const std::string where = "line " + std::to_string(number);
+    if (row > tap) {
+      if (later < 0) later = row;
+      continue;
+    }
+    if (later >= 0)
+      return where + ": a row of tap " + std::to_string(row) + " after one of tap " +
+             std::to_string(later) + " (the rows are out of sequence)";
+    if (expected < 0 && row > 1)
+      return where + ": the first row is of tap " + std::to_string(row) +
+             " (a table begins at tap 0 or 1): rows are missing";
+    if (expected >= 0 && row != expected)
+      return where + ": a row of tap " + std::to_string(row) + " where tap " +
+             std::to_string(expected) + " comes next (" +
+             (row < expected ? "a repeated tap" : "taps missing") + ")";
+    expected = row + 1;
+  }
+  if (expected < 0) return "no row of tap " + std::to_string(tap) + " or before it";
+  if (expected != tap + 1)
+    return "the rows end at tap " + std::to_string(expected - 1) + ", the restart file is at tap " +
+           std::to_string(tap) + ": rows are missing";
+  return "";
 }
 
 TapCycle::TapCycle(long taps, double threshold, long hold, long max_steps, bool settle_first,

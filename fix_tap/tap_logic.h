@@ -102,6 +102,14 @@ bool disk_has_room(double available, double needed);
 // last frame too short to read its step; -1 when every frame is kept.
 long long dump_cut_offset(std::istream &dump, long long step);
 
+// What is wrong with the tap table a run resumed after tap `tap` appends to, or "" when
+// nothing is.  A row is a line whose first word is a whole number (its tap); the header
+// and the comments are not rows.  The rows up to `tap` must run from 0 (the settled
+// filling) or 1 (a run that starts with a lift) to `tap`, each once and in order, and no
+// such row may follow a row of a later tap (those are the taps the resumed run makes
+// again, and go).
+std::string table_rows_error(std::istream &table, long tap);
+
 enum class TapPhase { Settling = 0, Flight = 1, Done = 2 };
 
 // What one timestep of the cycle asks the fix to do.

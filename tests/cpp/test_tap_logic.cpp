@@ -384,6 +384,33 @@ TEST(ContactTimes, TheCellsGrains)
   EXPECT_EQ(fast.rayleigh, t.rayleigh);
 }
 
+TEST(TableRows, AResumeAppendsOnlyToTheTapsUpToItsRestart)
+{
+  const std::string head = "# fix tap tap: one row per jammed state\n"
+                           "# layout c_cg: groups\ntap step time jammed\n";
+  auto error = [&](const std::string &rows, long tap) {
+    std::istringstream in(head + rows);
+    return tapcell::table_rows_error(in, tap);
+  };
+  EXPECT_EQ(error("0 0 0 1\n1 10 1 1\n2 20 2 1\n", 2), "");
+  EXPECT_EQ(error("1 10 1 1\n2 20 2 1\n", 2), "");                 // began with a lift
+  // the taps after the restart's are the resumed run's to make again: they go
+  EXPECT_EQ(error("0 0 0 1\n1 10 1 1\n2 20 2 1\n3 30 3 1\n", 1), "");
+  EXPECT_EQ(error("0 0 0 1\n2 20 2 1\n", 2),
+            "line 5: a row of tap 2 where tap 1 comes next (taps missing)");
+  EXPECT_EQ(error("0 0 0 1\n1 10 1 1\n1 10 1 1\n2 20 2 1\n", 2),
+            "line 6: a row of tap 1 where tap 2 comes next (a repeated tap)");
+  EXPECT_EQ(error("0 0 0 1\n3 30 3 1\n1 10 1 1\n", 1),
+            "line 6: a row of tap 1 after one of tap 3 (the rows are out of sequence)");
+  EXPECT_EQ(error("0 0 0 1\n1 10 1 1\n", 3),
+            "the rows end at tap 1, the restart file is at tap 3: rows are missing");
+  EXPECT_EQ(error("2 20 2 1\n3 30 3 1\n", 3),
+            "line 4: the first row is of tap 2 (a table begins at tap 0 or 1): rows are missing");
+  EXPECT_EQ(error("", 0), "no row of tap 0 or before it");
+  // a word that is not a whole number does not make a row
+  EXPECT_EQ(error("0 0 0 1\n-1 0 0 0\n1x 0 0 0\n", 0), "");
+}
+
 TEST(DumpCut, FramesAfterTheRestartStepGo)
 {
   const std::string frame1 = "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id\n1\n";

@@ -218,3 +218,30 @@ def test_a_cell_txt_that_records_no_physics_says_how_to_go_on(lmp, repo, tmp_pat
     assert f"add 'NAME VALUE' to {out}/cell.txt if the run was made at that value" in output
     (out / "cell.txt").write_text(" ".join(words) + "\n")
     assert lmp(deck, {**small, "taps": 2, "resume": 1})[0] == 0
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (lambda rows: rows[:1] + rows[2:], "a row of tap 2 where tap 1 comes next (taps missing)"),
+    (lambda rows: rows[:2] + rows[1:], "a row of tap 1 where tap 2 comes next (a repeated tap)"),
+    (lambda rows: rows[:2], "the rows end at tap 1, the restart file is at tap 2")])
+def test_a_resume_refuses_a_table_without_every_tap_up_to_its_restart(lmp, repo, tmp_path,
+                                                                       edit, needle):
+    """fix tap appends to the table of the run it resumes: a row missing, repeated or
+    out of sequence up to the restart's tap is an ERROR before the first step, and
+    neither the table nor the dump changes."""
+    out = tmp_path / "run"
+    deck = repo / "inputs" / "tap_pure.in"
+    small = {"out": out, "ngrains": 276, "taps": 2, "restart_every": 1}
+    assert lmp(deck, small)[0] == 0
+    lines = (out / "taps.txt").read_text().splitlines(keepends=True)
+    head = [l for l in lines if not l[:1].isdigit()]
+    rows = [l for l in lines if l[:1].isdigit()]
+    assert [int(r.split()[0]) for r in rows] == [0, 1, 2]
+    (out / "taps.txt").write_text("".join(head + edit(rows)))
+    before = {name: (out / name).read_bytes() for name in ("taps.txt", "jammed.dump")}
+    code, output = lmp(deck, {**small, "taps": 3, "resume": 1})
+    assert code != 0
+    errors = [l for l in output.splitlines() if l.startswith("ERROR")]
+    assert errors and "Fix tap 'file': cannot resume from tap 2" in errors[0] \
+        and needle in errors[0] and "nothing was written" in errors[0], output[-2000:]
+    assert {name: (out / name).read_bytes() for name in before} == before
