@@ -402,6 +402,9 @@ TEST(TableRows, AResumeAppendsOnlyToTheTapsUpToItsRestart)
             "line 6: a row of tap 1 where tap 2 comes next (a repeated tap)");
   EXPECT_EQ(error("0 0 0 1\n3 30 3 1\n1 10 1 1\n", 1),
             "line 6: a row of tap 1 after one of tap 3 (the rows are out of sequence)");
+  // the message names the first later row
+  EXPECT_EQ(error("0 0 0 1\n3 30 3 1\n4 40 4 1\n1 10 1 1\n", 1),
+            "line 7: a row of tap 1 after one of tap 3 (the rows are out of sequence)");
   EXPECT_EQ(error("0 0 0 1\n1 10 1 1\n", 3),
             "the rows end at tap 1, the restart file is at tap 3: rows are missing");
   EXPECT_EQ(error("2 20 2 1\n3 30 3 1\n", 3),
