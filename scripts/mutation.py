@@ -5,6 +5,11 @@ never touched, so runs and the workflow beside it are safe).
 
     .venv/bin/python scripts/mutation.py [MODULE ...] [--out out/mutation] [--list]
         [--retest [--only OPERATOR:OCCURRENCE ...]] [--pack] [--carry runs/mutation]
+    .venv/bin/python scripts/mutation.py --diff REV [MODULE ...]
+
+--diff REV mutates only the lines that differ from REV (the working tree's, so a change
+not committed yet counts), in sessions of their own (OUT/diff/MODULE): without MODULE,
+every module of MODULES that changed.  A change costs minutes, not the module's hours.
 
 MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
 without one, every module of MODULES.  Per module it prints and writes to
@@ -256,6 +261,46 @@ def score(dump: str) -> tuple[int, int, int, int]:
     return killed + timeouts, killed + timeouts + survived, survived, timeouts
 
 
+HUNK = re.compile(r"^@@ -\d+(?:,\d+)? \+(\d+)(?:,(\d+))? @@")
+
+
+def parse_changed_lines(diff: str) -> set[int]:
+    """The new file's line numbers that `git diff -U0` shows added or changed (a hunk
+    that only removes lines adds none)."""
+    lines = set()
+    for text in diff.splitlines():
+        match = HUNK.match(text)
+        if match:
+            start, count = int(match.group(1)), int(match.group(2) or 1)
+            lines.update(range(start, start + count))
+    return lines
+
+
+def changed_lines(module: str, rev: str) -> set[int]:
+    """Lines of the module that differ from REV in the working tree."""
+    done = subprocess.run(["git", "diff", "-U0", "--no-color", rev, "--",
+                           str(module_source(module).relative_to(REPO))],
+                          cwd=REPO, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"mutation: --diff {rev}: {done.stderr.strip() or 'git diff failed'}")
+    return parse_changed_lines(done.stdout)
+
+
+def skip_unchanged(session: Path, lines: set[int], rev: str) -> tuple[int, int]:
+    """Every mutant of session not run yet that touches none of `lines` is marked
+    skipped (as cosmic-ray's filters mark theirs); returns (to run, skipped)."""
+    with closing(sqlite3.connect(session)) as db, db:
+        pending = db.execute(
+            "SELECT s.job_id, s.start_pos_row, s.end_pos_row FROM mutation_specs s "
+            "LEFT JOIN work_results r ON s.job_id = r.job_id WHERE r.job_id IS NULL").fetchall()
+        skipped = [job for job, first, last in pending
+                   if not lines & set(range(first, last + 1))]
+        db.executemany("INSERT INTO work_results (worker_outcome, output, test_outcome, diff, "
+                       "job_id) VALUES ('SKIPPED', ?, NULL, NULL, ?)",
+                       [(f"unchanged since {rev}", job) for job in skipped])
+    return len(pending) - len(skipped), len(skipped)
+
+
 def work_folder(out: Path, module: str) -> Path:
     """OUT/theory_partition for theory/partition.py: the module's session and scratch copy."""
     return out / module.replace("/", "_").removesuffix(".py")
@@ -295,14 +340,28 @@ def new_session(module: str, work: Path, tree: Path, env: dict, config: Path,
         if done.returncode != 0:
             raise SystemExit(f"mutation: {module}: {' '.join(step[:2])} failed:\n"
                              f"{done.stdout[-2000:]}{done.stderr[-2000:]}")
-    carried = carry / work.name
-    if (carried / RECORD).exists():
+    carried = carry / work.name if carry is not None else None
+    if carried is not None and (carried / RECORD).exists():
         print(unpack(module, carried, work, making), flush=True)
     making.rename(work / "session.sqlite")
 
 
-def mutate(module: str, out: Path, timeout: float, carry: Path = CARRY) -> str:
-    work = work_folder(out, module)
+def diff_session(work: Path, module: str, rev: str) -> set[int]:
+    """The lines of a --diff session: a session made for another REV or other lines is
+    removed, to be made anew."""
+    lines = changed_lines(module, rev)
+    key = json.dumps({"rev": rev, "lines": sorted(lines)})
+    if (work / "diff.json").exists() and (work / "diff.json").read_text() != key:
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "diff.json").write_text(key)
+    return lines
+
+
+def mutate(module: str, out: Path, timeout: float, carry: Path = CARRY,
+           diff: str | None = None) -> str:
+    work = work_folder(out / "diff" if diff else out, module)
+    lines = diff_session(work, module, diff) if diff else None
     tree = work / "tree"
     session = work / "session.sqlite"
     fresh = not session.exists()
@@ -319,7 +378,12 @@ def mutate(module: str, out: Path, timeout: float, carry: Path = CARRY) -> str:
     config.write_text(config_text(module, order, test_timeout, whole_timeout))
     bin_dir = Path(PYTHON).parent
     if fresh:
-        new_session(module, work, tree, env, config, carry)
+        # a --diff session is its own: the module's whole carry is not its results
+        new_session(module, work, tree, env, config, None if diff else carry)
+        if diff:
+            to_run, skipped = skip_unchanged(session, lines, diff)
+            print(f"{module}: {to_run} mutants on the {len(lines)} lines changed since "
+                  f"{diff} ({skipped} elsewhere skipped)", flush=True)
     print(f"{module}: {len(order)} tests, {sum(seconds.values()):.0f} s unmutated; a "
           f"mutant's tests may take {whole_timeout:.0f} s, each {test_timeout:.0f} s",
           flush=True)
@@ -335,8 +399,9 @@ def mutate(module: str, out: Path, timeout: float, carry: Path = CARRY) -> str:
     (work / "survivors.txt").write_text(survivors)
     dump = run([str(bin_dir / "cosmic-ray"), "dump", str(session)], tree, env).stdout
     killed, total, survived, timeouts = score(dump)
-    return (f"{module}: mutation score: {killed} killed of {total} ({survived} survived, "
-            f"{timeouts} timeouts)")
+    where = f" on the lines changed since {diff}" if diff else ""
+    return (f"{module}: mutation score{where}: {killed} killed of {total} ({survived} "
+            f"survived, {timeouts} timeouts)")
 
 
 def retest(module: str, out: Path, timeout: float, only=None, carry: Path = CARRY) -> str:
@@ -566,6 +631,22 @@ def merge_retested(kept: str, lines: list[str]) -> str:
     return "\n".join(merged + list(new.values())) + "\n"
 
 
+def changed_modules(rev: str) -> list[str]:
+    """The modules of MODULES that differ from REV; the package's other changed files,
+    which have no tests listed to mutate them with, are named on stderr."""
+    done = subprocess.run(["git", "diff", "--name-only", rev, "--", "analysis/tapcell"],
+                          cwd=REPO, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"mutation: --diff {rev}: {done.stderr.strip() or 'git diff failed'}")
+    changed = [name.removeprefix("analysis/tapcell/") for name in done.stdout.split()
+               if name.endswith(".py")]
+    others = [name for name in changed if name not in MODULES]
+    if others:
+        print(f"mutation: changed since {rev}, not in MODULES (no tests listed): "
+              f"{', '.join(others)}", file=sys.stderr)
+    return [name for name in changed if name in MODULES]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="paths under analysis/tapcell")
@@ -580,6 +661,8 @@ def main() -> int:
                         help="with --retest: only these survivors (as in retested.txt)")
     parser.add_argument("--pack", action="store_true",
                         help="pack each module's session so far into CARRY/MODULE")
+    parser.add_argument("--diff", metavar="REV",
+                        help="mutate only the lines changed since REV (a commit, a branch)")
     parser.add_argument("--carry", type=Path, default=CARRY,
                         help="where --pack writes and a new session reads its carry "
                              "(default: runs/mutation)")
@@ -592,6 +675,8 @@ def main() -> int:
         parser.error("--only goes with --retest")
     if args.pack and args.retest:
         parser.error("--pack packs a session; it does not go with --retest")
+    if args.diff and (args.pack or args.retest):
+        parser.error("--diff makes sessions of its own: it goes without --pack and --retest")
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"not a module of MODULES: {', '.join(unknown)} (--list)")
@@ -607,9 +692,15 @@ def main() -> int:
         for module in modules:
             print(pack(module, args.out, args.carry), flush=True)
         return 0
-    for module in args.modules or list(MODULES):
+    modules = args.modules or list(MODULES)
+    if args.diff and not args.modules:
+        modules = changed_modules(args.diff)
+        if not modules:
+            print(f"mutation: no module of MODULES changed since {args.diff}")
+            return 0
+    for module in modules:
         line = (retest(module, args.out, args.timeout, args.only, args.carry) if args.retest
-                else mutate(module, args.out, args.timeout, args.carry))
+                else mutate(module, args.out, args.timeout, args.carry, diff=args.diff))
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:
             scores.write(line + "\n")

@@ -484,3 +484,41 @@ def test_a_retest_without_a_session_or_a_carry_says_where_it_looked(tmp_path, mo
     with pytest.raises(SystemExit, match=r"theory/toy.py: no session to retest \(run it "
                                          r"first\), and none packed in .*carry/theory_toy$"):
         mutation.retest("theory/toy.py", tmp_path / "out", 60, carry=tmp_path / "carry")
+
+
+def test_the_changed_lines_are_the_hunks_new_lines():
+    diff = ("diff --git a/x.py b/x.py\n@@ -3 +3 @@ def f():\n-    return 1\n+    return 2\n"
+            "@@ -10,0 +11,2 @@\n+a = 1\n+b = 2\n@@ -20,3 +22,0 @@\n-gone\n-gone\n-gone\n")
+    assert mutation.parse_changed_lines(diff) == {3, 11, 12}
+
+
+def test_a_diff_session_runs_only_the_mutants_on_changed_lines(tmp_path):
+    """_MUTANTS sit on lines 1..5; those run already keep their results, of the two not
+    run (lines 4: skipped by the operators' filter, so run; and 5) only the one on a
+    changed line stays to run."""
+    fresh = {name: (row, None) for name, (row, _) in _MUTANTS.items()}
+    _cosmic_session(tmp_path / "s.sqlite", fresh, "j")
+    assert mutation.skip_unchanged(tmp_path / "s.sqlite", {2, 5}, "HEAD~1") == (2, 3)
+    results = _results_by_name(tmp_path / "s.sqlite")
+    assert set(results) == {"core/NumberReplacer:0", "core/AddNot:0",
+                            "core/ReplaceBinaryOperator_Add_Mod:0"}
+    assert all(r[0] == "SKIPPED" and r[2] == "unchanged since HEAD~1" for r in results.values())
+
+
+def test_diff_finds_the_changed_modules_and_their_lines_in_git(tmp_path, monkeypatch, capsys):
+    import subprocess
+    package = tmp_path / "analysis" / "tapcell"
+    (package / "theory").mkdir(parents=True)
+    (package / "theory" / "partition.py").write_text("a = 1\nb = 2\nc = 3\n")
+    (package / "helper.py").write_text("x = 1\n")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    for step in (["init", "-q"], ["add", "."], ["commit", "-qm", "one"]):
+        subprocess.run(git + step, cwd=tmp_path, check=True)
+    (package / "theory" / "partition.py").write_text("a = 1\nb = 20\nc = 3\nd = 4\n")
+    (package / "helper.py").write_text("x = 2\n")
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    assert mutation.changed_modules("HEAD") == ["theory/partition.py"]
+    assert "helper.py" in capsys.readouterr().err
+    assert mutation.changed_lines("theory/partition.py", "HEAD") == {2, 4}
+    with pytest.raises(SystemExit, match="--diff nosuchrev"):
+        mutation.changed_lines("theory/partition.py", "nosuchrev")
