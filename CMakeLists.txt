@@ -26,6 +26,33 @@ add_library(tapcell_core STATIC
   lmp_driver/cell_checks.cpp
   lmp_driver/stepped_wall.cpp)
 target_include_directories(tapcell_core PUBLIC fix_tap compute_config liggghts_src lmp_driver)
+
+# The decks' variables by kind (run, physics, cell), one list that tapcell reads too:
+# compiled into check_cell as cell_variables.inc.
+set(CELL_VARIABLES ${CMAKE_CURRENT_SOURCE_DIR}/analysis/tapcell/data/cell_variables.txt)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CELL_VARIABLES})
+file(STRINGS ${CELL_VARIABLES} cell_variable_lines REGEX "^(run|physics|cell) ")
+set(cell_variables_inc "// Written by CMake from analysis/tapcell/data/cell_variables.txt.\n")
+foreach(kind run physics cell)
+  set(names "")
+  foreach(line IN LISTS cell_variable_lines)
+    if(line MATCHES "^${kind} (.*)$")
+      string(REPLACE " " "\", \"" names "${CMAKE_MATCH_1}")
+    endif()
+  endforeach()
+  if(names STREQUAL "")
+    message(FATAL_ERROR "${CELL_VARIABLES}: no line of kind ${kind}")
+  endif()
+  string(SUBSTRING ${kind} 0 1 first)
+  string(TOUPPER ${first} first)
+  string(SUBSTRING ${kind} 1 -1 rest)
+  string(APPEND cell_variables_inc
+         "const char *const k${first}${rest}Variables[] = {\"${names}\"};\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/cell_variables.inc.new "${cell_variables_inc}")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/cell_variables.inc.new
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/cell_variables.inc COPYONLY)
+target_include_directories(tapcell_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(tapcell_core PUBLIC Eigen3::Eigen)
 set_target_properties(tapcell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

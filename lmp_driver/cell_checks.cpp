@@ -11,21 +11,14 @@ namespace tapcell {
 
 namespace {
 
-// Not part of cell.txt: they say how the run goes on, not which run it is.
-const char *const kRunVariables[] = {"taps", "out", "resume", "overwrite", "restart_from"};
-// Part of cell.txt and compared on a resume of the run, but free to differ when a new
-// run branches off another run's restart file (the same grains under other physics).
-const char *const kPhysicsVariables[] = {"dt", "youngs", "poisson", "restitution",
-                                         "friction", "tangential_damping", "density",
-                                         "threshold", "hold_time", "sample_time",
-                                         "max_time"};
+// kRunVariables (not part of cell.txt), kPhysicsVariables (compared on a resume, free to
+// differ on a branch) and kCellVariables (compared on every resume, a branch too), from
+// analysis/tapcell/data/cell_variables.txt, the list tapcell reads too.
+#include "cell_variables.inc"
 // A contact switch a run's cell.txt need not name: without it the run had LIGGGHTS'
 // default, and a resume that asks for the default asks for the same physics.
 const std::pair<const char *, const char *> kPhysicsDefaults[] = {
     {"tangential_damping", "on"}};
-// Which cell and which realisation: compared on every resume, a branch too.
-const char *const kCellVariables[] = {"delta", "delta1", "delta2", "dp", "length",
-                                      "ngrains", "energy", "gravity", "seed", "fill"};
 
 template <size_t N>
 bool is_one_of(const std::string &name, const char *const (&names)[N])

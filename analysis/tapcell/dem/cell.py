@@ -19,6 +19,34 @@ KINDS = {"pure": ("tap_pure.in", ("delta",)),
          "coupled": ("tap_coupled.in", ("delta1", "delta2"))}
 #: A cell name as the workflow's wildcard matches it (Snakefile wildcard_constraints).
 NAME_PATTERN = r"(pure_[0-9.]+|coupled_[0-9.]+_[0-9.]+)"
+CELL_VARIABLE_FILE = "cell_variables.txt"
+VARIABLE_KINDS = ("run", "physics", "cell")
+
+
+def read_cell_variables(text: str | None = None) -> dict:
+    """The decks' variables by kind, {"run": (...), "physics": (...), "cell": (...)}, from
+    data/cell_variables.txt: the list lmp's check_cell is compiled with (or from text).
+    ValueError naming the line for a kind that is unknown, repeated or missing."""
+    if text is None:
+        from importlib import resources
+        text = resources.files("tapcell").joinpath("data", CELL_VARIABLE_FILE).read_text()
+    kinds = {}
+    for number, line in enumerate(text.splitlines(), start=1):
+        words = line.split("#", 1)[0].split()
+        if not words:
+            continue
+        if words[0] not in VARIABLE_KINDS or words[0] in kinds or len(words) < 2:
+            raise ValueError(f"{CELL_VARIABLE_FILE}:{number}: expected one line "
+                             f"'KIND NAME ...' per kind ({', '.join(VARIABLE_KINDS)})")
+        kinds[words[0]] = tuple(words[1:])
+    missing = [k for k in VARIABLE_KINDS if k not in kinds]
+    if missing:
+        raise ValueError(f"{CELL_VARIABLE_FILE}: no line of kind {', '.join(missing)}")
+    return kinds
+
+
+#: The decks' variables by kind (run, physics, cell), as lmp's check_cell has them.
+CELL_VARIABLE_KINDS = read_cell_variables()
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..defaults import GRAINS, LENGTH, SEED
 from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_done
-from ..dem.cell import Cell
+from ..dem.cell import CELL_VARIABLE_KINDS, Cell
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.windows import triangle_window, window_rows
 from ..stats import bootstrap_means, mean_and_error, slope, spread
@@ -28,10 +28,9 @@ from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .study import (aggregate, fit_each, fit_or_nan, predictions, read_record,
                     statistics_record)
 
-# The physics a run's cell.txt records (check_cell): compared with the config's deck
-# values, or the deck's defaults.
-PHYSICS = ("dt", "youngs", "poisson", "restitution", "friction", "tangential_damping",
-           "density", "threshold", "hold_time", "sample_time", "max_time")
+# The physics a run's cell.txt records (check_cell's list, data/cell_variables.txt):
+# compared with the config's deck values, or the deck's defaults.
+PHYSICS = CELL_VARIABLE_KINDS["physics"]
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
 
