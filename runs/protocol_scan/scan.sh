@@ -5,6 +5,7 @@
 # snakemake skips what is done.  From the repository root:
 #   nohup nice bash runs/protocol_scan/scan.sh > out/protocol_scan/scan.log 2>&1 &
 #   tapcell stop --config workflow/config/protocol_scan/NAME.yaml    (stops one protocol)
+# A lane is a comma-separated list of config names: bash runs/protocol_scan/scan.sh "a,b" "c".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 lanes=("friction_0.2,restitution_0.75,kick_5dp" "friction_0.15,restitution_0.25,gravity_10g")
@@ -13,7 +14,10 @@ lanes=("friction_0.2,restitution_0.75,kick_5dp" "friction_0.15,restitution_0.25,
 run_protocol() {
   local IFS=$' \t\n'   # lane() splits on commas
   local name=$1 config=workflow/config/protocol_scan/$1.yaml
-  local out=out/protocol_scan/$name carry=runs/protocol_scan/$name
+  # the config's out and carry (a protocol taken on to more taps shares its folders)
+  local out carry
+  out=$(.venv/bin/python -c 'import sys, yaml; print(yaml.safe_load(open(sys.argv[1]))["out"])' "$config") || return 1
+  carry=$(.venv/bin/python -c 'import sys, yaml; print(yaml.safe_load(open(sys.argv[1]))["carry"])' "$config") || return 1
   for cell in "$carry"/*/; do
     [ -d "$cell" ] || continue
     cell=$(basename "$cell")
