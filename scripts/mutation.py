@@ -10,6 +10,7 @@ never touched, so runs and the workflow beside it are safe).
 --diff REV mutates only the lines that differ from REV (the working tree's, so a change
 not committed yet counts), in sessions of their own (OUT/diff/MODULE): without MODULE,
 every module of MODULES that changed.  A change costs minutes, not the module's hours.
+With --retest, the survivors of those sessions run again.
 
 MODULE is a path under analysis/tapcell (theory/partition.py, dem/runner.py, ...);
 without one, every module of MODULES.  Per module it prints and writes to
@@ -61,7 +62,7 @@ MODULES = {
     "dem/windows.py": ["tests/test_carry.py", "tests/test_run_types.py"],
     "dem/cell.py": ["tests/test_run_types.py", "tests/test_docstrings.py"],
     "dem/runner.py": ["tests/test_runner.py"],
-    "dem/carry.py": ["tests/test_carry.py"],
+    "dem/carry.py": ["tests/test_carry.py", "tests/test_wall_switches.py"],
     "pipeline/study.py": ["tests/test_study.py", "tests/test_paper_study_page.py"],
 }
 
@@ -675,8 +676,8 @@ def main() -> int:
         parser.error("--only goes with --retest")
     if args.pack and args.retest:
         parser.error("--pack packs a session; it does not go with --retest")
-    if args.diff and (args.pack or args.retest):
-        parser.error("--diff makes sessions of its own: it goes without --pack and --retest")
+    if args.diff and args.pack:
+        parser.error("--diff makes sessions of its own, not packed: it goes without --pack")
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"not a module of MODULES: {', '.join(unknown)} (--list)")
@@ -699,7 +700,8 @@ def main() -> int:
             print(f"mutation: no module of MODULES changed since {args.diff}")
             return 0
     for module in modules:
-        line = (retest(module, args.out, args.timeout, args.only, args.carry) if args.retest
+        line = (retest(module, args.out / "diff" if args.diff else args.out, args.timeout,
+                       args.only, args.carry) if args.retest
                 else mutate(module, args.out, args.timeout, args.carry, diff=args.diff))
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:

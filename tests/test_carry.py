@@ -558,6 +558,17 @@ def test_files_beside_a_carry_that_its_record_lacks_are_named_first_by_name(tmp_
         check_carried_run(carry / "b")              # a record is asked for unless told
 
 
+@pytest.mark.parametrize("name", ["tap.restart.previous", "wall.stl"])
+def test_an_unpack_refuses_another_runs_file_whatever_its_name(tmp_path, name):
+    """Names sorting after status.json are no statuses either."""
+    from tapcell.dem.carry import CarryError
+    carry = _two_run_carry(tmp_path)
+    (tmp_path / "back" / "b").mkdir(parents=True)
+    (tmp_path / "back" / "b" / name).write_text("x")
+    with pytest.raises(CarryError, match=f"holds {name} of another run"):
+        unpack(carry, tmp_path / "back", echo=lambda m: None)
+
+
 def test_an_unpack_names_the_first_of_another_runs_files(tmp_path):
     from tapcell.dem.carry import CarryError
     carry = _two_run_carry(tmp_path)
@@ -609,7 +620,7 @@ def test_a_pack_leaves_another_runs_replacement_under_way_alone(tmp_path):
     assert (carry / "a" / "taps.txt").exists() and not (carry / ".a.replaced").exists()
 
 
-def test_stage_statuses_travel_with_the_carry_in_stage_order(tmp_path):
+def test_stage_statuses_travel_with_the_carry_in_stage_order(tmp_path, monkeypatch):
     """A run's status_S<taps>.json and status.json are carried when they are statuses of
     the carried taps (a later or unreadable one is left out, and said so) and come
     back with their times in stage order, the run's status last: Snakemake takes an
@@ -627,14 +638,23 @@ def test_stage_statuses_travel_with_the_carry_in_stage_order(tmp_path):
     carried = tmp_path / "carry" / "seed1"
     assert sorted(p.name for p in carried.glob("status*")) == [
         "status.json", "status_S1.json", "status_S3.json"]
-    assert any("status_S10.json" in m and "left out" in m for m in said)
-    assert any("status_S2.json" in m for m in said)
+    # exactly the two that are no statuses of the carried taps are named, no other file
+    left_out = sorted(m.split()[1].rsplit("/", 1)[-1] for m in said if "left out" in m)
+    assert left_out == ["status_S10.json", "status_S2.json"]
     assert "status_S3.json" in json.loads((carried / "record.json").read_text())["files"]
+    import tapcell.dem.carry as carry_module
+    clock = 1_766_000_000_123_456_789           # ns: the unpack's clock, held still
+    monkeypatch.setattr(carry_module.time, "time_ns", lambda: clock)
     unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None)
     back = tmp_path / "back" / "seed1"
+    # a millisecond apart in stage order, the last a millisecond before the clock: none
+    # in the future, and apart in st_mtime, the float Snakemake reads
     times = [(back / n).stat().st_mtime_ns
              for n in ("status_S1.json", "status_S3.json", "status.json")]
-    assert times == sorted(times) and len(set(times)) == 3
+    assert times == [clock - 3_000_000, clock - 2_000_000, clock - 1_000_000]
+    floats = [(back / n).stat().st_mtime for n in ("status_S1.json", "status_S3.json",
+                                                    "status.json")]
+    assert floats[0] < floats[1] < floats[2] < clock / 1e9
     # a status file in a folder being unpacked is the unpack's own, not another run's
     (back / "taps.txt").unlink()
     unpack(tmp_path / "carry", tmp_path / "back", echo=lambda m: None)

@@ -862,3 +862,36 @@ def test_a_couplings_areas_are_each_halfs_mean_areas_at_its_rho():
     for k, delta in enumerate((0.2, 0.3)):
         np.testing.assert_allclose(out["area"][k], mean_areas(out["rho"][k], delta), rtol=1e-12)
     assert (out["area"][1] != out["area"][0]).all()
+
+
+def test_one_realisations_nan_goes_through_strict_json_and_back():
+    """One realisation per cell: its standard errors are NaN, written as null
+    (files.strict_json) and read back as NaN, so the report formats them as before;
+    a prediction without errors keeps its null "stderr"."""
+    import json
+    from tapcell.files import strict_json
+    from tapcell.pipeline.study import (aggregate, nan_for_null, read_aggregate,
+                                        read_predictions, report_lines)
+    from tapcell.stats import spread
+    runs = [_pure_run(11, [0.5, 0.2, 0.2, 0.1, 0.0], cell="pure_0.2")]
+    agg = aggregate(runs)
+    text = strict_json(agg)
+    assert "NaN" not in text and "null" in text
+    back = read_aggregate(text)
+    w = back["pure_0.2"]["windows"][10]
+    assert math.isnan(w["height"]["stderr"]) and math.isnan(w["rho"]["stderr"][0])
+    pred = {"pure": {"pure_0.2": {10: {"X": math.nan, "stderr": math.nan, "p16": math.nan,
+                                       "p84": math.nan, "resamples": 0}}},
+            "coupled": {"coupled_0.2_0.3": {10: {"X": 0.2, "X_spread": spread([0.2]),
+                                                 "couplings": {"equal-c": {
+                                                     "rho": {"1": [0.5] * 5, "2": [0.5] * 5},
+                                                     "stderr": None}}}}}}
+    pred_back = read_predictions(strict_json(pred))
+    fit = pred_back["pure"]["pure_0.2"][10]
+    assert all(math.isnan(fit[k]) for k in ("X", "stderr", "p16", "p84"))
+    coupled = pred_back["coupled"]["coupled_0.2_0.3"][10]
+    assert coupled["couplings"]["equal-c"]["stderr"] is None
+    assert math.isnan(coupled["X_spread"]["stderr"])
+    config = {"grains": 276, "taps": 10, "windows": [10], "window": 2, "seeds": [11]}
+    assert report_lines(config, back, pred_back) == report_lines(config, agg, pred)
+    assert nan_for_null([None, [None, 1.0]])[1][1] == 1.0

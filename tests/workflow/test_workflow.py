@@ -278,3 +278,18 @@ def test_an_unpacked_study_plans_only_the_stages_left(tmp_path):
     assert (carried / "status_S3.json").exists(), log[-6000:]
     assert json.loads((carried / "status_S3.json").read_text())["taps_done"] == 3
     assert _dem_jobs(unpacked_plan("finished")) == 0
+
+
+def _strict(text: str):
+    def refuse(constant):
+        raise ValueError(f"not JSON: {constant}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_every_json_the_workflow_writes_is_strict(straight):
+    """jq and JavaScript read NaN as an error: the workflow writes null instead."""
+    files = sorted(straight.rglob("*.json"))
+    assert {p.name for p in files} >= {"stats.json", "status.json", "aggregate.json",
+                                       "predictions.json", "status_S4.json"}
+    for path in files:
+        _strict(path.read_text())

@@ -21,7 +21,7 @@ from ..dem.cell import Cell
 from ..dem.runner import REPO, RunBusy, RunError, RunKilled, checkout_commit, run_cell
 from ..dem.taptable import read_tap_table, summarize_taps
 from ..errors import TapcellError
-from ..files import write_text_atomic
+from ..files import strict_json, write_text_atomic
 from ..pipeline.coupling_experiment import CouplingExperiment
 from ..pipeline.coupling_report import height_comparison, write_outputs
 from ..pipeline.plots import plot_fractions, plot_height, plot_state
@@ -94,7 +94,7 @@ def cmd_dem(args) -> dict:
         status["taps_done"] = None      # a damaged table: its error says so
     status["seconds"] = time.time() - start
     if args.status:
-        write_text_atomic(args.status, json.dumps(status, indent=1))
+        write_text_atomic(args.status, strict_json(status))
         if args.carry is not None and status["status"] == "ok":
             _carry_status(folder, Path(args.status), Path(args.carry), echo)
     elif status["status"] != "ok":

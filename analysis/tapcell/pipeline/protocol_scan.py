@@ -14,14 +14,13 @@ figure.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
 from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
-from ..files import save_figure, write_text_atomic
+from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
 
@@ -280,7 +279,7 @@ def main(argv=None) -> int:
     result["choice_at_100"] = choose(result, ends=(100,))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "scan.json", json.dumps(result, indent=1, default=str) + "\n")
+    write_text_atomic(out / "scan.json", strict_json(result) + "\n")
     plot_scan(result, out / "rho_a_S.png")
     write_text_atomic(out / "cost.md", "\n".join(_cost_lines(result)) + "\n")
     print(f"protocol scan: {len(result['protocols'])} protocols -> {out}")

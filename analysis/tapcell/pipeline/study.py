@@ -240,10 +240,30 @@ def int_windows(per_S: dict) -> dict:
     return {int(S): value for S, value in per_S.items()}
 
 
+# The number keys of stats.summary and stats.spread, and of the fits and predictions:
+# a null there is a NaN written as strict JSON has it.
+NUMBER_KEYS = frozenset({"mean", "p16", "p84", "X", "top_difference",
+                         "top_difference_stderr"})
+
+
+def nan_for_null(value):
+    """A study JSON as the package made it: strict JSON writes NaN as null
+    (files.strict_json), read back as NaN in every list of numbers and under the
+    number keys; "stderr" too where it sits beside a mean or percentiles (in a
+    prediction, a null "stderr" is a prediction without errors, and stays None)."""
+    if isinstance(value, list):
+        return [math.nan if v is None else nan_for_null(v) for v in value]
+    if isinstance(value, dict):
+        numbers = NUMBER_KEYS | ({"stderr"} if {"mean", "p16"} & set(value) else set())
+        return {k: math.nan if v is None and k in numbers else nan_for_null(v)
+                for k, v in value.items()}
+    return value
+
+
 def read_record(text: str) -> dict:
     """A run's record from its stats.json (statistics_record), its windows S as ints:
     a window is an int inside the package, and text only in the JSON files."""
-    record = json.loads(text)
+    record = nan_for_null(json.loads(text))
     if "stats" in record:
         record["stats"] = int_windows(record["stats"])
     return record
@@ -251,7 +271,7 @@ def read_record(text: str) -> dict:
 
 def read_aggregate(text: str) -> dict:
     """aggregate.json (aggregate), its windows S as ints."""
-    agg = json.loads(text)
+    agg = nan_for_null(json.loads(text))
     for cell in agg.values():
         cell["windows"] = int_windows(cell["windows"])
     return agg
@@ -259,7 +279,7 @@ def read_aggregate(text: str) -> dict:
 
 def read_predictions(text: str) -> dict:
     """predictions.json (predictions), its windows S as ints."""
-    pred = json.loads(text)
+    pred = nan_for_null(json.loads(text))
     for section in ("pure", "coupled"):
         pred[section] = {name: entry if "error" in entry else int_windows(entry)
                          for name, entry in pred[section].items()}
