@@ -139,8 +139,18 @@ def load_script(name: str):
     return module
 
 
+def deck_layout(stripes: int, ranges: int):
+    """compute configgroups' layout (config_settings.h, VectorLayout) at stripes, ranges:
+    the tables the tests write by hand carry the line lmp writes."""
+    from tapcell.dem.taptable import VectorLayout
+    head, per_stripe, per_range = 14, 6, 11
+    return VectorLayout(size=head + per_stripe * stripes + per_range * ranges, head=head,
+                        stripes=stripes, per_stripe=per_stripe, ranges=ranges,
+                        per_range=per_range, classified=0, rho_a=1, area_a=6, rear=11,
+                        neither=12, grains=13)
+
+
 def layout_line(stripes: int = 9, ranges: int = 0) -> str:
-    """The header line fix tap writes for the decks' compute cg (scripts/table_layout.py,
-    held to what lmp writes in tests/dem/test_configgroups.py)."""
-    layout = load_script("table_layout").deck_layout(stripes, ranges)
-    return f"# layout c_cg: {layout.text()}"
+    """The header line fix tap writes for the decks' compute cg (deck_layout, held to
+    what lmp writes in tests/dem/test_configgroups.py)."""
+    return f"# layout c_cg: {deck_layout(stripes, ranges).text()}"

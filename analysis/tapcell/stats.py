@@ -3,6 +3,8 @@ windows of one run and the realisations of a study."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -55,3 +57,23 @@ def slope(x, y) -> float:
         raise ValueError("a slope needs at least two distinct x")
     dx = x - x.mean()
     return float(dx @ (y - y.mean()) / (dx @ dx))
+
+
+# The number keys of stats.summary and stats.spread, and of the fits and predictions:
+# a null there is a NaN written as strict JSON has it.
+NUMBER_KEYS = frozenset({"mean", "p16", "p84", "X", "top_difference",
+                         "top_difference_stderr"})
+
+
+def nan_for_null(value):
+    """A study JSON as the package made it: strict JSON writes NaN as null
+    (files.strict_json), read back as NaN in every list of numbers and under the
+    number keys; "stderr" too where it sits beside a mean or percentiles (in a
+    prediction, a null "stderr" is a prediction without errors, and stays None)."""
+    if isinstance(value, list):
+        return [math.nan if v is None else nan_for_null(v) for v in value]
+    if isinstance(value, dict):
+        numbers = NUMBER_KEYS | ({"stderr"} if {"mean", "p16"} & set(value) else set())
+        return {k: math.nan if v is None and k in numbers else nan_for_null(v)
+                for k, v in value.items()}
+    return value

@@ -164,8 +164,8 @@ def test_bad_compute_arguments_are_named(lmp, tmp_path, args, needle):
 
 
 def test_the_tables_header_gives_the_computes_layout(pure_run, coupled_run):
-    """The line fix tap writes for each deck is the one scripts/table_layout.py adds to
-    a table without it (layout_line), so the script's copy of the layout is lmp's."""
+    """The line fix tap writes for each deck is the one the tests' hand-made tables carry
+    (layout_line), so the tests' copy of the layout is lmp's."""
     for run, ranges in ((pure_run, 0), (coupled_run, 2)):
         lines = (run / "taps.txt").read_text().splitlines()
         assert lines[1] == layout_line(9, ranges)

@@ -22,6 +22,7 @@ from ..dem.runner import REPO, RunBusy, RunError, RunKilled, checkout_commit, ru
 from ..dem.taptable import read_tap_table, summarize_taps
 from ..errors import TapcellError
 from ..files import strict_json, write_text_atomic
+from ..stats import nan_for_null
 from ..pipeline.coupling_experiment import CouplingExperiment
 from ..pipeline.coupling_report import height_comparison, write_outputs
 from ..pipeline.plots import plot_fractions, plot_height, plot_state
@@ -136,10 +137,10 @@ def cmd_experiment(args) -> dict:
                           commit, prefix=args.prefix)
     if args.compare_with:
         try:
-            other = json.loads(Path(args.compare_with).read_text())
+            other = nan_for_null(json.loads(Path(args.compare_with).read_text()))
         except (OSError, ValueError) as err:
             raise UsageError(f"--compare-with: {err}") from None
-        this = json.loads((Path(args.out) / f"{args.prefix}.json").read_text())
+        this = nan_for_null(json.loads((Path(args.out) / f"{args.prefix}.json").read_text()))
         for S, names in files.items():
             lines = height_comparison(this, other, S, f"`{args.compare_with}` "
                                       f"({other.get('grains')} grains)")

@@ -96,7 +96,8 @@ class TapTable(dict):
             raise TapTableError(
                 f"{self.path}: its header has no '{LAYOUT_MARK}{compute}:' line, so the "
                 f"table does not say how compute {compute}'s vector is laid out "
-                "(scripts/table_layout.py adds the line of the decks' compute)")
+                "(fix tap writes it before the column names: a table without it was not "
+                "written by this lmp's fix tap, or its header was cut)")
         layout = VectorLayout.parse(self.layouts[compute])
         width = sum(1 for name in self if name.startswith(f"c_{compute}["))
         if width != layout.size:

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import save_figure, write_text_atomic
+from ..files import save_figure, strict_json, write_text_atomic
+from ..stats import nan_for_null
 from ..theory.configurations import GROUPS
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
@@ -233,7 +234,7 @@ def write_outputs(experiment, out_dir, command: str, commit: str, prefix="coupli
     data = {"command": command, "commit": commit, **identity, "dem_seconds": res.dem_seconds,
             "windows": dict(sorted(windows.items(), key=lambda item: int(item[0]))),
             "series": {name: _jsonable(ser) for name, ser in res.series.items()}}
-    write_text_atomic(json_path, json.dumps(data, indent=1))
+    write_text_atomic(json_path, strict_json(data))
     return files
 
 
@@ -242,7 +243,7 @@ def earlier_windows(path: Path, identity: dict, analysed) -> dict:
     is of the same runs (folder, grains, widths, window length): a window analysed on
     another machine, whose dump frames did not travel with the carried runs, stays."""
     try:
-        old = json.loads(Path(path).read_text())
+        old = nan_for_null(json.loads(Path(path).read_text()))
     except (OSError, ValueError):
         return {}
     if any(old.get(key) != value for key, value in identity.items()):

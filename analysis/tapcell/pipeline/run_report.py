@@ -22,7 +22,7 @@ import numpy as np
 from ..dem.cell import Cell
 from ..dem.runfolder import RunFolder, Window
 from ..dem.windows import present_areas
-from ..files import save_figure, write_text_atomic
+from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.configurations import GROUPS
 
@@ -231,7 +231,7 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
         summary["runs"].append(entry)
     _remove_stale(out, written)
     write_text_atomic(out / "report.md", "\n".join(lines) + "\n")
-    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1, default=float))
+    write_text_atomic(out / "summary.json", strict_json(summary))
     return summary
 
 

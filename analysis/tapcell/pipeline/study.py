@@ -22,7 +22,7 @@ from ..dem.runfolder import RunFolder, Window
 from ..dem.windows import measure
 from ..errors import TapcellError
 from ..files import save_figure
-from ..stats import bootstrap_means, mean_and_error, spread, summary
+from ..stats import bootstrap_means, mean_and_error, nan_for_null, spread, summary
 from ..theory.configurations import GROUPS
 from ..theory.edwards import fit_compactivity
 from ..theory.joint_ensemble import COUPLINGS, joint_prediction_at
@@ -238,26 +238,6 @@ def _windows_of(runs) -> list[int]:
 def int_windows(per_S: dict) -> dict:
     """A mapping of windows S read from JSON, its keys as ints again."""
     return {int(S): value for S, value in per_S.items()}
-
-
-# The number keys of stats.summary and stats.spread, and of the fits and predictions:
-# a null there is a NaN written as strict JSON has it.
-NUMBER_KEYS = frozenset({"mean", "p16", "p84", "X", "top_difference",
-                         "top_difference_stderr"})
-
-
-def nan_for_null(value):
-    """A study JSON as the package made it: strict JSON writes NaN as null
-    (files.strict_json), read back as NaN in every list of numbers and under the
-    number keys; "stderr" too where it sits beside a mean or percentiles (in a
-    prediction, a null "stderr" is a prediction without errors, and stays None)."""
-    if isinstance(value, list):
-        return [math.nan if v is None else nan_for_null(v) for v in value]
-    if isinstance(value, dict):
-        numbers = NUMBER_KEYS | ({"stderr"} if {"mean", "p16"} & set(value) else set())
-        return {k: math.nan if v is None and k in numbers else nan_for_null(v)
-                for k, v in value.items()}
-    return value
 
 
 def read_record(text: str) -> dict:
