@@ -1,4 +1,4 @@
-"""scripts/contacts_per_tap.py: the deck it runs is the pure deck plus its record, and
+"""runs/timestep/contacts_per_tap.py: the deck it runs is the pure deck plus its record, and
 a tap's phases are found on a hand-built series."""
 
 import importlib.util
@@ -9,7 +9,7 @@ import pytest
 from tests.conftest import REPO
 
 spec = importlib.util.spec_from_file_location("contacts_per_tap",
-                                              REPO / "scripts" / "contacts_per_tap.py")
+                                              REPO / "runs" / "timestep" / "contacts_per_tap.py")
 contacts = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(contacts)
 

@@ -1,4 +1,4 @@
-"""scripts/long_runs.py, the timestep over hundreds of taps: the committed comparison
+"""runs/timestep/long_runs.py, the timestep over hundreds of taps: the committed comparison
 (docs/timestep/long_runs.json) is what the committed runs give, in the issue's schema,
 and the decision rests on at least 3 realisations per dt at S = 200."""
 
@@ -11,7 +11,7 @@ import pytest
 
 from tests.conftest import REPO
 
-spec = importlib.util.spec_from_file_location("long_runs", REPO / "scripts" / "long_runs.py")
+spec = importlib.util.spec_from_file_location("long_runs", REPO / "runs" / "timestep" / "long_runs.py")
 long_runs = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(long_runs)
 COMMITTED = json.loads((REPO / "docs/timestep/long_runs.json").read_text())

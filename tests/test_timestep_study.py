@@ -1,4 +1,4 @@
-"""scripts/timestep_study.py's bookkeeping: the largest overlaps survive a resumed run
+"""runs/timestep/timestep_study.py's bookkeeping: the largest overlaps survive a resumed run
 (whose overlap.txt starts again), and differences are measured in seed spreads."""
 
 import importlib.util
@@ -8,7 +8,7 @@ import numpy as np
 from tests.conftest import REPO
 
 spec = importlib.util.spec_from_file_location("timestep_study",
-                                              REPO / "scripts" / "timestep_study.py")
+                                              REPO / "runs" / "timestep" / "timestep_study.py")
 study = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(study)
 

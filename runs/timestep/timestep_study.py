@@ -8,7 +8,7 @@ every dt.  The first seed of each dt also samples the largest overlaps (grain pa
 floor and walls; `overlap_every`, a few per cent slower), so the cost per tap is taken
 from the other seeds.  Runs are resumable: run the same command again.
 
-    python3 scripts/timestep_study.py [--dir out/timestep] [--grains 3036] [--taps 50] \\
+    python3 runs/timestep/timestep_study.py [--dir out/timestep] [--grains 3036] [--taps 50] \\
         [--dts 6e-6 1e-5 1.5e-5 2e-5] [--seeds P ...] [--jobs 2] [--analyse-only] \\
         [--var NAME VALUE ...] [--carry DIR --carry-every N] [--out docs/timestep]
 
@@ -329,7 +329,7 @@ def main() -> None:
         sys.exit(f"no runs in {args.dir}")
     agree = agreement(per_dt, f"{args.dts[0]:g}") if f"{args.dts[0]:g}" in per_dt else {}
     args.out.mkdir(parents=True, exist_ok=True)
-    command = shlex.join(["python3", "scripts/timestep_study.py"] + sys.argv[1:])
+    command = shlex.join(["python3", "runs/timestep/timestep_study.py"] + sys.argv[1:])
     commit = checkout_commit()
     (args.out / "timestep_study.json").write_text(json.dumps(
         {"command": command, "commit": commit, "grains": args.grains, "taps": args.taps,

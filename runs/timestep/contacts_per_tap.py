@@ -6,7 +6,7 @@ restart (its own cell and physics, from its cell.txt) into a new folder, with th
 deck plus a per-step record of the open grain-pair contacts, the grains touching floor
 or walls and the mean height, and summarises them per phase of the tap.
 
-    .venv/bin/python scripts/contacts_per_tap.py --run RUN_FOLDER [--work out/contacts]
+    .venv/bin/python runs/timestep/contacts_per_tap.py --run RUN_FOLDER [--work out/contacts]
         [--out docs/timestep] [--lmp lmp]
 
 Writes WORK/deck.in, WORK/run (the branched run, with contacts.txt) and
@@ -29,7 +29,7 @@ from tapcell.dem.runfolder import read_cell, taps_done
 from tapcell.dem.runner import checkout_commit
 from tapcell.files import save_figure, write_text_atomic
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MARKER = "\nthermo_style"
 # Inserted before the deck's thermo_style: one row per step (contact/atom counts each
 # pair twice; a grain touches floor or a wall when its centre is nearer than d_p/2).
@@ -126,7 +126,7 @@ def main() -> int:
                    dt=cell["dt"], run=str(args.run),
                    steps_without_contact=int(np.sum((pairs == 0) & (touching == 0))),
                    pair_contacts_min=int(pairs.min()), pair_contacts_max=int(pairs.max()),
-                   command=shlex.join([".venv/bin/python", "scripts/contacts_per_tap.py"]
+                   command=shlex.join([".venv/bin/python", "runs/timestep/contacts_per_tap.py"]
                                       + sys.argv[1:]),
                    lmp_command=shlex.join(relative(word) for word in command),
                    commit=checkout_commit())

@@ -3,7 +3,7 @@
 dt = 6e-6 s and 2e-5 s, every 50 taps, per realisation and over realisations, and the
 difference in combined standard errors (docs/timestep/long_runs.json, .md, .png).
 
-    .venv/bin/python scripts/long_runs.py [--timestep-runs out/timestep/pure_0.3_dt6e-06]
+    .venv/bin/python runs/timestep/long_runs.py [--timestep-runs out/timestep/pure_0.3_dt6e-06]
         [--out docs/timestep]
 
 Sources: the paper study's pure 0.3 runs at 2e-5 s (runs/paper_study/pure_0.3), the
@@ -27,7 +27,7 @@ from tapcell.dem.runfolder import RunFolder, Window
 from tapcell.dem.runner import checkout_commit
 from tapcell.files import save_figure, write_text_atomic
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 WINDOW = 10
 ENDS = (50, 100, 150, 200, 250, 300)
 CONTACT = ("the decks' settings: Hertz with tangential history, E = 5e6 Pa, nu = 0.45, "
@@ -191,7 +191,7 @@ def main() -> int:
     sourced = sources(args.timestep_runs)
     result = analyse(sourced)
     commit = checkout_commit()
-    command = ".venv/bin/python scripts/long_runs.py " + shlex.join(sys.argv[1:])
+    command = ".venv/bin/python runs/timestep/long_runs.py " + shlex.join(sys.argv[1:])
     result.update(command=command, commit=commit)
     args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "long_runs.json",

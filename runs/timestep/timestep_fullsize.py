@@ -3,7 +3,7 @@
 6003 grains tapped to S, each with its dt (from its screen.txt) and seed, against the
 coupling experiment's pure delta = 0.3 cells (dt = 6e-6 s, docs/results/coupling*.json).
 
-    python3 scripts/timestep_fullsize.py RUN... [--S 100] [--window 10] \\
+    python3 runs/timestep/timestep_fullsize.py RUN... [--S 100] [--window 10] \\
         [--reference docs/results/coupling.json docs/results/coupling_R2.json] \\
         [--series docs/timestep/fullsize_series.txt]
 

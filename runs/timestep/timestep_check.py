@@ -5,7 +5,7 @@ experiment's realisations (made at dt = 6e-6 s; docs/results/coupling*.json).
 
     tapcell dem --cell pure_0.3 --dir out/dtcheck/pure_0.3_dt2e-05 --taps 100 \\
         --grains 6000 --var dt 2e-5
-    python3 scripts/timestep_check.py out/dtcheck/pure_0.3_dt2e-05 [--S 100] \\
+    python3 runs/timestep/timestep_check.py out/dtcheck/pure_0.3_dt2e-05 [--S 100] \\
         [--reference docs/results/coupling.json docs/results/coupling_R2.json]
 
 Prints a Markdown table (rho_i over the last --window taps before S, mean ± standard
