@@ -68,6 +68,11 @@ def test_fit_per_tap_windows(capsys, tmp_path):
     (["impact", "--var", "tangential_damping", "0"], "--var tangential_damping: on or off"),
     (["impact", "--var", "friction", "high"], "--var friction: not a number"),
     (["impact", "--var", "seed", "15485863"], "--var seed: the impact deck's material"),
+    # a range asked for is a range: never two thresholds taken silently as the list
+    (["mc", "--delta", "0.2", "--dA", "0", "1", "--dA-range"],
+     "--dA-range needs --dA LO HI STEP, got 2 number(s)"),
+    (["mc", "--delta", "0.2", "--dA", "1", "0", "0.1", "--dA-range"], "HI >= LO"),
+    (["mc", "--delta", "0.2", "--dA", "0", "1", "0", "--dA-range"], "STEP > 0"),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
     code, out, err = run(capsys, *argv)

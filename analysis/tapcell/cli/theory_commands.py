@@ -312,7 +312,9 @@ def cmd_mc(args) -> dict:
         delta_option(delta)
     require(args.size >= 3, f"--size must be >= 3, got {args.size}")
     require(args.runs >= 1, f"--runs must be >= 1, got {args.runs}")
-    if len(args.dA) == 3 and args.dA_range:
+    if args.dA_range:
+        require(len(args.dA) == 3, f"--dA-range needs --dA LO HI STEP, got {len(args.dA)} "
+                                   "number(s)")
         lo, hi, step = args.dA
         require(step > 0 and hi >= lo, "--dA-range needs LO HI STEP with STEP > 0 and HI >= LO")
         thresholds = list(np.arange(lo, hi + step / 2, step))
