@@ -66,12 +66,13 @@ MODULES = {
     "pipeline/study.py": ["tests/test_study.py", "tests/test_paper_study_page.py"],
 }
 
-# Operators left out: replacing arithmetic by bit and shift operators, or + by ** and %,
-# makes mutants that die at once on floats (TypeError), a cost without a finding.
+# Operators left out, a cost bound: bit and shift operators (on floats they raise
+# TypeError at once, `1.5 | 2.0`; on the integers of indices and counts they are valid
+# mutants, left untested: docs/testing.md says so).  //, % and ** run on floats like any
+# arithmetic, and are run.
 EXCLUDED_OPERATORS = [
     r"core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|RShift|LShift)",
     r"core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|RShift|LShift)_.*",
-    r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|Pow)",
 ]
 
 DURATION_LINE = re.compile(r"^(\d+(?:\.\d+)?)s (setup|call|teardown)\s+(\S.*)$")

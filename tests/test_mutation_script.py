@@ -5,6 +5,7 @@ import importlib.util
 import json
 import os
 import shlex
+from pathlib import Path
 
 import pytest
 
@@ -522,3 +523,16 @@ def test_diff_finds_the_changed_modules_and_their_lines_in_git(tmp_path, monkeyp
     assert mutation.changed_lines("theory/partition.py", "HEAD") == {2, 4}
     with pytest.raises(SystemExit, match="--diff nosuchrev"):
         mutation.changed_lines("theory/partition.py", "nosuchrev")
+
+
+def test_docs_list_every_module_that_was_never_mutated():
+    """docs/testing.md names every Python file of the package outside MODULES."""
+    text = (REPO / "docs" / "testing.md").read_text()
+    section = text.split("### What was never mutated", 1)[1]
+    package = REPO / "analysis" / "tapcell"
+    never = [str(p.relative_to(package)) for p in package.rglob("*.py")
+             if "__pycache__" not in p.parts and str(p.relative_to(package)) not in
+             mutation.MODULES and p.name != "__main__.py"
+             and str(p.relative_to(package)) != "__init__.py"]
+    missing = [name for name in never if f"`{Path(name).stem}`" not in section]
+    assert not missing, f"docs/testing.md does not list as never mutated: {missing}"
