@@ -60,10 +60,12 @@ MODULES = {
     "theory/montecarlo.py": ["tests/test_montecarlo.py"],
     "dem/runfolder.py": ["tests/test_carry.py", "tests/test_run_types.py"],
     "dem/windows.py": ["tests/test_carry.py", "tests/test_run_types.py"],
-    "dem/cell.py": ["tests/test_run_types.py", "tests/test_docstrings.py"],
+    "dem/cell.py": ["tests/test_run_types.py", "tests/test_docstrings.py",
+                    "tests/test_cell_variables.py"],
     "dem/runner.py": ["tests/test_runner.py"],
     "dem/carry.py": ["tests/test_carry.py", "tests/test_wall_switches.py"],
     "pipeline/study.py": ["tests/test_study.py", "tests/test_paper_study_page.py"],
+    "stats.py": ["tests/test_stats.py", "tests/test_study.py"],
 }
 
 # Operators left out, a cost bound: bit and shift operators (on floats they raise

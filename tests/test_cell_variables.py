@@ -46,3 +46,9 @@ def test_check_cell_is_compiled_from_the_list_not_a_copy():
 def test_a_malformed_list_is_named(text, needle):
     with pytest.raises(ValueError, match=needle):
         read_cell_variables(text)
+
+
+def test_a_list_of_one_name_per_kind_with_comments_parses():
+    text = "# kinds\nrun taps  # how the run goes on\n\nphysics dt\ncell delta delta1\n"
+    assert read_cell_variables(text) == {"run": ("taps",), "physics": ("dt",),
+                                         "cell": ("delta", "delta1")}

@@ -1,0 +1,52 @@
+"""tapcell.stats: means and errors over realisations against hand-worked values, and the
+NaN that strict JSON writes as null, read back."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tapcell.files import strict_json
+from tapcell.stats import mean_and_error, nan_for_null, spread, summary
+
+
+def test_mean_and_error_leave_out_nan_and_need_two_values():
+    mean, err = mean_and_error([[1.0, 2.0], [3.0, math.nan], [5.0, math.nan]])
+    assert mean.tolist() == [3.0, 2.0]
+    assert err[0] == pytest.approx(2.0 / math.sqrt(3))     # sd 2 over 3 values
+    assert math.isnan(err[1])                               # one value: no error
+    assert summary([7.0])["realisations"] == 1 and math.isnan(summary([7.0])["stderr"])
+
+
+def test_a_spread_of_fewer_than_two_resamples_is_nan():
+    assert math.isnan(spread([0.3])["stderr"]) and spread([0.3])["resamples"] == 1
+    s = spread([[1.0, 2.0], [3.0, 4.0], [math.nan, 0.0]])      # the NaN row left out
+    assert s["resamples"] == 2 and s["stderr"] == pytest.approx([math.sqrt(2)] * 2)
+
+
+def test_nulls_come_back_as_nan_where_numbers_are():
+    data = {"rho": {"mean": [0.5, None], "stderr": None, "realisations": 1},
+            "fit": {"X": None, "stderr": None, "p16": None, "p84": 0.2},
+            "prediction": {"rho": [[None, 0.1]], "stderr": None},
+            "status": {"taps_done": None, "error": None},
+            "top_difference": None, "top_difference_stderr": None}
+    back = nan_for_null(data)
+    assert math.isnan(back["rho"]["mean"][1]) and math.isnan(back["rho"]["stderr"])
+    assert all(math.isnan(back["fit"][k]) for k in ("X", "stderr", "p16"))
+    assert back["fit"]["p84"] == 0.2
+    assert math.isnan(back["prediction"]["rho"][0][0])
+    # a prediction without errors, a status without taps: None, as written
+    assert back["prediction"]["stderr"] is None and back["status"]["taps_done"] is None
+    assert back["status"]["error"] is None
+    assert math.isnan(back["top_difference"]) and math.isnan(back["top_difference_stderr"])
+    assert back["rho"]["realisations"] == 1
+
+
+def test_strict_json_and_back_is_the_same_numbers():
+    data = {"mean": np.array([0.25, np.nan]), "stderr": np.float64("nan"),
+            "n": np.int64(3), "p16": [np.inf]}
+    text = strict_json(data)
+    assert "NaN" not in text and "Infinity" not in text
+    back = nan_for_null(__import__("json").loads(text))
+    assert back["mean"][0] == 0.25 and math.isnan(back["mean"][1])
+    assert math.isnan(back["stderr"]) and back["n"] == 3 and math.isnan(back["p16"][0])
