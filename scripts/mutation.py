@@ -83,9 +83,10 @@ BASELINE_TIMEOUT = 600.0   # seconds a test may take unmutated, when it is timed
 PROGRESS_EVERY = 600.0     # seconds between two progress lines of a session
 TEST_LIMIT_FLOOR = 20.0    # seconds any one test may take in a mutant (test_limits)
 
-# What the tests read of the checkout (the study page's tests read docs/ and README.md).
+# What the tests read of the checkout (the study page's tests read docs/ and README.md,
+# the deck variables' tests lmp_driver/ and CMakeLists.txt).
 COPIED = ("analysis", "tests", "inputs", "workflow", "scripts", "docs", "README.md",
-          "pytest.ini")
+          "pytest.ini", "lmp_driver", "CMakeLists.txt")
 
 
 def scratch_copy(target: Path) -> None:

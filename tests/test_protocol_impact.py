@@ -34,6 +34,8 @@ def test_every_config_of_the_scan_is_a_protocol_beside_the_decks():
     assert found["decks"] == {}
     assert found["restitution_0.25"] == {"energy": 3, "gravity": 9.81, "restitution": 0.25}
     assert {"friction_0.15", "friction_0.2", "kick_5dp", "gravity_10g"} <= set(found)
+    # friction_0.15_to_300 takes friction 0.15 on to more taps: one protocol, checked once
+    assert "friction_0.15_to_300" not in found
 
 
 def test_the_table_has_a_row_per_impact_and_a_dash_for_no_tangent():

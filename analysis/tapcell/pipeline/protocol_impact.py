@@ -10,7 +10,6 @@ protocol's dt (docs/protocol/README.md, "The impact check").
 
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 
@@ -18,7 +17,6 @@ import yaml
 
 from ..dem.impact import run_impact
 from ..dem.runner import DECKS, deck_defaults
-from ..files import strict_json, write_text_atomic
 
 #: the tap deck's variables that the impact deck takes as they are
 MATERIAL = ("dp", "youngs", "poisson", "restitution", "friction", "density",
@@ -41,12 +39,14 @@ def impact_case(deck: dict, defaults: dict) -> tuple[float, float, dict]:
 
 def protocols(configs: Path) -> dict:
     """name -> the config's deck values: the decks' own ("decks": their defaults) and
-    every config in the folder configs."""
+    every config in the folder configs; a config of the same deck values as one before
+    it (a protocol taken on to more taps) is the same protocol, checked once."""
     found = {"decks": {}}
     for path in sorted(Path(configs).glob("*.yaml")):
         config = yaml.safe_load(path.read_text()) or {}
-        found[path.stem] = {k: v for k, v in (config.get("deck") or {}).items()
-                            if k != "length"}
+        deck = {k: v for k, v in (config.get("deck") or {}).items() if k != "length"}
+        if deck not in found.values():
+            found[path.stem] = deck
     return found
 
 
@@ -81,27 +81,3 @@ def impact_lines(checks: dict) -> list[str]:
                          f"{i['max_overlap']:.4f} | {i['normal_restitution']:.3f} | "
                          f"{_value(i['tangential_ratio'], 3)} | {_value(i['spin_ratio'], 3)} |")
     return lines
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tapcell.pipeline.protocol_impact",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--configs", default="workflow/config/protocol_scan",
-                        help="folder of the scan's study configs (one per protocol)")
-    parser.add_argument("--out", default="docs/protocol",
-                        help="where impact.json and impact.md go")
-    parser.add_argument("--dir", default="out/protocol_impact", help="the impact runs' folder")
-    parser.add_argument("--lmp", default="lmp", help="the lmp to run")
-    args = parser.parse_args(argv)
-    if not Path(args.configs).is_dir():
-        parser.error(f"--configs: no folder {args.configs}")
-    checks = impact_checks(Path(args.configs), Path(args.dir), lmp=args.lmp)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "impact.json", strict_json(checks) + "\n")
-    write_text_atomic(out / "impact.md", "\n".join(impact_lines(checks)) + "\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

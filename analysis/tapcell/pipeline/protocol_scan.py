@@ -9,6 +9,7 @@ from live run folders; `scan_result` gives the JSON the page shows, `plot_scan` 
 figure.
 
     python -m tapcell.pipeline.protocol_scan --out docs/protocol
+    python -m tapcell.pipeline.protocol_scan --impact --out docs/protocol   # impact check
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
+from .protocol_impact import impact_checks, impact_lines
 
 #: cell.txt words that make a protocol (the tap, the contact and the jam test)
 PROTOCOL_VARIABLES = ("energy", "gravity", "friction", "restitution", "youngs", "poisson",
@@ -272,12 +274,28 @@ def main(argv=None) -> int:
                         help="the decks' own runs (the paper study's carries)")
     parser.add_argument("--out", default="docs/protocol", help="where scan.json, the "
                         "figure and the cost table go")
+    parser.add_argument("--impact", action="store_true",
+                        help="the impact check at every protocol instead (tapcell impact; "
+                             "impact.json and impact.md in --out)")
+    parser.add_argument("--configs", default="workflow/config/protocol_scan",
+                        help="with --impact: the scan's study configs (one per protocol)")
+    parser.add_argument("--impact-dir", default="out/protocol_impact",
+                        help="with --impact: the impact runs' folder")
+    parser.add_argument("--lmp", default="lmp", help="with --impact: the lmp to run")
     args = parser.parse_args(argv)
+    out = Path(args.out)
+    if args.impact:
+        if not Path(args.configs).is_dir():
+            parser.error(f"--configs: no folder {args.configs}")
+        checks = impact_checks(Path(args.configs), Path(args.impact_dir), lmp=args.lmp)
+        out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(out / "impact.json", strict_json(checks) + "\n")
+        write_text_atomic(out / "impact.md", "\n".join(impact_lines(checks)) + "\n")
+        return 0
     roots = {"decks": args.decks}
     roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
     result = scan_result(roots)
     result["choice_at_100"] = choose(result, ends=(100,))
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
     plot_scan(result, out / "rho_a_S.png")
