@@ -64,7 +64,10 @@ MODULES = {
                     "tests/test_cell_variables.py"],
     "dem/runner.py": ["tests/test_runner.py"],
     "dem/carry.py": ["tests/test_carry.py", "tests/test_wall_switches.py"],
-    "pipeline/study.py": ["tests/test_study.py", "tests/test_paper_study_page.py"],
+    # the study, along its seams (pipeline/study.py re-exports them)
+    **{f"pipeline/{name}.py": ["tests/test_study.py", "tests/test_paper_study_page.py"]
+       for name in ("plan", "study_statistics", "study_predictions", "study_report",
+                    "study_control")},
     "stats.py": ["tests/test_stats.py", "tests/test_study.py"],
 }
 

@@ -23,9 +23,10 @@ def test_readme_is_at_most_12_kb():
 def test_every_module_of_the_package_is_in_the_layout(layer):
     modules = sorted(p.stem for p in (REPO / "analysis" / "tapcell" / layer).glob("*.py")
                      if p.stem != "__init__" and p.stem != "__main__")
-    # paper_study's parts are written as paper_study_analysis, _compare, _page, _figures
+    # paper_study's and study's parts are written as paper_study_analysis, _compare, ...
     missing = [m for m in modules if not _named(m)
-               and not (m.startswith("paper_study_") and _named(m[len("paper_study"):]))]
+               and not any(m.startswith(f"{p}_") and _named(m[len(p):])
+                           for p in ("paper_study", "study"))]
     assert not missing, f"README's layout lacks tapcell/{layer}/: {', '.join(missing)}"
 
 

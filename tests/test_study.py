@@ -123,7 +123,7 @@ def test_runs_ending_at_different_taps_are_averaged_per_window():
 
 
 def test_a_bootstrap_fits_each_distinct_mean_once(monkeypatch):
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     rho = EdwardsEnsemble(0.3).compute(0.2).results.rho[0]
     values = [rho, rho + 0.01, rho, (rho + rho + 0.01) / 2, rho + 0.01, rho]
     exact = [study.fit_or_nan(0.3, v) for v in values]
@@ -176,7 +176,7 @@ def test_a_bad_study_config_is_named(change, message):
 
 def test_coupled_predictions_are_made_once_per_distinct_pair_in_any_number_of_processes(
         monkeypatch):
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     pairs = [(0.15, 0.25), (0.16, 0.25), (0.15, 0.25), (0.16, 0.25 + 1e-15)]
     model = {"couplings": ("independent", "exchange"), "M": 6000, "L": 69, "model": "paper",
              "method": "saddle"}
@@ -199,7 +199,7 @@ def test_coupled_predictions_are_made_once_per_distinct_pair_in_any_number_of_pr
 
 
 def test_a_failed_fit_predicts_nothing_for_every_coupling():
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     out = study.joint_at(0.2, float("nan"), 0.3, 0.25, couplings=("independent", "own-x"))
     for c in ("independent", "own-x"):
         assert np.isnan(out[c]["rho"]).all() and np.isnan(out[c]["top"]).all()
@@ -211,7 +211,7 @@ def test_a_failed_fit_predicts_nothing_for_every_coupling():
 
 def test_bootstrap_fits_are_made_once_per_distinct_mean_in_any_number_of_processes(
         monkeypatch):
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     rho = EdwardsEnsemble(0.2).compute(0.15).results.rho[0]
     values = [rho, rho + 0.01, rho, rho + 0.01 + 1e-15, 2.0]     # 2.0: out of reach
     model = {"M": 6000, "L": 69, "model": "paper"}
@@ -445,7 +445,7 @@ def test_the_report_names_failed_runs_with_their_log_and_a_coupled_cell_it_canno
 
 def test_the_study_plot_has_a_panel_per_cell_and_half_at_the_last_window(
         pure_and_coupled_study, monkeypatch):
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_report as study
     from tapcell.pipeline.study import plot_study
     agg, pred = pure_and_coupled_study
     saved = []
@@ -638,7 +638,7 @@ def test_a_run_on_another_host_is_not_waited_for(tmp_path, host):
 
 
 def test_a_coupling_without_an_answer_leaves_the_others_theirs(monkeypatch):
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     real = study.joint_prediction_at
 
     def failing_exchange(*args, couplings, **kw):
@@ -735,7 +735,7 @@ def test_the_top_difference_error_is_the_spread_of_the_resampled_differences(mon
     """Resampled tops built so that the difference and the ratio of the two halves'
     tops spread differently: the wide top is 3 times the narrow one (a constant ratio),
     their difference 2 (1 + k) for resample k."""
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     resamples = 6
     difference = 2.0 * (1.0 + np.arange(resamples))
 
@@ -856,7 +856,7 @@ def test_a_window_end_of_zero_is_named_as_no_whole_number_of_taps():
 def test_a_couplings_areas_are_each_halfs_mean_areas_at_its_rho():
     """Fig. 6 draws rho_i against <A_i>: the predicted <A_i> of each half is the
     model's mean area at the half's own rho and width, so a wider half has larger areas."""
-    import tapcell.pipeline.study as study
+    import tapcell.pipeline.study_predictions as study
     from tapcell.theory.model import mean_areas
     out = study.joint_at(0.2, 0.1, 0.3, 0.25, couplings=("independent",))["independent"]
     for k, delta in enumerate((0.2, 0.3)):
