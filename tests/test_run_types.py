@@ -1,6 +1,8 @@
 """The data types the pipeline passes: Cell (the one maker and parser of cell names),
 Window (the one window rule) and RunFolder (a run read once)."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -412,3 +414,24 @@ def test_a_window_of_hundreds_of_taps_finds_all_its_frames(tmp_path):
     _row_dump(folder / "jammed.dump", [(1000 * (t + 1), 20) for t in range(taps)], length)
     frames = RunFolder(folder).frames(Window.upto(300))
     assert [tap for tap, _, _ in frames] == list(range(301))
+
+
+@pytest.mark.parametrize("first, last, chosen", [
+    (None, None, [2, 3, 4, 5]), (3, None, [3, 4, 5]), (None, 4, [2, 3, 4]), (4, 4, [4])])
+def test_a_tap_selection_within_the_data(first, last, chosen):
+    from tapcell.dem.runfolder import taps_between
+    assert taps_between([5, 2, 3, 4, 3], first, last) == chosen
+
+
+@pytest.mark.parametrize("first, last, needle", [
+    (6, None, "the first tap asked, 6, is outside the dump's jammed states (taps 2..5)"),
+    (1, None, "the first tap asked, 1, is outside"),
+    (None, 9, "the last tap asked, 9, is outside"),
+    (None, 1, "the last tap asked, 1, is outside"),
+    (4, 3, "the last tap asked, 3, is before the first, 4")])
+def test_a_tap_selection_outside_the_data_or_reversed_is_refused(first, last, needle):
+    from tapcell.dem.runfolder import RunFolderError, taps_between
+    with pytest.raises(RunFolderError, match=re.escape(needle)):
+        taps_between([2, 3, 4, 5], first, last)
+    with pytest.raises(RunFolderError, match="holds no jammed state"):
+        taps_between([], None, None)

@@ -69,4 +69,6 @@ def test_bad_export_arguments_are_named(pure_run, tmp_path, capsys):
     assert main(["export", str(tmp_path)]) == 2
     assert "no cell.txt" in capsys.readouterr().err
     assert main(["export", str(pure_run), "--first", "7", "--out", str(tmp_path / "e")]) == 2
-    assert "holds no jammed state of taps 7..end" in capsys.readouterr().err
+    assert "the first tap asked, 7, is outside" in capsys.readouterr().err
+    assert main(["export", str(pure_run), "--last", "99", "--out", str(tmp_path / "e")]) == 2
+    assert "the last tap asked, 99, is outside" in capsys.readouterr().err

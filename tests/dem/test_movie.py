@@ -59,4 +59,9 @@ def test_bad_movie_arguments_are_named(pure_run, tmp_path, capsys):
     assert "--last 1 is before --first 3" in capsys.readouterr().err
     assert main(["movie", str(pure_run), "--first", "9", "--frames-only",
                  "--out", str(tmp_path / "m")]) == 2
-    assert "holds no jammed state of taps 9..end" in capsys.readouterr().err
+    assert "the first tap asked, 9, is outside" in capsys.readouterr().err
+    # an end beyond the run is refused, never clipped to what there is
+    assert main(["movie", str(pure_run), "--last", "99", "--frames-only",
+                 "--out", str(tmp_path / "m")]) == 2
+    assert "the last tap asked, 99, is outside" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()

@@ -427,8 +427,8 @@ def cmd_movie(args) -> dict:
         require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
                                                    "tap_pure.in or tap_coupled.in is needed)")
     require(args.fps > 0, f"--fps must be > 0, got {args.fps}")
-    require(args.first >= 0, f"--first must be >= 0, got {args.first}")
-    require(args.last is None or args.last >= args.first,
+    require(args.first is None or args.first >= 0, f"--first must be >= 0, got {args.first}")
+    require(args.last is None or args.first is None or args.last >= args.first,
             f"--last {args.last} is before --first {args.first}")
     out = Path(args.out) if args.out else Path(args.run) / "movie"
     echo = quiet_progress("movie", args)
@@ -447,8 +447,8 @@ def cmd_export(args) -> dict:
     for name in ("cell.txt", "taps.txt", "jammed.dump"):
         require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
                                                    "tap_pure.in or tap_coupled.in is needed)")
-    require(args.first >= 0, f"--first must be >= 0, got {args.first}")
-    require(args.last is None or args.last >= args.first,
+    require(args.first is None or args.first >= 0, f"--first must be >= 0, got {args.first}")
+    require(args.last is None or args.first is None or args.last >= args.first,
             f"--last {args.last} is before --first {args.first}")
     out = Path(args.out) if args.out else Path(args.run) / "export"
     return export_run(args.run, out, args.format, args.first, args.last)
@@ -560,7 +560,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--color", choices=["sides", "group"], default="sides",
                    help="sides: dark front, light rear, as the paper's photos; group: a..e")
     p.add_argument("--fps", type=finite_float, default=4.0, help="frames per second")
-    p.add_argument("--first", type=int, default=0, help="first tap")
+    p.add_argument("--first", type=int, help="first tap (default: the first in the dump)")
     p.add_argument("--last", type=int, help="last tap (default: the last in the dump)")
     p.add_argument("--frames-only", action="store_true", help="PNG frames, no MP4 (no ffmpeg)")
     p.add_argument("--quiet", action="store_true", help="no progress per frame on stderr")
@@ -574,7 +574,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--format", choices=["extxyz", "vtk"], default="extxyz",
                    help="extxyz: one file (OVITO, ASE); vtk: a .vtu per state (ParaView)")
     p.add_argument("--out", help="folder of the export (default: RUN/export)")
-    p.add_argument("--first", type=int, default=0, help="first tap")
+    p.add_argument("--first", type=int, help="first tap (default: the first in the dump)")
     p.add_argument("--last", type=int, help="last tap (default: the last in the dump)")
     p.set_defaults(func=cmd_export)
 

@@ -42,6 +42,16 @@ def dump_box_bounds(path):
     return bounds
 
 
+def dump_steps(path) -> list[int]:
+    """The timestep of every frame, read from the dump's text (no positions parsed)."""
+    steps = []
+    with open(path) as handle:
+        for line in handle:
+            if line.startswith("ITEM: TIMESTEP"):
+                steps.append(int(next(handle).split()[0]))
+    return steps
+
+
 def first_frame_radii(path) -> np.ndarray:
     """The radius column of the dump's first frame, read from its text (empty if the
     dump has no radius column or its first frame is cut short)."""

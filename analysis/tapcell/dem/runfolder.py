@@ -93,6 +93,26 @@ class Window:
         return rows
 
 
+def taps_between(taps, first: int | None = None, last: int | None = None,
+                 where: str = "the dump") -> list[int]:
+    """The taps of `taps` (a dump's jammed states) from first to last, each end None for
+    the data's own.  An end outside the data, a reversed pair, or a selection of none is
+    a RunFolderError that names it: never an empty or a clipped selection in silence."""
+    held = sorted(set(int(t) for t in taps))
+    if not held:
+        raise RunFolderError(f"{where} holds no jammed state")
+    if first is not None and last is not None and last < first:
+        raise RunFolderError(f"the last tap asked, {last}, is before the first, {first}")
+    for name, value in (("first", first), ("last", last)):
+        if value is not None and not held[0] <= value <= held[-1]:
+            raise RunFolderError(f"the {name} tap asked, {value}, is outside {where}'s "
+                                 f"jammed states (taps {held[0]}..{held[-1]})")
+    chosen = [t for t in held if (first is None or t >= first) and (last is None or t <= last)]
+    if not chosen:
+        raise RunFolderError(f"{where} holds no jammed state of taps {first}..{last}")
+    return chosen
+
+
 def read_cell(run: Path) -> dict:
     """The deck's cell.txt: 'cell pure delta 0.3 dp 0.002 ...' as a dict."""
     words = (run / "cell.txt").read_text().split()

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..dem.classify import cell_halves, in_xrange
-from ..dem.dump import dump_box_bounds, dump_columns, open_dump
-from ..dem.runfolder import RunFolder, RunFolderError
+from ..dem.dump import dump_box_bounds, dump_columns, dump_steps, open_dump
+from ..dem.runfolder import RunFolder, RunFolderError, taps_between
 from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 
@@ -33,10 +33,11 @@ COMPUTE_COLUMNS = {"c_cg[1]": "configuration", "c_cg[2]": "group", "c_cg[3]": "s
                    "c_cg[5]": "area"}
 
 
-def jammed_frames(run: RunFolder, first: int = 0, last: int | None = None) -> list[dict]:
-    """Every jammed state of the dump from tap first to last: tap, step, positions and
-    radii (m, the box origin added), the named compute columns and the half of each
-    grain."""
+def jammed_frames(run: RunFolder, first: int | None = None,
+                  last: int | None = None) -> list[dict]:
+    """Every jammed state of the dump from tap first to last (None: the dump's own ends;
+    an end outside them is refused, taps_between): tap, step, positions and radii (m,
+    the box origin added), the named compute columns and the half of each grain."""
     dump = run.path / "jammed.dump"
     if not dump.exists() or dump.stat().st_size == 0:
         raise RunFolderError(f"{dump}: no jammed states to export")
@@ -49,13 +50,17 @@ def jammed_frames(run: RunFolder, first: int = 0, last: int | None = None) -> li
     bounds = dump_box_bounds(dump)
     cell = run.cell
     L = cell["length"] * cell["dp"]
+    # the dump's jammed states from its steps alone: a bad end is refused before a frame
+    # is read
+    chosen = set(taps_between([tap_of[step] for step in dump_steps(dump) if step in tap_of],
+                              first, last, str(dump)))
     frames, seen = [], set()
     for k, ts in enumerate(universe.trajectory):
         step = int(ts.data["step"])
         if step not in tap_of or step in seen:
             continue
         tap = tap_of[step]
-        if tap < first or (last is not None and tap > last):
+        if tap not in chosen:
             continue
         seen.add(step)
         pos = ts.positions.astype(float) + bounds[k][:, 0]
@@ -69,9 +74,6 @@ def jammed_frames(run: RunFolder, first: int = 0, last: int | None = None) -> li
             values = np.asarray(ts.data[column], float)
             frame[name] = values if name == "area" else np.rint(values).astype(int)
         frames.append(frame)
-    if not frames:
-        raise RunFolderError(f"{dump} holds no jammed state of taps {first}.."
-                             f"{'end' if last is None else last}")
     return frames
 
 
@@ -142,7 +144,7 @@ def write_taps_csv(run: RunFolder, path: Path) -> None:
     write_text_atomic(path, text.getvalue())
 
 
-def export_run(run, out: Path, fmt: str = "extxyz", first: int = 0,
+def export_run(run, out: Path, fmt: str = "extxyz", first: int | None = None,
                last: int | None = None) -> dict:
     """A run's jammed states as fmt (extxyz or vtk) and its table as taps.csv, into out."""
     if fmt not in FORMATS:

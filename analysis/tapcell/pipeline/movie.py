@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.runfolder import RunFolder, RunFolderError
+from ..dem.runfolder import RunFolder, RunFolderError, taps_between
 from ..files import save_figure
 from .plots import GROUP_COLOURS, pyplot
 
@@ -59,15 +59,16 @@ class FrameLayout:
         return col, row
 
 
-def frame_states(run: RunFolder, first: int = 0, last: int | None = None) -> list:
+def frame_states(run: RunFolder, first: int | None = None, last: int | None = None) -> list:
     """(tap, positions in d_p, group, side) of every jammed state in the dump from tap
-    first to last, with its compute's sides; RunFolderError if the dump has none."""
+    first to last (None: the dump's own ends), with its compute's sides; RunFolderError
+    for a dump without them or a selection outside them (taps_between)."""
     dp = run.cell["dp"]
-    states = [(tap, pos / dp, group, side) for tap, pos, group, side in run.jammed_states
-              if tap >= first and (last is None or tap <= last)]
-    if not states:
-        raise RunFolderError(f"{run.path / 'jammed.dump'} holds no jammed state of taps "
-                             f"{first}..{'end' if last is None else last}")
+    everything = run.jammed_states
+    chosen = set(taps_between([tap for tap, *_ in everything], first, last,
+                              str(run.path / "jammed.dump")))
+    states = [(tap, pos / dp, group, side) for tap, pos, group, side in everything
+              if tap in chosen]
     if any(side is None for _, _, _, side in states):
         raise RunFolderError(f"{run.path / 'jammed.dump'} has no side column (c_cg[3])")
     return states
@@ -106,8 +107,9 @@ def draw_frame(path, layout: FrameLayout, positions, side, group, title: str,
 
 
 def make_movie(run, out: Path, color: str = "sides", fps: float = 4.0, mp4: bool = True,
-               first: int = 0, last: int | None = None, echo=None) -> dict:
-    """Frames out/frame_NNNN.png of every jammed state (tap first..last) and, with mp4,
+               first: int | None = None, last: int | None = None, echo=None) -> dict:
+    """Frames out/frame_NNNN.png of every jammed state (tap first..last; None: the dump's
+    own ends) and, with mp4,
     out/movie.mp4 through ffmpeg; echo(text) after each frame.  Returns the frames,
     their taps and the movie's path."""
     if color not in COLOURS:
