@@ -76,13 +76,14 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
             continue
         # the physics the config leaves to the deck is the deck's default: a run made at
         # another dt (the timestep's reference runs) is another study's, never mixed in
-        deck_file = Cell.parse(cell).deck
+        parsed = Cell.parse(cell)
+        deck_file = parsed.deck
         if deck_file not in defaults_of:
             defaults_of[deck_file] = deck_defaults(DECKS / deck_file)
         defaults = defaults_of[deck_file]
         physics = {key: defaults[key] for key in PHYSICS
                    if key in held and key in defaults and key not in deck}
-        asked = {"cell": Cell.parse(cell).kind, **Cell.parse(cell).variables,
+        asked = {"cell": parsed.kind, **parsed.variables,
                  "seed": seed, **deck}
         for key, value in {**asked, **physics}.items():
             have = held.get(key)
@@ -375,26 +376,25 @@ def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
                                    for r in records if r.get("in_progress")}}
     paper = paper_dem_values()       # the paper's own DEM, delta 0.2 and 0.3
     for cell, entry in agg.items():
-        kind, deltas = Cell.parse(cell).kind, Cell.parse(cell).deltas
+        parsed = Cell.parse(cell)
+        kind, deltas, key = parsed.kind, parsed.deltas, parsed.label
         for S, window in entry["windows"].items():
             runs_here = [e[S] for e in extras.get(cell, {}).values() if S in e]
             if not runs_here:
                 continue
             if kind == "pure":
-                key = Cell.parse(cell).label
                 runs_here = [e for e in runs_here if e.get("rho_a") is not None]
-                entry = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
-                                   model=model, M=M, L=L, jobs=jobs)
+                done = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
+                                  model=model, M=M, L=L, jobs=jobs)
                 if S in paper.get(key, {}):
-                    entry["paper_X"], entry["paper_rho_a"] = paper[key][S]
-                entry["drift"] = drift(series.get(cell, {}), window["seeds"], "cell", S)
-                result["pure"].setdefault(key, {})[S] = entry
+                    done["paper_X"], done["paper_rho_a"] = paper[key][S]
+                done["drift"] = drift(series.get(cell, {}), window["seeds"], "cell", S)
+                result["pure"].setdefault(key, {})[S] = done
             else:
-                key = Cell.parse(cell).label
                 p = pred["coupled"].get(cell, {}).get(S)
                 if p:
-                    entry = coupled_entry(window, p, runs_here)
-                    entry["drift"] = {k: drift(series.get(cell, {}), window["seeds"], k, S)
-                                      for k in ("1", "2")}
-                    result["coupled"].setdefault(key, {})[S] = entry
+                    done = coupled_entry(window, p, runs_here)
+                    done["drift"] = {k: drift(series.get(cell, {}), window["seeds"], k, S)
+                                     for k in ("1", "2")}
+                    result["coupled"].setdefault(key, {})[S] = done
     return result
