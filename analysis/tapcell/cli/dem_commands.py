@@ -22,11 +22,11 @@ from ..dem.runner import REPO, RunBusy, RunError, RunKilled, checkout_commit, ru
 from ..dem.taptable import read_tap_table, summarize_taps
 from ..errors import TapcellError
 from ..files import strict_json, write_text_atomic
-from ..stats import nan_for_null
 from ..pipeline.coupling_experiment import CouplingExperiment
 from ..pipeline.coupling_report import height_comparison, write_outputs
 from ..pipeline.plots import plot_fractions, plot_height, plot_state
 from ..pipeline.run_report import make_report
+from ..stats import nan_for_null
 from ..theory.configurations import GROUPS
 from .common import (UsageError, deck_variables, dem_parent, finite_float, json_parent,
                      quiet_progress, require, study_parent)
