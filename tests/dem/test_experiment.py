@@ -102,7 +102,10 @@ def test_regenerating_keeps_the_hand_written_notes(experiment, tmp_path):
     again = table.read_text()
     assert again.endswith(note) and again.count(NOTES_HEADING) == 1
     lines, first = again[:-len(note)].split("\n"), generated.split("\n")
-    assert lines[:5] == first[:5] and lines[6:] == first[6:]    # all but the timing line
+
+    def kept(page):      # all but the timing line and the commit (one may land meanwhile)
+        return [l for k, l in enumerate(page) if k != 5 and not l.startswith("Commit:")]
+    assert kept(lines) == kept(first) and len(lines) == len(first)
 
 
 def test_a_window_analysed_earlier_stays_in_the_json(experiment, tmp_path):
