@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import TapcellError
 from ..files import write_text_atomic
 from ..results import Results
-from .dump import dump_box_bounds, dump_columns, open_dump
+from .dump import dump_box_bounds, dump_columns, dump_steps, open_dump
 from .halves import half_tops, in_triangles
 from .rows import row_grains
 from .taptable import TapTable, TapTableError, read_tap_table
@@ -324,33 +324,51 @@ class RunFolder:
         """(taps, columns) of rows.txt, or None for a run that was never carried."""
         return read_rows(self.path / ROWS) if (self.path / ROWS).exists() else None
 
-    @cached_property
-    def _dump_states(self) -> list:
-        """Every jammed state in jammed.dump whose step is a tap of the table, the first
-        of a repeated step (a resumed run may write a frame twice): (tap, positions in m
-        with the box origin added, compute groups, compute sides or None for a dump
-        without them)."""
-        taps = self.table["tap"].astype(int)
-        tap_of = dict(zip(self.table["step"].astype(int), taps))
+    @property
+    def _tap_of_step(self) -> dict:
+        return dict(zip(self.table["step"].astype(int), self.table["tap"].astype(int)))
+
+    def dump_taps(self) -> list[int]:
+        """The taps of the table that jammed.dump holds a frame of, read from the dump's
+        steps alone (no frame is parsed); none for a run without a dump."""
         dump = self.path / "jammed.dump"
-        states, seen = [], set()
-        # a carried run has no dump, or an empty one if resumed and stopped before its
-        # first new frame
         if not dump.exists() or dump.stat().st_size == 0:
-            return states
-        has_side = "c_cg[3]" in dump_columns(dump)
-        universe = open_dump(dump, ["c_cg[2]", "c_cg[3]"] if has_side else ["c_cg[2]"])
+            return []
+        tap_of = self._tap_of_step
+        return [tap_of[step] for step in dump_steps(dump) if step in tap_of]
+
+    def tap_frames(self, columns):
+        """Every frame of jammed.dump whose step is a tap of the table, the first of a
+        repeated step (a resumed run may write a frame twice), with the dump's per-atom
+        `columns`: yields (tap, step, ids, positions in m with the box origin added,
+        {column: values}, box bounds).  Nothing for a run without a dump (a carried run,
+        or one resumed and stopped before its first new frame)."""
+        dump = self.path / "jammed.dump"
+        if not dump.exists() or dump.stat().st_size == 0:
+            return
+        tap_of = self._tap_of_step
+        universe = open_dump(dump, list(columns))
         bounds = dump_box_bounds(dump)
+        seen = set()
         for frame, ts in enumerate(universe.trajectory):
             step = int(ts.data["step"])
             if step not in tap_of or step in seen:
                 continue
             seen.add(step)
-            states.append((tap_of[step], ts.positions.astype(float) + bounds[frame][:, 0],
-                           np.asarray(ts.data["c_cg[2]"]).astype(int),
-                           np.asarray(ts.data["c_cg[3]"]).astype(np.uint8) if has_side
-                           else None))
-        return states
+            yield (tap_of[step], step, universe.atoms.ids,
+                   ts.positions.astype(float) + bounds[frame][:, 0],
+                   {c: np.array(ts.data[c]) for c in columns}, bounds[frame])
+
+    @cached_property
+    def _dump_states(self) -> list:
+        """Every jammed state of tap_frames: (tap, positions in m with the box origin
+        added, compute groups, compute sides or None for a dump without them)."""
+        dump = self.path / "jammed.dump"
+        has_side = dump.exists() and "c_cg[3]" in dump_columns(dump)
+        columns = ["c_cg[2]", "c_cg[3]"] if has_side else ["c_cg[2]"]
+        return [(tap, pos, data["c_cg[2]"].astype(int),
+                 data["c_cg[3]"].astype(np.uint8) if has_side else None)
+                for tap, _, _, pos, data, _ in self.tap_frames(columns)]
 
     @property
     def jammed_states(self) -> list:

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.classify import cell_halves, in_xrange
-from ..dem.dump import dump_box_bounds, dump_columns, dump_steps, open_dump
+from ..dem.classify import cell_halves, in_xrange, wrap_x
+from ..dem.dump import dump_columns
 from ..dem.runfolder import RunFolder, RunFolderError, taps_between
 from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
@@ -45,33 +45,22 @@ def jammed_frames(run: RunFolder, first: int | None = None,
     missing = [c for c in ("radius", *COMPUTE_COLUMNS) if c not in columns]
     if missing:
         raise RunFolderError(f"{dump} lacks {', '.join(missing)} (the decks' dump has them)")
-    tap_of = dict(zip(run.table["step"].astype(int), run.table["tap"].astype(int)))
-    universe = open_dump(dump, ["radius", *COMPUTE_COLUMNS])
-    bounds = dump_box_bounds(dump)
     cell = run.cell
     L = cell["length"] * cell["dp"]
     # the dump's jammed states from its steps alone: a bad end is refused before a frame
     # is read
-    chosen = set(taps_between([tap_of[step] for step in dump_steps(dump) if step in tap_of],
-                              first, last, str(dump)))
-    frames, seen = [], set()
-    for k, ts in enumerate(universe.trajectory):
-        step = int(ts.data["step"])
-        if step not in tap_of or step in seen:
-            continue
-        tap = tap_of[step]
+    chosen = set(taps_between(run.dump_taps(), first, last, str(dump)))
+    frames = []
+    for tap, step, ids, pos, data, box in run.tap_frames(["radius", *COMPUTE_COLUMNS]):
         if tap not in chosen:
             continue
-        seen.add(step)
-        pos = ts.positions.astype(float) + bounds[k][:, 0]
         half = np.zeros(len(pos), dtype=int)
         for h, (lo, hi) in enumerate(cell_halves(cell), start=1):
-            half[in_xrange(np.mod(pos[:, 0], L), lo, hi)] = h
-        frame = {"tap": int(tap), "step": step, "ids": universe.atoms.ids.astype(int),
-                 "positions": pos, "radius": np.asarray(ts.data["radius"], float),
-                 "half": half, "box": bounds[k]}
+            half[in_xrange(wrap_x(pos[:, 0], L), lo, hi)] = h
+        frame = {"tap": int(tap), "step": step, "ids": ids.astype(int), "positions": pos,
+                 "radius": data["radius"].astype(float), "half": half, "box": box}
         for column, name in COMPUTE_COLUMNS.items():
-            values = np.asarray(ts.data[column], float)
+            values = data[column].astype(float)
             frame[name] = values if name == "area" else np.rint(values).astype(int)
         frames.append(frame)
     return frames
