@@ -73,3 +73,12 @@ def test_the_table_marks_what_the_paper_does_not_give():
 def test_a_difference_in_errors_needs_a_paper_value_and_an_error(ours, err, paper, expected):
     got = sigmas(ours, err, paper)
     assert got == (pytest.approx(expected) if expected is not None else None)
+
+
+def test_the_papers_published_points_by_cell():
+    from tapcell.pipeline.paper_study_compare import paper_rho_a
+    points = paper_rho_a()
+    assert points["pure 0.3"] == [(100, 0.565), (300, 0.628), (600, 0.674)]
+    assert points["0.2|0.3 narrow"] == [(100, 0.582), (300, 0.614)]
+    assert points["0.2|0.3 wide"] == [(100, 0.534), (300, 0.592)]
+    assert not any(cell.startswith("0.25|0.35") for cell in points)    # the experiment's

@@ -13,6 +13,7 @@ import numpy as np
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import nan_for_null
 from ..theory.configurations import GROUPS
+from .plots import GROUP_COLOURS, pyplot
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
 COUPLING_STYLE = {"independent": ("^", "#7f7f7f"), "equal-height": ("s", "#d62728"),
@@ -82,10 +83,7 @@ def rows_line(rows, delta1: float, delta2: float) -> list[str]:
 
 
 def plot_window(path, S: int, w) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from .plots import GROUP_COLOURS
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), dpi=120)
     for ax, key in zip(axes, ("1", "2")):
         half = w.coupled.halves[key]
@@ -118,9 +116,7 @@ def plot_series(path, series: dict, windows, window: int, delta1: float,
     and how much higher the coupled cell's wide half stands than its narrow half
     (bottom, the paper's equal-height premise).  The averaged windows shaded; series
     in the order of coupling_cells (RunFolder.series)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     pure1, pure2, coupled = series.values()
     length = pure1.length                   # d_p: the grains of a row at N = L
     fig, axes = plt.subplots(3, 1, figsize=(8, 9.0), dpi=120, sharex=True,

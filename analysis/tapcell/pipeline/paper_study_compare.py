@@ -61,6 +61,19 @@ def _finite(value) -> float:
     return float(value) if value is not None else math.nan
 
 
+def paper_rho_a() -> dict:
+    """Every rho_a the paper publishes, by the cell names of `comparisons` ("pure 0.2",
+    "0.2|0.3 narrow"): [(S, rho_a)] in order of S, the S our study has not reached too."""
+    points = {f"pure {delta}": sorted((S, rho) for S, (_, rho) in per_S.items())
+              for delta, per_S in paper_dem_values().items()}
+    for p in read_coupled_points():
+        if p.deltas in PAPER_DEM_COUPLED and p.rho_a:
+            pair = "|".join(f"{d:g}" for d in p.deltas)
+            for k, half in HALF_NAMES.items():
+                points.setdefault(f"{pair} {half}", []).append((p.S, p.rho_a[int(k) - 1]))
+    return {cell: sorted(v) for cell, v in points.items()}
+
+
 def comparisons(result: dict) -> list[Comparison]:
     """Every pure cell and every half of a coupled cell at every S the study reached,
     pure cells first, each by width and S."""

@@ -10,18 +10,9 @@ import numpy as np
 
 from ..dem.cell import Cell
 from ..files import save_figure
-from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
-from ..theory.joint_readings import read_coupled_points
-from .paper_study_compare import comparisons
-from .plots import GROUP_COLOURS
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from .paper_study_compare import comparisons, paper_rho_a
+from .plots import GROUP_COLOURS, pyplot
 
 
 def _first_window(result: dict) -> int | None:
@@ -38,7 +29,7 @@ def plot_fig4(path, result: dict, S: int | None = None) -> bool:
              if S in e]
     if not cells:
         return False
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(cells), figsize=(2.7 * len(cells) + 0.6, 3.2), dpi=120,
                              squeeze=False, sharey=True)
     for ax, (delta, e) in zip(axes[0], cells):
@@ -73,7 +64,7 @@ def plot_fig6(path, entries: dict) -> None:
     (columns), rho_i against <A_i>, the DEM with error bars (dots, one colour per
     group) and every coupling's prediction at its own <A_i> (open markers, one shape
     per coupling, in the group's colour)."""
-    plt = _pyplot()
+    plt = pyplot()
     S_list = sorted(entries)
     fig, axes = plt.subplots(len(S_list), 2, figsize=(8, 3 * len(S_list)), dpi=110,
                              squeeze=False)
@@ -143,15 +134,10 @@ def plot_against_paper(path, result: dict) -> bool:
     paper = {}
     for r in comparisons(result):
         paper.setdefault(r.cell, []).append(r)
-    published = {f"pure {d}": sorted(v.items()) for d, v in paper_dem_values().items()}
-    for p in read_coupled_points():
-        if p.rho_a:
-            pair = "|".join(f"{d:g}" for d in p.deltas)
-            for k, half in enumerate(("narrow", "wide")):
-                published.setdefault(f"{pair} {half}", []).append((p.S, (p.X, p.rho_a[k])))
+    published = paper_rho_a()
     names = sorted(series, key=lambda n: (not n.startswith("pure"), n))
     rows, columns = _panels(len(names))
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 2.9 * rows), dpi=110,
                              squeeze=False, sharey=True)
     for ax in axes.flat[len(names):]:
@@ -177,7 +163,7 @@ def plot_against_paper(path, result: dict) -> bool:
             points = published.get(cell, [])
             if points:
                 source = "DEM" if part == "cell" else "calc."
-                ax.plot([S for S, _ in points], [v[1] for _, v in points], "*", ms=9,
+                ax.plot([S for S, _ in points], [rho for _, rho in points], "*", ms=9,
                         mfc="none", color=line.get_color(), label=f"paper ({source})")
         ax.set_xscale("log")
         ax.set_title(label, fontsize=8)
@@ -200,7 +186,7 @@ def plot_stripes(path, result: dict, S: int | None = None) -> bool:
              if S in e and "stripes" in e[S]]
     if not cells:
         return False
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(cells), figsize=(2.6 * len(cells), 3), dpi=110,
                              squeeze=False, sharey=True)
     for ax, (delta, e) in zip(axes[0], cells):

@@ -70,9 +70,7 @@ def plot_fractions(taps, rho, path, title="configuration groups"):
 
 def plot_height(table: dict[str, np.ndarray], path) -> None:
     """Packing height against tap number, as PNG."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
     ax.plot(table["tap"], table["height"], "o-", ms=3)

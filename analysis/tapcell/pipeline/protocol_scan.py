@@ -25,6 +25,7 @@ from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
 from .protocol_impact import impact_checks, impact_lines
+from .plots import pyplot
 
 #: cell.txt words that make a protocol (the tap, the contact and the jam test)
 PROTOCOL_VARIABLES = ("energy", "gravity", "friction", "restitution", "youngs", "poisson",
@@ -210,9 +211,7 @@ def plot_scan(result: dict, path) -> None:
     """rho_a against S (log axis) for every protocol, one panel per width: the mean over
     realisations with a band of +- one standard error, each realisation as a dot, the
     paper's published triples as stars."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     cells = sorted({c for p in result["protocols"].values() for c in p["cells"]})
     paper = paper_dem_values()
     fig, axes = plt.subplots(1, len(cells), figsize=(5.2 * len(cells) + 1.5, 4), dpi=120,

@@ -25,6 +25,7 @@ from ..dem.windows import present_areas
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.configurations import GROUPS
+from .plots import GROUP_COLOURS, plot_state, pyplot
 
 #: the report's record of the files it wrote, so that a report made again removes its
 #: own figures of runs it no longer shows, and nothing else
@@ -80,17 +81,9 @@ def fitted_compactivities(cache_path: Path, delta: float, taps, rho_a,
     return np.array(values, dtype=float)
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _plot_rho_against_area(path, panels):
     """panels: list of (title, measured_area, measured_rho, calc_area or None, calc_rho)."""
-    from .plots import GROUP_COLOURS
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), dpi=120,
                              squeeze=False)
     for ax, (title, area, rho, calc_area, calc_rho) in zip(axes[0], panels):
@@ -112,7 +105,7 @@ def _plot_rho_against_area(path, panels):
 
 
 def _plot_order_and_X(path, taps, rho_a, X, title):
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
     ax.plot(taps, rho_a, "o-", ms=3, color="#d62728")
     ax.set_xlabel("tap")
@@ -128,8 +121,7 @@ def _plot_order_and_X(path, taps, rho_a, X, title):
 
 
 def _plot_stripes(path, stripe_rho, whole, title):
-    from .plots import GROUP_COLOURS
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), dpi=120)
     n = stripe_rho.shape[0]
     width = 0.8 / n
@@ -247,7 +239,6 @@ def _snapshot(run: Path, cell: dict, path: Path, name: str) -> None:
     else from the Python classifier."""
     from ..dem.classify import cell_walls, classify_state
     from ..dem.dump import dump_columns, open_dump, read_jammed_states
-    from .plots import plot_state
     dump = run / "jammed.dump"
     state = read_jammed_states(dump)[-1]
     if {"c_cg[2]", "c_cg[3]"} <= set(dump_columns(dump)):

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..files import save_figure
 from ..theory.configurations import GROUPS
+from .plots import pyplot
 
 
 def report_lines(config: dict, agg: dict, pred: dict) -> list[str]:
@@ -73,9 +74,7 @@ def plot_study(path, config: dict, agg: dict, pred: dict) -> None:
     """rho_i against <A_i> per cell (and half) for the last window, with error bars
     over realisations; the coupled halves' Edwards predictions (bootstrap errors) are
     drawn at the measured <A_i>."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     S = int(config["windows"][-1])
     panels = []
     for name, cell in agg.items():
