@@ -284,14 +284,20 @@ def parse_changed_lines(diff: str) -> set[int]:
     return lines
 
 
-def changed_lines(module: str, rev: str) -> set[int]:
-    """Lines of the module that differ from REV in the working tree."""
-    done = subprocess.run(["git", "diff", "-U0", "--no-color", rev, "--",
-                           str(module_source(module).relative_to(REPO))],
-                          cwd=REPO, capture_output=True, text=True)
+def git_diff(rev: str, *options: str, path: str = "analysis/tapcell") -> str:
+    """`git diff OPTIONS REV -- PATH` of the working tree; SystemExit naming REV if git
+    refuses it."""
+    done = subprocess.run(["git", "diff", *options, rev, "--", path], cwd=REPO,
+                          capture_output=True, text=True)
     if done.returncode != 0:
         raise SystemExit(f"mutation: --diff {rev}: {done.stderr.strip() or 'git diff failed'}")
-    return parse_changed_lines(done.stdout)
+    return done.stdout
+
+
+def changed_lines(module: str, rev: str) -> set[int]:
+    """Lines of the module that differ from REV in the working tree."""
+    return parse_changed_lines(git_diff(rev, "-U0", "--no-color",
+                                        path=str(module_source(module).relative_to(REPO))))
 
 
 def skip_unchanged(session: Path, lines: set[int], rev: str) -> tuple[int, int]:
@@ -422,10 +428,10 @@ def retest(module: str, out: Path, timeout: float, only=None, carry: Path = CARR
     Without a session here, the one packed in carry/MODULE is unpacked first."""
     work = work_folder(out, module)
     tree, session = work / "tree", work / "session.sqlite"
-    carried = (carry / work.name / RECORD).exists()
+    carried = carry is not None and (carry / work.name / RECORD).exists()
     if not session.exists() and not carried:
-        raise SystemExit(f"mutation: {module}: no session to retest (run it first), "
-                         f"and none packed in {carry / work.name}")
+        packed = f", and none packed in {carry / work.name}" if carry is not None else ""
+        raise SystemExit(f"mutation: {module}: no session to retest (run it first){packed}")
     if session.exists():
         check_unchanged(module, work)
     work.mkdir(parents=True, exist_ok=True)
@@ -642,12 +648,8 @@ def merge_retested(kept: str, lines: list[str]) -> str:
 def changed_modules(rev: str) -> list[str]:
     """The modules of MODULES that differ from REV; the package's other changed files,
     which have no tests listed to mutate them with, are named on stderr."""
-    done = subprocess.run(["git", "diff", "--name-only", rev, "--", "analysis/tapcell"],
-                          cwd=REPO, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"mutation: --diff {rev}: {done.stderr.strip() or 'git diff failed'}")
-    changed = [name.removeprefix("analysis/tapcell/") for name in done.stdout.split()
-               if name.endswith(".py")]
+    changed = [name.removeprefix("analysis/tapcell/")
+               for name in git_diff(rev, "--name-only").split() if name.endswith(".py")]
     others = [name for name in changed if name not in MODULES]
     if others:
         print(f"mutation: changed since {rev}, not in MODULES (no tests listed): "
@@ -707,8 +709,9 @@ def main() -> int:
             print(f"mutation: no module of MODULES changed since {args.diff}")
             return 0
     for module in modules:
+        # a --diff session is its own: never started from the module's whole carry
         line = (retest(module, args.out / "diff" if args.diff else args.out, args.timeout,
-                       args.only, args.carry) if args.retest
+                       args.only, None if args.diff else args.carry) if args.retest
                 else mutate(module, args.out, args.timeout, args.carry, diff=args.diff))
         print(line, flush=True)
         with open(args.out / "scores.txt", "a") as scores:

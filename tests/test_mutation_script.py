@@ -487,6 +487,17 @@ def test_a_retest_without_a_session_or_a_carry_says_where_it_looked(tmp_path, mo
         mutation.retest("theory/toy.py", tmp_path / "out", 60, carry=tmp_path / "carry")
 
 
+def test_a_diff_sessions_retest_never_starts_from_the_modules_whole_carry(tmp_path,
+                                                                          monkeypatch):
+    """--diff --retest passes no carry: a packed whole-module session is not a diff
+    session's results, so without a diff session there is nothing to retest."""
+    _, carried, _ = _carried_toy(tmp_path, monkeypatch)
+    assert (carried / mutation.RECORD).exists()
+    with pytest.raises(SystemExit, match=r"theory/toy.py: no session to retest \(run it "
+                                         r"first\)$"):
+        mutation.retest("theory/toy.py", tmp_path / "out" / "diff", 60, carry=None)
+
+
 def test_the_changed_lines_are_the_hunks_new_lines():
     diff = ("diff --git a/x.py b/x.py\n@@ -3 +3 @@ def f():\n-    return 1\n+    return 2\n"
             "@@ -10,0 +11,2 @@\n+a = 1\n+b = 2\n@@ -20,3 +22,0 @@\n-gone\n-gone\n-gone\n")
