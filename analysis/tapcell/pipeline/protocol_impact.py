@@ -4,8 +4,7 @@ protocol's contact (restitution, friction, modulus), normally and at 45 degrees.
 whether the contact restitutes as set and how many steps a contact lasts at the
 protocol's dt (docs/protocol/README.md, "The impact check").
 
-    python -m tapcell.pipeline.protocol_impact --configs workflow/config/protocol_scan \\
-        --out docs/protocol
+    python -m tapcell.pipeline.protocol_scan --impact --out docs/protocol
 """
 
 from __future__ import annotations
