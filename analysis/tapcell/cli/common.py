@@ -9,7 +9,7 @@ import numpy as np
 
 from ..defaults import GRAINS, LENGTH
 from ..dem.runner import check_deck_variable
-from ..theory.model import check_delta
+from ..theory.model import DELTA_MAX, check_delta
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -26,6 +26,8 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return text + " (default: %(default)s)"
 
 
+#: the help of a --delta option
+DELTA_HELP = f"cell width W = (1 + delta) d_p, 0 < delta < {DELTA_MAX:g}"
 #: the units of the model's quantities, for the commands' help
 UNITS = ("Units: lengths in d_p; areas A (the Voronoi area of a grain's configuration in "
          "the x-z plane) in d_p^2; the free volume V_f (what the cell has beyond a "

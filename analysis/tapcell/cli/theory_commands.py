@@ -13,11 +13,12 @@ from ..theory.edwards import (PAPER_FIT_TOLERANCE, EdwardsEnsemble, FitError, fi
                               grand_canonical, rho_dict)
 from ..theory.joint_ensemble import COUPLINGS, METHODS, CoupledEnsemble, paper_effect
 from ..theory import joint_readings
-from ..theory.minimal_areas import group_area_coefficients, minimal_area_table
+from ..theory.minimal_areas import STARTS, group_area_coefficients, minimal_area_table
 from ..theory.model import minimal_areas
 from ..theory.pair_counts import pair_counts
-from .common import (UNITS, UsageError, areas_parent, check_model_args, delta_option,
-                     finite_float, json_parent, model_parent, quiet_progress, require)
+from .common import (DELTA_HELP, UNITS, UsageError, areas_parent, check_model_args,
+                     delta_option, finite_float, json_parent, model_parent, quiet_progress,
+                     require)
 
 
 #: what --grand prints with its numbers (docs/methods.md, "Grand canonical check")
@@ -326,7 +327,7 @@ def cmd_mc(args) -> dict:
     def per_configuration(delta):
         if args.areas == "paper":
             return None
-        _say_if_not_cached("mc", delta, 40, SEED, args)
+        _say_if_not_cached("mc", delta, STARTS, SEED, args)
         return minimal_area_table(delta)
 
     def announced(delta):
@@ -388,7 +389,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("edwards", parents=[model, areas, json_],
                        help="<rho_i>, <A_i>, <V_f> of the pure cell at X", epilog=UNITS)
-    p.add_argument("--delta", type=finite_float, required=True, help="cell width W = (1 + delta) d_p, 0 < delta < 0.45")
+    p.add_argument("--delta", type=finite_float, required=True, help=DELTA_HELP)
     p.add_argument("--X", type=finite_float, required=True, help="compactivity, d_p^3")
     p.add_argument("--grand", action="store_true",
                    help="also sum Z(N) over grains per row N and report <N> (an artefact "
@@ -486,9 +487,9 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("areas", parents=[json_],
                        help="minimal Voronoi area of each configuration at delta")
-    p.add_argument("--delta", type=finite_float, required=True, help="cell width W = (1 + delta) d_p, 0 < delta < 0.45")
-    p.add_argument("--starts", type=int, default=40,
-                   help="random starts per configuration (40: the table mc and "
+    p.add_argument("--delta", type=finite_float, required=True, help=DELTA_HELP)
+    p.add_argument("--starts", type=int, default=STARTS,
+                   help=f"random starts per configuration ({STARTS}: the table mc and "
                         "edwards --areas computed use, one cache for all)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--seed", type=int, default=SEED, help="random seed")

@@ -72,7 +72,12 @@ def _contact_distances(ring: str, delta: float):
     return pairs, np.array([1.0 if sides[i] == sides[j] else across for i, j in pairs])
 
 
-def minimal_area(configuration: int, delta: float, starts: int = 40, seed: int = SEED):
+#: random starts per configuration: one table for every command (areas, mc, edwards
+#: --areas computed), cached once per width
+STARTS = 40
+
+
+def minimal_area(configuration: int, delta: float, starts: int = STARTS, seed: int = SEED):
     """The smallest Voronoi area of the centre of `configuration` (1..13) at delta,
     and the neighbour positions that give it."""
     check_delta(delta)
@@ -157,7 +162,7 @@ def _table(delta: float, starts: int, seed: int) -> tuple:
     return values
 
 
-def minimal_area_table(delta: float, starts: int = 40, seed: int = SEED) -> np.ndarray:
+def minimal_area_table(delta: float, starts: int = STARTS, seed: int = SEED) -> np.ndarray:
     """Minimal areas of configurations 1..13 (d_p^2), cached per (delta, starts, seed)."""
     return np.array(_table(float(delta), int(starts), int(seed)))
 
