@@ -51,8 +51,10 @@ class Comparison:
 
 def sigmas(ours: float, err: float, paper: float | None) -> float | None:
     """(ours - paper) in our standard errors; None without a paper value, or without an
-    error to count in (one realisation, a failed fit)."""
-    if paper is None or not (math.isfinite(ours) and math.isfinite(err)) or err <= 0:
+    error to count in (one realisation, a failed fit; None or NaN as the JSON has it)."""
+    if paper is None or ours is None or err is None:
+        return None
+    if not (math.isfinite(ours) and math.isfinite(err)) or err <= 0:
         return None
     return (ours - paper) / err
 

@@ -14,7 +14,7 @@ import numpy as np
 from ..files import write_text_atomic
 from ..theory.configurations import GROUPS
 from .paper_study_analysis import AGREE_SIGMAS
-from .paper_study_compare import comparison_lines, comparisons
+from .paper_study_compare import comparison_lines, comparisons, sigmas
 from .paper_study_figures import plot_figures
 from .study import int_windows
 
@@ -86,9 +86,10 @@ def findings_lines(result: dict) -> list[str]:
             if "paper_rho_a" in e:
                 diff = e["rho"]["a"] - e["paper_rho_a"]
                 err = e["rho_err"]["a"]
-                sigmas = f", {abs(diff) / err:.1f} standard errors" if _finite(err) and err > 0 else ""
+                apart = sigmas(e["rho"]["a"], err, e["paper_rho_a"])
+                sigmas_text = f", {abs(apart):.1f} standard errors" if apart is not None else ""
                 lines.append(f"  delta {d}: the paper's DEM has rho_a {e['paper_rho_a']:.3f}; "
-                             f"ours differs by {diff:+.3f}{sigmas}.")
+                             f"ours differs by {diff:+.3f}{sigmas_text}.")
         moved = [(d, e["X_at_N"] - e["X"]) for d, e in cells
                  if _finite(e.get("X_at_N")) and _finite(e["X"])]
         if moved:
