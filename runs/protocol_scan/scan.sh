@@ -46,6 +46,20 @@ lane() {
   for name in $1; do run_protocol "$name"; done
 }
 
+# A snakemake killed with its machine leaves its lock, and the next scan of that protocol
+# stops with a LockException.  While no other scan holds out/protocol_scan/.scan.lock
+# (the lanes and their runs inherit it), every lock left in this directory is stale.
+mkdir -p out/protocol_scan
+exec 9>out/protocol_scan/.scan.lock
+if flock -n 9; then
+  for l in "${lanes[@]}"; do
+    for name in ${l//,/ }; do
+      snakemake --unlock --configfile "workflow/config/protocol_scan/$name.yaml" >/dev/null 2>&1 \
+        || echo "scan: $name: could not remove a stale lock" >&2
+    done
+  done
+fi
+
 pids=()
 for l in "${lanes[@]}"; do lane "$l" & pids+=($!); done
 for p in "${pids[@]}"; do wait "$p"; done
