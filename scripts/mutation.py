@@ -57,6 +57,9 @@ MODULES = {
     "theory/joint_partition.py": ["tests/test_coupled.py"],
     "theory/joint_ensemble.py": ["tests/test_coupled.py", "tests/test_joint_exchange.py"],
     "theory/joint_saddle.py": ["tests/test_joint_exchange.py"],
+    **{f"theory/couplings/{name}.py": ["tests/test_couplings.py", "tests/test_coupled.py",
+                                       "tests/test_joint_exchange.py"]
+       for name in ("base", "independent", "equal_height", "equal_c", "exchange", "own_x")},
     "theory/montecarlo.py": ["tests/test_montecarlo.py"],
     "dem/runfolder.py": ["tests/test_carry.py", "tests/test_run_types.py"],
     "dem/windows.py": ["tests/test_carry.py", "tests/test_run_types.py"],

@@ -457,9 +457,12 @@ def test_only_the_constrained_couplings_have_constraint_scales():
     from tapcell.theory.model import area_gap
     assert constraint_scales("equal-height", (0.2, 0.3)) == (area_gap(0.2), area_gap(0.3))
     assert constraint_scales("equal-c", (0.2, 0.3)) == (1.0, 1.0)
-    for coupling in ("independent", "exchange", "own-x", "equal"):
-        with pytest.raises(ValueError, match=f"unknown coupling '{coupling}'"):
+    for coupling in ("independent", "exchange", "own-x"):
+        with pytest.raises(ValueError, match=f"coupling '{coupling}' has no constraint"):
             constraint_scales(coupling, (0.2, 0.3))
+    with pytest.raises(ValueError, match="unknown coupling 'equal' \\(choose independent, "
+                       "equal-height, equal-c, exchange, own-x\\)"):
+        constraint_scales("equal", (0.2, 0.3))
 
 
 def test_one_compactivity_or_the_two_halves_not_both():

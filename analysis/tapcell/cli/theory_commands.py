@@ -83,7 +83,8 @@ def cmd_coupled(args) -> dict:
         require(value is None or value > 0, f"--{name} must be > 0, got {value}")
     if args.coupling == "all":
         # own-x needs each half's X: with one X given it is left out
-        couplings = tuple(c for c in COUPLINGS if c != "own-x" or args.X1 is not None)
+        couplings = tuple(name for name, c in COUPLINGS.items()
+                          if not c.own_compactivity or args.X1 is not None)
     else:
         couplings = (args.coupling,)
     results, ensembles = {}, {}
@@ -408,8 +409,9 @@ def add_parsers(sub) -> None:
                         "half's own)")
     p.add_argument("--X2", type=finite_float, help="pure compactivity of half 2")
     p.add_argument("--coupling", default="equal-height", choices=[*COUPLINGS, "all"],
-                   help="exchange and own-x let grains move between the halves "
-                        "(docs/methods.md); all: every coupling (own-x with --X1, --X2)")
+                   help="; ".join(f"{name}: {c.meaning}" for name, c in COUPLINGS.items())
+                   + " (docs/methods.md); all: every coupling (those of each half's own X "
+                     "with --X1, --X2)")
     p.add_argument("--method", choices=list(METHODS), default="fast",
                    help="fast (saddle point and quadrature; exchange, own-x: the saddle "
                         "point), exact (small M) or saddle (the constrained maximum)")

@@ -13,11 +13,10 @@ import numpy as np
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import nan_for_null
 from ..theory.configurations import GROUPS
+from ..theory.couplings import COUPLINGS
 from .plots import GROUP_COLOURS, pyplot
 
 HALF_NAMES = {"1": "narrow middle (delta1)", "2": "wide outer (delta2)"}
-COUPLING_STYLE = {"independent": ("^", "#7f7f7f"), "equal-height": ("s", "#d62728"),
-                  "equal-c": ("D", "#2ca02c")}
 
 
 def _row(values, errors=None) -> str:
@@ -90,7 +89,7 @@ def plot_window(path, S: int, w) -> None:
         ax.errorbar(half.area, half.rho, yerr=half.rho_err, xerr=half.area_err, fmt="o",
                     color="#1f77b4", ms=6, label="coupled DEM")
         for name, res in w.prediction.couplings.items():
-            marker, colour = COUPLING_STYLE.get(name, ("x", "k"))
+            marker, colour = COUPLINGS[name].style if name in COUPLINGS else ("x", "k")
             h = res.halves[key]
             ax.plot(h.mean_areas, h.rho, marker, mfc="none", color=colour, ms=7,
                     ls="--", lw=0.7, label=f"Edwards, {name}")

@@ -11,6 +11,7 @@ import numpy as np
 from ..dem.cell import Cell
 from ..files import save_figure
 from ..theory.configurations import GROUPS
+from ..theory.couplings import COUPLINGS
 from .paper_study_compare import comparisons, paper_rho_a
 from .plots import GROUP_COLOURS, pyplot
 
@@ -56,9 +57,6 @@ def plot_fig4(path, result: dict, S: int | None = None) -> bool:
     return True
 
 
-COUPLING_MARKERS = ("s", "^", "v", "D", "P", "X", "*")
-
-
 def plot_fig6(path, entries: dict) -> None:
     """Fig. 6 of a coupled cell, as the paper draws it: per S (rows) and half
     (columns), rho_i against <A_i>, the DEM with error bars (dots, one colour per
@@ -79,11 +77,11 @@ def plot_fig6(path, entries: dict) -> None:
                 ax.errorbar(area, e["measured"][k][g], xerr=e["area_err"][k][g],
                             yerr=e["measured_err"][k][g], fmt="o", ms=5,
                             color=GROUP_COLOURS[i], label=f"{g} (DEM)")
-            for n, c in enumerate(e["predicted"]):
+            for c in e["predicted"]:
                 pred = e["predicted"][c][k]
                 if "area" not in pred:
                     continue              # a prediction made before the halves' areas
-                marker = COUPLING_MARKERS[n % len(COUPLING_MARKERS)]
+                marker = COUPLINGS[c].style[0] if c in COUPLINGS else "*"
                 for i, g in enumerate(GROUPS):     # the group's colour, the coupling's mark
                     ax.plot(pred["area"][i], pred[g], marker, mfc="none", ms=5,
                             color=GROUP_COLOURS[i])

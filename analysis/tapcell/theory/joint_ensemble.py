@@ -3,36 +3,28 @@
 Two halves s = 1, 2 of widths 1 + delta_s, each of length L/2 with M/2 grains, one
 compactivity X.  A microstate is a pair of compositions (n^1, n^2) with the product of
 the two pure weights w_1(n^1) w_2(n^2) (model.LogWeight, same preset), so the volume
-factor is e^{lambda (V_f^1 + V_f^2)/X}.  A coupling restricts the pairs:
+factor is e^{lambda (V_f^1 + V_f^2)/X}.  A coupling restricts the pairs; each is a
+registered model of tapcell.theory.couplings (one module each):
 
 - independent:  none (the baseline the paper argues against);
-- equal-height: the same height on both sides.  The height a half loses is its
-  visible free volume over its top area, V_f^s / ((1 + sqrt3/2)(1 + delta_s) L/2)
-  = (A1 - A2)(delta_s) sum_i n^s_i c_i / ((1 + sqrt3/2) L/2), so u_s =
-  (A1 - A2)(delta_s) sum_i n^s_i c_i must agree;
-- equal-c: the same sum_i n_i c_i on both sides (height counted in each half's own
-  A1 - A2).  On u_1 = u_2 the product's volume factor is that of the mean coefficient
-  (1 + delta) (A1 - A2) of the halves.
+- equal-height: the same height on both sides (u_s = (A1 - A2)(delta_s) sum_i n^s_i c_i
+  must agree);
+- equal-c: the same sum_i n_i c_i on both sides;
+- exchange: grains move between the halves at one X, the common surface held per
+  microstate by a multiplier of H_1 - H_2 (a load on one half, a tension on the other)
+  that makes the mean tops equal;
+- own-x: each half at its own pure compactivity X_s; grains flow until mu_1 / X_1 =
+  mu_2 / X_2 under the same common surface.  Without the surface the flow has no end:
+  ln Z of a row-canonical half is linear in its grain number, so mu_s / X_s does not
+  depend on it, and the split is either undetermined (equal mu/X, as for two pure X
+  fitted to one rho_a) or empties a half (docs/methods.md).
 
 "Agree" means: in the same bin of width one composition step, the largest change of
 u when one grain of either half changes to a neighbouring group (1.5 (A1 - A2) of the
-wider half with the paper's c_i).  The sums are in joint_partition.
-
-Grains free to move between the halves (M_1 + M_2 = M, each half row-canonical in
-rows of L/2 grains, M_s / (L/2) rows; joint_saddle):
-
-- exchange: one X; the sum over M_1 makes the halves' chemical potentials equal, and
-  the common surface is held per microstate by a multiplier of H_1 - H_2 (a load on
-  one half, a tension on the other) that makes the mean tops equal;
-- own-x: each half at its own pure compactivity X_s (compactivity need not equalise
-  between unlike subsystems); grains flow until mu_1 / X_1 = mu_2 / X_2 under the same
-  common surface.  Without the surface the flow has no end: ln Z of a row-canonical
-  half is linear in its grain number, so mu_s / X_s does not depend on it, and the
-  split is either undetermined (equal mu/X, as for two pure X fitted to one rho_a) or
-  empties a half (docs/methods.md).
-
-Their fast sum is the saddle point (method "saddle"), which every coupling also has:
-at M = 6000 it is the mean to O(1) grains, O(1/M) in rho.
+wider half with the paper's c_i).  The sums are in joint_partition; the exchanging
+couplings' in joint_saddle (M_1 + M_2 = M, each half row-canonical in rows of L/2
+grains).  Their fast sum is the saddle point (method "saddle"), which every coupling
+also has: at M = 6000 it is the mean to O(1) grains, O(1/M) in rho.
 """
 
 from __future__ import annotations
@@ -40,22 +32,20 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import GRAINS, LENGTH
-from ..errors import ParameterError
-from .model import (AREA_COEFFICIENTS, LogWeight, area_gap,
-                    check_delta, convention, free_volume, mean_areas, minimal_areas)
-from .joint_partition import exact_joint, fast_joint
-from .joint_saddle import (VISIBLE_SHARE, OpenWeight, exact_exchange, feasible_start,
-                           joint_saddle, pure_saddle, top_coefficients)
-from .partition import exact_sum, fast_sum
 from ..results import HasResults, Results
+from .couplings import (COUPLINGS, METHODS, FixedGrains, composition_step, coupling_named,
+                        mean_compactivity)
 from .edwards import FitError, fit_compactivity
+from .joint_saddle import VISIBLE_SHARE, OpenWeight, pure_saddle, top_coefficients
+from .model import AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume, mean_areas, minimal_areas
 
-COUPLINGS = ("independent", "equal-height", "equal-c", "exchange", "own-x")
 #: couplings in which grains move between the halves (M_1 + M_2 = M)
-EXCHANGING = ("exchange", "own-x")
+EXCHANGING = tuple(name for name, c in COUPLINGS.items() if c.exchanges_grains)
 #: couplings of M/2 grains a half, summed by joint_partition
-FIXED_GRAINS = tuple(c for c in COUPLINGS if c not in EXCHANGING)
-METHODS = ("fast", "exact", "saddle")
+FIXED_GRAINS = tuple(name for name, c in COUPLINGS.items() if not c.exchanges_grains)
+__all__ = ["COUPLINGS", "METHODS", "EXCHANGING", "FIXED_GRAINS", "CoupledEnsemble",
+           "composition_step", "constraint_scales", "half_compactivities", "height_loss",
+           "mean_compactivity", "joint_prediction", "joint_prediction_at", "paper_effect"]
 
 
 def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIENTS):
@@ -66,41 +56,18 @@ def height_loss(n, delta: float, half_length: float, coefficients=AREA_COEFFICIE
 
 
 def constraint_scales(coupling: str, deltas) -> tuple[float, float]:
-    """kappa_s of u_s = kappa_s sum_i n_i c_i for a coupling."""
-    if coupling == "equal-height":
-        return tuple(area_gap(d) for d in deltas)
-    if coupling == "equal-c":
-        return (1.0, 1.0)
-    raise ValueError(f"unknown coupling '{coupling}' (choose {', '.join(COUPLINGS)})")
-
-
-def composition_step(kappas, coefficients=AREA_COEFFICIENTS) -> float:
-    """One composition step of u: a grain of either half to a neighbouring group."""
-    c = np.asarray(coefficients, dtype=float)
-    return float(max(kappas) * np.abs(np.diff(c)).max())
+    """kappa_s of u_s = kappa_s sum_i n_i c_i of a constrained fixed-grain coupling."""
+    found = coupling_named(coupling)
+    scales = found.scales(deltas) if isinstance(found, FixedGrains) else None
+    if scales is None:
+        raise ValueError(f"coupling '{coupling}' has no constraint on sum_i n_i c_i")
+    return scales
 
 
 def half_compactivities(coupling: str, X=None, X1=None, X2=None) -> tuple[float, float]:
-    """The X of each half: own-x keeps the pure cells' X1 and X2; the others have one
-    X, or the mean of X1 and X2."""
-    if coupling == "own-x":
-        if X is not None or X1 is None or X2 is None:
-            raise ParameterError("coupling own-x takes each half's own compactivity: "
-                                 "give {X1} and {X2}, not {X}", "X1", "X2", "X")
-        return float(X1), float(X2)
-    X = mean_compactivity(X, X1, X2)
-    return X, X
-
-
-def mean_compactivity(X=None, X1=None, X2=None) -> float:
-    """X, or the mean of the halves' pure compactivities (the paper's choice)."""
-    if X is not None:
-        if X1 is not None or X2 is not None:
-            raise ParameterError("give {X}, or {X1} and {X2}, not both", "X", "X1", "X2")
-        return float(X)
-    if X1 is None or X2 is None:
-        raise ParameterError("give {X}, or both {X1} and {X2}", "X", "X1", "X2")
-    return 0.5 * (float(X1) + float(X2))
+    """The X of each half under the coupling: own-x keeps the pure cells' X1 and X2;
+    the others have one X, or the mean of X1 and X2."""
+    return coupling_named(coupling).compactivities(X, X1, X2)
 
 
 class CoupledEnsemble(HasResults):
@@ -119,8 +86,9 @@ class CoupledEnsemble(HasResults):
     model : str
         "paper" or "text" conventions (as EdwardsEnsemble).
     coupling : str
-        "independent", "equal-height", "equal-c" (M/2 grains a half), or "exchange",
-        "own-x" (grains move between the halves; module docstring).
+        A registered coupling (tapcell.theory.couplings.COUPLINGS): "independent",
+        "equal-height", "equal-c" (M/2 grains a half), or "exchange", "own-x" (grains
+        move between the halves; module docstring).
     method : str
         "fast", "exact" (small M) or "saddle" (the constrained maximum; the fast sum of
         exchange and own-x).
@@ -147,48 +115,43 @@ class CoupledEnsemble(HasResults):
     def __init__(self, delta1: float, delta2: float, M: int = GRAINS, L: float = LENGTH,
                  model="paper", coupling: str = "equal-height", method: str = "fast"):
         self.deltas = (check_delta(delta1), check_delta(delta2))
-        if coupling not in COUPLINGS:
-            raise ValueError(f"unknown coupling '{coupling}' (choose {', '.join(COUPLINGS)})")
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)}, got '{method}'")
+        self.coupling_model = coupling_named(coupling)
+        if method not in self.coupling_model.methods:
+            raise ValueError(f"method must be one of "
+                             f"{', '.join(self.coupling_model.methods)}, got '{method}'")
         if int(M) != M or M < 2:
             raise ValueError(f"M must be an integer >= 2, got {M}")
         if not L > 0:
             raise ValueError(f"L must be > 0, got {L}")
         self.M, self.L = int(M), float(L)
         self.half_M, self.half_L = int(round(self.M / 2)), self.L / 2.0
-        self.coupling, self.method = coupling, method
+        self.coupling, self.method = self.coupling_model.name, method
         self.convention = convention(model)
         self._weights = None          # built at the first X, then moved to each X
         self._results = None
 
     def weights(self, X: float) -> tuple[LogWeight, LogWeight]:
+        """The halves' pure weights (M/2 grains, L/2) at one X."""
         if self._weights is None:
             self._weights = tuple(LogWeight(d, X, M=self.half_M, L=self.half_L,
                                             model=self.convention) for d in self.deltas)
             return self._weights
         return tuple(w.at(X) for w in self._weights)
 
+    def open_weights(self, Xs) -> tuple[OpenWeight, OpenWeight]:
+        """The halves' weights with their grain numbers free, each at its own X."""
+        return tuple(OpenWeight(d, x, self.half_L, model=self.convention)
+                     for d, x in zip(self.deltas, Xs))
+
+    def saddle_start(self, Xs, grains) -> np.ndarray:
+        """Both halves' pure saddle points at the given grains, one vector of ten."""
+        return np.concatenate([pure_saddle(d, x, m, self.half_L, model=self.convention)
+                               for d, x, m in zip(self.deltas, Xs, grains)])
+
     def compute(self, X=None, X1=None, X2=None) -> "CoupledEnsemble":
-        Xs = half_compactivities(self.coupling, X, X1, X2)
-        extra = {}
-        if self.coupling in EXCHANGING:
-            mean_n, ln_z, extra = self._exchanging(Xs)
-        elif self.method == "saddle":
-            mean_n, ln_z, extra = self._saddle(Xs)
-        else:
-            w1, w2 = self.weights(Xs[0])
-            if self.coupling == "independent":
-                summed = [exact_sum(w) if self.method == "exact" else fast_sum(w)
-                          for w in (w1, w2)]
-                mean_n = tuple(s.mean_n for s in summed)
-                ln_z = summed[0].ln_z + summed[1].ln_z
-            else:
-                k1, k2 = constraint_scales(self.coupling, self.deltas)
-                step = composition_step((k1, k2))
-                joint = (exact_joint if self.method == "exact" else fast_joint)(w1, k1, w2, k2, step)
-                mean_n, ln_z = joint.mean_n, joint.ln_z
-                extra = dict(constraint_step=step, tilt=joint.tau)
+        coupling = self.coupling_model
+        Xs = coupling.compactivities(X, X1, X2)
+        mean_n, ln_z, extra = coupling.solve(self, Xs, self.method)
         halves = {}
         for key, delta, n, x in zip(("1", "2"), self.deltas, mean_n, Xs):
             n = np.asarray(n, dtype=float)
@@ -203,47 +166,11 @@ class CoupledEnsemble(HasResults):
                 top=float(n @ top_coefficients(delta, self.half_L)))
         self._results = Results(X=0.5 * (Xs[0] + Xs[1]), deltas=self.deltas, M=self.M,
                                 L=self.L, half_M=self.half_M, coupling=self.coupling,
-                                method=("saddle" if self.coupling in EXCHANGING
-                                        and self.method == "fast" else self.method),
+                                method=coupling.method_taken(self.method),
                                 model=self.convention.name,
                                 halves=halves, ln_z=None if ln_z is None else float(ln_z),
                                 **extra)
         return self
-
-    def _open_weights(self, Xs):
-        return tuple(OpenWeight(d, x, self.half_L, model=self.convention)
-                     for d, x in zip(self.deltas, Xs))
-
-    def _start(self, Xs, grains):
-        return np.concatenate([pure_saddle(d, x, m, self.half_L, model=self.convention)
-                               for d, x, m in zip(self.deltas, Xs, grains)])
-
-    def _saddle(self, Xs):
-        """The fixed-grain couplings' constrained maximum (M/2 grains a half)."""
-        zero, one = np.zeros(5), np.ones(5)
-        rows = [np.concatenate([one, zero]), np.concatenate([zero, one])]
-        values = [self.half_M, self.half_M]
-        if self.coupling != "independent":
-            k1, k2 = constraint_scales(self.coupling, self.deltas)
-            c = np.asarray(AREA_COEFFICIENTS, float)
-            rows.append(np.concatenate([k1 * c, -k2 * c]))
-            values.append(0.0)
-        B, b = np.array(rows), np.array(values, float)
-        start = feasible_start(B, b, self._start(Xs, (self.half_M, self.half_M)))
-        found = joint_saddle(self._open_weights(Xs), B, b, start)
-        return found.n, None, {}
-
-    def _exchanging(self, Xs):
-        if self.method == "exact":
-            found = exact_exchange(self.deltas, Xs, self.M, self.L, model=self.convention)
-            return found.mean_n, found.ln_z, dict(tension=found.tension)
-        tops = [top_coefficients(d, self.half_L) for d in self.deltas]
-        B = np.array([np.ones(10), np.concatenate([tops[0], -tops[1]])])
-        b = np.array([float(self.M), 0.0])
-        start = feasible_start(B, b, self._start(Xs, (self.half_M, self.M - self.half_M)))
-        found = joint_saddle(self._open_weights(Xs), B, b, start)
-        # grad ln w = B^T mu: the tops' multiplier, as tau of e^{tau (H_1 - H_2)}, is -mu
-        return found.n, None, dict(tension=float(-found.multipliers[1]))
 
 
 #: the numerical error of a half's rho_a in the couplings' sums: exact against fast
