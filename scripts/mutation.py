@@ -69,8 +69,10 @@ MODULES = {
     "dem/carry.py": ["tests/test_carry.py", "tests/test_wall_switches.py"],
     # the study, along its seams (pipeline/study.py re-exports them)
     **{f"pipeline/{name}.py": ["tests/test_study.py", "tests/test_paper_study_page.py"]
-       for name in ("plan", "study_statistics", "study_predictions", "study_report",
+       for name in ("study_statistics", "study_predictions", "study_report",
                     "study_control")},
+    "pipeline/plan.py": ["tests/test_plan.py", "tests/test_study.py",
+                         "tests/test_paper_study_page.py"],
     "stats.py": ["tests/test_stats.py", "tests/test_study.py"],
 }
 

@@ -26,7 +26,7 @@ from tapcell.files import write_text_atomic
 from tapcell.pipeline.paper_study import PaperStudy
 from tapcell.pipeline.paper_study_analysis import study_mismatches
 from tapcell.pipeline.paper_study_page import summary_lines
-from tapcell.pipeline.study import study_runs, validate_config
+from tapcell.pipeline.study import validate_config
 
 REPO = Path(__file__).resolve().parents[1]
 # README's summary table sits between these two lines; the script rewrites it.
@@ -78,29 +78,28 @@ def main() -> None:
                         "for --out docs/results)")
     args = parser.parse_args()
     try:
-        config = yaml.safe_load(args.config.read_text())
-        validate_config(config)
+        plan = validate_config(yaml.safe_load(args.config.read_text()))
     except (OSError, yaml.YAMLError, ValueError) as err:
         sys.exit(f"--config {args.config}: {err}")
-    study_dir = args.study_dir or Path(config["out"])
+    config = plan.config
+    study_dir = args.study_dir or plan.out
     if not (study_dir / "runs").is_dir():
         sys.exit(f"{study_dir}: no runs/; run the workflow first")
-    _, windows = study_runs(config)
     # A page from a runs folder that is not this study's would replace the committed
     # results with numbers of other runs, or of none.
-    missing, wrong = study_mismatches(study_dir, config, windows)
+    missing, wrong = study_mismatches(study_dir, plan)
     if wrong:
         sys.exit(f"{study_dir}: runs that are not the config's ({args.config}); nothing "
                  "was written:\n  " + "\n  ".join(wrong))
-    if missing and (len(missing) == len(windows) or not args.allow_missing):
-        sys.exit(f"{study_dir}: {len(missing)} of the config's {len(windows)} runs have no "
-                 "run folder" + (" (--allow-missing to go on)" if len(missing) < len(windows)
+    if missing and (len(missing) == len(plan.runs) or not args.allow_missing):
+        sys.exit(f"{study_dir}: {len(missing)} of the config's {len(plan.runs)} runs have no "
+                 "run folder" + (" (--allow-missing to go on)" if len(missing) < len(plan.runs)
                                  else "") + "; nothing was written:\n  " + "\n  ".join(missing))
     if args.out is None:
         args.out = REPO / "docs/results"
         print(f"paper_study: writing the committed results in {args.out} and README.md's "
               "table (--out DIR to write elsewhere)", flush=True)
-    study = PaperStudy(study_dir, config, windows,
+    study = PaperStudy(study_dir, plan,
                        resamples=args.bootstrap or config.get("bootstrap", 200),
                        model=config.get("model", "paper"), jobs=args.jobs).compute()
     result = study.results

@@ -6,7 +6,6 @@ import re
 import pytest
 
 from tapcell.dem.cell import CELL_VARIABLE_KINDS, read_cell_variables
-from tapcell.pipeline.paper_study_analysis import PHYSICS
 from tests.conftest import REPO
 
 
@@ -26,9 +25,21 @@ def test_every_word_a_deck_hands_check_cell_has_a_kind(deck):
     assert set(CELL_VARIABLE_KINDS["run"]) | set(CELL_VARIABLE_KINDS["physics"]) <= set(words)
 
 
-def test_the_study_page_averages_over_the_physics_check_cell_compares():
-    assert PHYSICS == CELL_VARIABLE_KINDS["physics"]
-    assert "friction" in PHYSICS and "delta" not in PHYSICS
+def test_a_runs_physics_are_the_words_of_kind_physics_that_its_cell_txt_holds(tmp_path):
+    """The study page compares a run's physics (CellRecord.physics) with the config's:
+    every physics word of the list that cell.txt holds, in the list's order, and no
+    word of another kind."""
+    from tapcell.dem.runfolder import read_cell
+    physics = CELL_VARIABLE_KINDS["physics"]
+    assert "friction" in physics and "delta" not in physics
+    words = " ".join(f"{name} 1.5" for name in reversed(physics))
+    (tmp_path / "cell.txt").write_text(f"cell pure delta 0.3 dp 0.002 seed 15485863 {words}\n")
+    record = read_cell(tmp_path)
+    assert list(record.physics) == list(physics)
+    assert set(record.physics.values()) == {1.5}
+    (tmp_path / "cell.txt").write_text("cell pure delta 0.3 friction 0.2 dt 2e-5\n")
+    assert read_cell(tmp_path).physics == {k: v for k, v in (("dt", 2e-5), ("friction", 0.2))
+                                           if k in physics}
 
 
 def test_check_cell_is_compiled_from_the_list_not_a_copy():

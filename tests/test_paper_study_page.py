@@ -27,6 +27,14 @@ def readme_block(text):
     return text[start + len(script.README_BLOCK[0]):end].strip().splitlines()
 
 
+
+def pure_plan(config: dict, seeds):
+    """The StudyPlan of pure 0.3 runs of these seeds (to S = 100) with the config's
+    grains and deck."""
+    from tapcell.pipeline.plan import validate_config
+    return validate_config({"out": "out/x", "window": 10, "ranks": 1, "pure": [0.3],
+                            "taps": 100, "windows": [100], "seeds": list(seeds), **config})
+
 def test_the_readme_table_is_the_committed_results():
     result = read_result((REPO / "docs/results/paper_study.json").read_text())
     assert readme_block((REPO / "README.md").read_text()) == summary_lines(result)
@@ -308,14 +316,14 @@ def test_a_run_at_another_timestep_is_not_the_studys(tmp_path):
         (run / "taps.txt").write_text("tap step\n")
         (run / "cell.txt").write_text(f"cell pure delta 0.3 dp 0.002 length 69 ngrains 6003 "
                                       f"seed {seed} fill random dt {dt} {physics}\n")
-    missing, wrong = study_mismatches(tmp_path, config, [("pure_0.3", 15485863),
-                                                         ("pure_0.3", 32452843)])
+    missing, wrong = study_mismatches(tmp_path, pure_plan(config, (15485863, 32452843)))
     assert missing == []
     assert len(wrong) == 1 and "seed 32452843: dt 6e-06" in wrong[0]
     assert "2e-5 the deck's default" in wrong[0]
     # a config that asks for 6e-6 takes that run and refuses the other
-    _, wrong = study_mismatches(tmp_path, {**config, "deck": {"length": 69, "dt": 6e-6}},
-                                [("pure_0.3", 15485863), ("pure_0.3", 32452843)])
+    _, wrong = study_mismatches(tmp_path, pure_plan({**config, "deck": {"length": 69,
+                                                                       "dt": 6e-6}},
+                                                    (15485863, 32452843)))
     assert len(wrong) == 1 and "seed 15485863: dt 2e-05" in wrong[0]
 
 
@@ -333,7 +341,9 @@ def test_a_run_without_the_tangential_dashpot_is_not_the_studys(tmp_path):
         (run / "taps.txt").write_text("tap step\n")
         (run / "cell.txt").write_text(f"cell pure delta 0.3 dp 0.002 length 69 ngrains 6003 "
                                       f"seed {seed} fill random {physics}{switch}\n")
-    missing, wrong = study_mismatches(tmp_path, {"grains": 6000, "deck": {"length": 69}}, runs)
+    missing, wrong = study_mismatches(tmp_path, pure_plan({"grains": 6000,
+                                                           "deck": {"length": 69}},
+                                                          [seed for _, seed in runs]))
     assert missing == [] and len(wrong) == 1
     assert "seed 49979687: tangential_damping off in" in wrong[0]
     assert "on the deck's default" in wrong[0]

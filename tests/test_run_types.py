@@ -319,15 +319,16 @@ def test_a_cell_line_that_is_not_one_says_which_file(tmp_path):
 def test_the_counted_parts_are_the_manuals_halves():
     # docs/manual.md: the narrow half is the middle L/4 <= x < 3L/4, the wide half the
     # rest (periodic: from 3L/4 round to L/4).
+    from tapcell.dem.cell import CellRecord
     from tapcell.dem.runfolder import frame_columns, row_parts
-    assert row_parts({"cell": "pure", "length": 69}) == {"cell": (0.0, 69)}
-    assert row_parts({"cell": "coupled", "length": 68}) == {"1": (17.0, 51.0),
-                                                             "2": (51.0, 17.0)}
+    assert row_parts(CellRecord({"cell": "pure", "length": 69})) == {"cell": (0.0, 69)}
+    assert row_parts(CellRecord({"cell": "coupled", "length": 68})) == {"1": (17.0, 51.0),
+                                                                         "2": (51.0, 17.0)}
     # A pure cell's columns are its rows only (no halves' tops, grains or triangles).
     x = np.tile(np.arange(20.0), 3) + 0.5 * np.repeat(np.arange(3) % 2, 20)
     z = np.repeat(0.5 + 0.866 * np.arange(3), 20)
     pos = np.column_stack([x, np.full_like(x, 0.5), z]) * 0.002
-    columns = frame_columns({"cell": "pure", "length": 20, "dp": 0.002},
+    columns = frame_columns(CellRecord({"cell": "pure", "length": 20, "dp": 0.002}),
                             [(1, pos, np.ones(len(x), dtype=int))])
     assert list(columns) == ["cell"]
     assert columns["cell"][0] == pytest.approx(20.0)
@@ -435,3 +436,21 @@ def test_a_tap_selection_outside_the_data_or_reversed_is_refused(first, last, ne
         taps_between([2, 3, 4, 5], first, last)
     with pytest.raises(RunFolderError, match="holds no jammed state"):
         taps_between([], None, None)
+
+
+def test_a_cell_record_is_its_cell_and_names_its_file_when_it_is_not_one(tmp_path):
+    from tapcell.dem.cell import Cell, CellRecord
+    from tapcell.dem.runfolder import read_cell
+    (tmp_path / "cell.txt").write_text("cell coupled delta1 0.2 delta2 0.3 dp 0.002 length 69\n")
+    record = read_cell(tmp_path)
+    assert record.kind == "coupled" and record.cell == Cell.coupled(0.2, 0.3)
+    assert record["length"] == 69.0 and dict(record)["cell"] == "coupled" and len(record) == 5
+    with pytest.raises(TypeError):
+        record["length"] = 70                                   # read-only
+    (tmp_path / "cell.txt").write_text("cell coupled delta1 0.2 dp 0.002\n")
+    with pytest.raises(ValueError, match=r"cell\.txt: a coupled cell needs delta2"):
+        read_cell(tmp_path).cell
+    with pytest.raises(ValueError, match=r"src: cell kind 'box' is not pure or coupled"):
+        CellRecord({"cell": "box"}, source="src").kind
+    with pytest.raises(ValueError, match=r"cell kind None is not pure or coupled"):
+        CellRecord({}).kind

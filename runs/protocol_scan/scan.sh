@@ -30,10 +30,9 @@ run_protocol() {
   done
   targets=$(.venv/bin/python - "$config" <<'PY'
 import sys, yaml
-from tapcell.pipeline.study import study_runs
-cfg = yaml.safe_load(open(sys.argv[1]))
-taps, _ = study_runs(cfg)
-print(" ".join(f"{cfg['out']}/runs/{c}/seed{s}/stats.json" for c, s in sorted(taps)))
+from tapcell.pipeline.study import validate_config
+plan = validate_config(yaml.safe_load(open(sys.argv[1])))
+print(" ".join(str(run.path(plan.out) / "stats.json") for run in plan.runs))
 PY
 )
   echo "scan: $name: $(date -u +%FT%TZ)"

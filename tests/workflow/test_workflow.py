@@ -45,12 +45,12 @@ def test_the_paper_study_page_from_a_study(straight, tmp_path):
     import yaml
     from tapcell.pipeline.paper_study_analysis import analyse
     from tapcell.pipeline.paper_study_page import write_outputs
-    from tapcell.pipeline.study import study_runs
+    from tapcell.pipeline.study import validate_config
     config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
               "out": str(straight)}
     # Each bootstrap resample is a joint prediction of the coupled cell (a minute at
     # 276 grains, where the exact sum is taken): two are enough to have errors.
-    result = analyse(straight, config, study_runs(config)[1], resamples=2)
+    result = analyse(straight, validate_config(config), resamples=2)
     agg = json.loads((straight / "aggregate.json").read_text())
     # The shape, with the workflow's means, and more keys.
     pure = result["pure"]["0.3"][4]        # a window is an int inside, text in the JSON
@@ -96,7 +96,8 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     import yaml
     from tapcell.pipeline.paper_study_analysis import analyse, run_record
     from tapcell.pipeline.paper_study_page import details_lines
-    from tapcell.pipeline.study import study_runs
+    from dataclasses import replace
+    from tapcell.pipeline.study import validate_config
     study = tmp_path / "study"
     shutil.copytree(straight / "runs", study / "runs")
     going = study / "runs" / "pure_0.3" / "seed15485867"
@@ -105,9 +106,12 @@ def test_the_page_counts_a_run_under_way_at_the_windows_it_reached(straight, tmp
     config = {**yaml.safe_load((REPO / "workflow/config/default.yaml").read_text()),
               "out": str(study)}
     # The pure cells only: the coupled cell's joint prediction costs a minute.
-    runs = {run: w for run, w in study_runs(config)[1].items() if run[0].startswith("pure_")}
-    runs["pure_0.3", 15485867] = [4, 8]      # as if it were going on to S = 8
-    result = analyse(study, config, runs, resamples=5)
+    plan = validate_config(config)
+    runs = [run for run in plan.runs if run.cell.kind == "pure"]
+    # as if pure_0.3 seed 15485867 were going on to S = 8
+    runs = [replace(run, windows=(4, 8)) if run.key == ("pure_0.3", 15485867) else run
+            for run in runs]
+    result = analyse(study, plan, runs, resamples=5)
     agg = json.loads((straight / "aggregate.json").read_text())
     pure = result["pure"]["0.3"]
     assert set(pure) == {4} and pure[4]["realisations"] == 2

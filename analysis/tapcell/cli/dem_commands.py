@@ -245,7 +245,7 @@ def print_impacts(result: dict) -> None:
               f"{r['spin_ratio']:8.4f}")
 
 
-def _run_cell_of(path) -> tuple[dict | None, Path]:
+def _run_cell_of(path) -> tuple:
     """The cell.txt of the run folder a file sits in (None if there is none)."""
     from ..dem.runfolder import read_cell
     folder = Path(path).parent
@@ -356,33 +356,32 @@ def cmd_taps(args) -> dict:
     return result
 
 
-def study_config(args) -> tuple[dict, Path]:
-    """A study command's --config, read and validated, and the study's folder
-    (--study-dir, or the config's out)."""
+def study_config(args):
+    """A study command's --config, read and validated into its StudyPlan, and the
+    study's folder (--study-dir, or the config's out)."""
     import yaml
     from ..pipeline.study import validate_config
     try:
-        config = yaml.safe_load(Path(args.config).read_text())
-        validate_config(config)
+        plan = validate_config(yaml.safe_load(Path(args.config).read_text()))
     except (OSError, yaml.YAMLError, ValueError) as err:
         raise UsageError(f"--config {args.config}: {err}") from None
-    return config, Path(args.study_dir or config["out"])
+    return plan, Path(args.study_dir or plan.out)
 
 
 def cmd_progress(args) -> dict:
     """Where a study stands (tapcell.pipeline.study.study_progress)."""
     from ..pipeline.study import study_progress
     require(args.cores >= 1, f"--cores must be >= 1, got {args.cores}")
-    config, out = study_config(args)
-    return study_progress(out, config, cores=args.cores)
+    plan, out = study_config(args)
+    return study_progress(out, plan, cores=args.cores)
 
 
 def cmd_stop(args) -> dict:
     """Stops a study's snakemake and its runs (tapcell.pipeline.study.stop_study)."""
     from ..pipeline.study import stop_study
     require(args.wait >= 0, f"--wait must be >= 0, got {args.wait}")
-    config, out = study_config(args)
-    result = stop_study(out, config, wait=args.wait, echo=progress("stop", args))
+    plan, out = study_config(args)
+    result = stop_study(out, plan, wait=args.wait, echo=progress("stop", args))
     if not result["signalled"] and not result["elsewhere"]:
         progress("stop", args)(f"nothing of the study in {out} is running")
     if result["still_running"]:

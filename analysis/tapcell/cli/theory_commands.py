@@ -204,7 +204,7 @@ def _delta_of_table(args) -> None:
         require(args.delta is not None, f"--delta is needed: no cell.txt beside {args.table}")
         return
     cell = read_cell(where.parent)
-    if cell["cell"] != "pure":
+    if cell.kind != "pure":
         raise UsageError(f"{args.table} is the coupled cell {cell['delta1']:g}|"
                          f"{cell['delta2']:g}'s ({where}): its rho_a is the whole cell's; fit "
                          "each half's rho_a with --delta and --rho-a")

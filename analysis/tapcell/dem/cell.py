@@ -11,6 +11,7 @@ wide outer parts), and its name: the one place that makes or parses a cell's nam
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..theory.model import DELTA_MAX, check_delta
@@ -105,6 +106,54 @@ class Cell:
 
     def __str__(self) -> str:
         return self.name
+
+
+class CellRecord(Mapping):
+    """A run's cell.txt: every word pair the deck wrote ('cell' -> its kind, 'delta',
+    'dp', 'length', 'seed', the physics, ...) as a read-only mapping, with the Cell it
+    is and its physics (the words of kind physics in data/cell_variables.txt).
+
+    >>> rec = CellRecord({"cell": "coupled", "delta1": 0.2, "delta2": 0.3, "dt": 2e-5})
+    >>> rec.kind, rec.cell.name, rec.physics
+    ('coupled', 'coupled_0.2_0.3', {'dt': 2e-05})
+    """
+
+    def __init__(self, values: dict, source: str = "cell.txt"):
+        self._values, self.source = dict(values), source
+
+    def __getitem__(self, key):
+        return self._values[key]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"CellRecord({self._values!r})"
+
+    @property
+    def kind(self) -> str:
+        """'pure' or 'coupled'."""
+        kind = self._values.get("cell")
+        if kind not in KINDS:
+            raise ValueError(f"{self.source}: cell kind {kind!r} is not pure or coupled")
+        return kind
+
+    @property
+    def cell(self) -> Cell:
+        """The Cell of its kind and widths; ValueError naming the file if one is missing."""
+        names = KINDS[self.kind][1]
+        missing = [n for n in names if n not in self._values]
+        if missing:
+            raise ValueError(f"{self.source}: a {self.kind} cell needs {', '.join(missing)}")
+        return Cell(self.kind, tuple(float(self._values[n]) for n in names))
+
+    @property
+    def physics(self) -> dict:
+        """The physics it records, in the order of data/cell_variables.txt."""
+        return {k: self._values[k] for k in CELL_VARIABLE_KINDS["physics"] if k in self._values}
 
 
 def coupling_cells(delta1: float, delta2: float) -> list[Cell]:

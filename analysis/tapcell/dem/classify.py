@@ -52,22 +52,22 @@ class CellWalls:
         return (np.asarray(y) > 0.5 * (self.yfront + self.rear_at(x, length, xlo))).astype(int)
 
 
-def cell_walls(cell: dict) -> CellWalls:
+def cell_walls(cell) -> CellWalls:
     """The walls of a run's cell (its cell.txt, runfolder.read_cell), in metres: the
     front at y = 0, the rear at (1 + delta) d_p, or for the coupled cell at
     (1 + delta2) d_p with the narrow middle half L/4 <= x < 3L/4 at (1 + delta1) d_p."""
     dp = cell["dp"]
-    if cell["cell"] == "pure":
+    if cell.kind == "pure":
         return CellWalls(0.0, (1 + cell["delta"]) * dp)
     L = cell["length"] * dp
     return CellWalls(0.0, (1 + cell["delta2"]) * dp,
                      [(0.25 * L, 0.75 * L, (1 + cell["delta1"]) * dp)])
 
 
-def cell_halves(cell: dict) -> list:
+def cell_halves(cell) -> list:
     """The x-ranges (m) of a coupled cell's halves, narrow (middle) then wide (wrapping);
     none for a pure cell."""
-    if cell["cell"] == "pure":
+    if cell.kind == "pure":
         return []
     return [(lo * cell["dp"], hi * cell["dp"]) for lo, hi in row_parts(cell).values()]
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import TapcellError
 from ..files import write_text_atomic
 from ..results import Results
+from .cell import CellRecord
 from .dump import dump_box_bounds, dump_columns, dump_steps, open_dump
 from .halves import half_tops, in_triangles
 from .rows import row_grains
@@ -113,8 +114,15 @@ def taps_between(taps, first: int | None = None, last: int | None = None,
     return chosen
 
 
-def read_cell(run: Path) -> dict:
-    """The deck's cell.txt: 'cell pure delta 0.3 dp 0.002 ...' as a dict."""
+def run_path(out, cell, seed) -> Path:
+    """A study's run folder, OUT/runs/CELL/seedP: the one place the layout is written
+    (the workflow's patterns pass "{cell}" and "{seed}")."""
+    return Path(out) / "runs" / str(cell) / f"seed{seed}"
+
+
+def read_cell(run: Path) -> CellRecord:
+    """The deck's cell.txt: 'cell pure delta 0.3 dp 0.002 ...' as a CellRecord (a
+    mapping of its words, numbers as floats, with its Cell and physics)."""
     words = (run / "cell.txt").read_text().split()
     if len(words) % 2 or words[0] != "cell":
         raise ValueError(f"{run / 'cell.txt'}: expected 'cell KIND key value ...'")
@@ -124,7 +132,7 @@ def read_cell(run: Path) -> dict:
             cell[key] = float(value)
         except ValueError:
             cell[key] = value
-    return cell
+    return CellRecord(cell, source=str(run / "cell.txt"))
 
 
 def table_statistics(table: TapTable, compute: str = "cg") -> dict:
@@ -236,10 +244,10 @@ def read_sides(path: Path) -> tuple[int, np.ndarray]:
     return int(lines[0]), np.frombuffer(lines[1].encode(), dtype=np.uint8) - ord("0")
 
 
-def row_parts(cell: dict) -> dict:
+def row_parts(cell: CellRecord) -> dict:
     """x-ranges (d_p) whose grains per row are counted: the pure cell, or each half."""
     L = cell["length"]
-    return ({"cell": (0.0, L)} if cell["cell"] == "pure"
+    return ({"cell": (0.0, L)} if cell.kind == "pure"
             else {"1": (0.25 * L, 0.75 * L), "2": (0.75 * L, 0.25 * L)})
 
 
@@ -256,14 +264,14 @@ def coupled_state(pos: np.ndarray, group: np.ndarray, L: float, dp: float) -> li
 COUPLED_STATE = (TOPS["1"], TOPS["2"], HALF_GRAINS["1"], HALF_GRAINS["2"], *TRIANGLES)
 
 
-def frame_columns(cell: dict, frames) -> dict:
+def frame_columns(cell: CellRecord, frames) -> dict:
     """Per frame: grains per row of each part (_row_parts) and, for the coupled cell,
     coupled_state under the carry's column names."""
     dp, L = cell["dp"], cell["length"]
     columns = {key: np.array([row_grains(pos[:, 0] / dp, pos[:, 2] / dp, L, lo, hi)
                               for _, pos, _ in frames])
                for key, (lo, hi) in row_parts(cell).items()}
-    if cell["cell"] == "coupled":
+    if cell.kind == "coupled":
         state = np.array([coupled_state(pos, group, L * dp, dp) for _, pos, group in frames],
                          dtype=float).reshape(-1, len(COUPLED_STATE))
         columns.update({name: state[:, k] for k, name in enumerate(COUPLED_STATE)})
@@ -294,7 +302,8 @@ class RunFolder:
         return str(self.path)
 
     @cached_property
-    def cell(self) -> dict:
+    def cell(self) -> CellRecord:
+        """cell.txt: its words, its Cell (.cell) and its physics (.physics)."""
         return read_cell(self.path)
 
     @cached_property
@@ -447,7 +456,7 @@ class RunFolder:
         row_tap, columns = self.columns(Window.upto(end))
         row_grains = {key: columns[key] for key in row_parts(cell)}
         top = None
-        if cell["cell"] == "pure":
+        if cell.kind == "pure":
             rho_a = {"cell": stats["rho"][rows, 0]}
         elif len(stats["range_rho"]) < 2:
             raise RunFolderError(f"{self.path}: the coupled table has no per-half x-ranges")

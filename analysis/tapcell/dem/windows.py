@@ -22,7 +22,7 @@ def measure(run, window: Window) -> Results:
     run = RunFolder.of(run)
     cell, stats = run.cell, run.stats
     rows = window.mask(stats["tap"])
-    out = Results(kind=cell["cell"], cell=cell, taps=(window.first, window.end))
+    out = Results(kind=cell.kind, cell=cell, taps=(window.first, window.end))
     if out.kind == "pure":
         out.rho, out.rho_err = mean_and_error(stats["rho"][rows])
         out.area, out.area_err = mean_and_error(present_areas(stats["area"][rows],
@@ -58,9 +58,9 @@ def triangle_statistics(run, window: Window) -> Results:
     the compute's per-atom groups in jammed.dump, or from rows.txt for taps carried
     without their dump (runfolder.coupled_state)."""
     run = RunFolder.of(run)
-    if run.cell["cell"] != "coupled":
+    if run.cell.kind != "coupled":
         raise RunFolderError(f"{run}: triangle statistics are the coupled cell's, "
-                             f"this is a {run.cell['cell']} cell")
+                             f"this is a {run.cell.kind} cell")
     taps, columns = run.columns(window)
     try:
         return triangle_window(taps, columns, window)

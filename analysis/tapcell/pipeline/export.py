@@ -114,7 +114,7 @@ def named_columns(run: RunFolder) -> tuple[list[str], np.ndarray]:
     own = [c for c in table if not c.startswith("c_")]
     names, values = list(own), [np.asarray(table[c], float) for c in own]
     blocks = [("", stats["rho"], stats["area"])]
-    if run.cell["cell"] == "coupled":
+    if run.cell.kind == "coupled":
         blocks += [(f"{label}_", stats["range_rho"][r], stats["range_area"][r])
                    for r, label in enumerate(("narrow", "wide"))]
     for prefix, rho, area in blocks:

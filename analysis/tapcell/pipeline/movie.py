@@ -130,7 +130,7 @@ def make_movie(run, out: Path, color: str = "sides", fps: float = 4.0, mp4: bool
     top = max(float(pos[:, 2].max()) for _, pos, _, _ in states)
     layout = FrameLayout(L, np.ceil(top + 3.5))         # room for the halves' labels
     halves = None
-    if cell["cell"] == "coupled":
+    if cell.kind == "coupled":
         steps = (0.25 * L, 0.75 * L)
         halves = (steps, [(0.5 * L, f"delta = {cell['delta1']:g}"),
                           (0.125 * L, f"delta = {cell['delta2']:g}"),
@@ -143,7 +143,7 @@ def make_movie(run, out: Path, color: str = "sides", fps: float = 4.0, mp4: bool
     frames = []
     for k, (tap, pos, group, side) in enumerate(states):
         row = int(np.flatnonzero(taps == tap)[0])
-        if cell["cell"] == "coupled":
+        if cell.kind == "coupled":
             order = (f"rho_a {ranges[0][row, 0]:.3f} (narrow) | {ranges[1][row, 0]:.3f} "
                      "(wide)")
         else:

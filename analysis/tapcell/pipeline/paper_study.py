@@ -2,7 +2,7 @@
 shape of freud's and MDAnalysis's analyses: configure, compute(), then report() (the
 page, its JSON) and plot() (the figures).
 
-    >>> study = PaperStudy("out/paper_study", config, runs).compute()   # doctest: +SKIP
+    >>> study = PaperStudy("out/paper_study", validate_config(config)).compute()  # doctest: +SKIP
     >>> study.report("docs/results", command, commit)                   # doctest: +SKIP
     >>> study.plot("out/figures")                                       # doctest: +SKIP
 
@@ -28,24 +28,25 @@ class PaperStudy(HasResults):
     ----------
     out : path
         The workflow's out folder.
-    config : dict
-        The study's config (validated: tapcell.pipeline.study.validate_config).
-    runs : dict
-        (cell, seed) -> its windows (tapcell.pipeline.study.study_runs).
+    plan : StudyPlan
+        The study's plan (tapcell.pipeline.plan.validate_config of its config).
+    runs : sequence of Run, optional
+        The runs to analyse (default: every run of the plan).
     resamples, seed, model, jobs
         The bootstrap over realisations and the model, as paper_study_analysis.analyse.
     """
 
     _missing_call = "compute()"
 
-    def __init__(self, out, config: dict, runs: dict, resamples: int = 200,
+    def __init__(self, out, plan, runs=None, resamples: int = 200,
                  seed: int = SEED, model: str = "paper", jobs: int = 1):
-        self.out, self.config, self.runs = Path(out), config, runs
+        self.out, self.plan = Path(out), plan
+        self.runs = tuple(plan.runs if runs is None else runs)
         self.resamples, self.seed, self.model, self.jobs = resamples, seed, model, jobs
 
     def compute(self) -> "PaperStudy":
         """Every run at the windows it has reached, the aggregate and the predictions."""
-        self._results = analyse(self.out, self.config, self.runs, resamples=self.resamples,
+        self._results = analyse(self.out, self.plan, self.runs, resamples=self.resamples,
                                 seed=self.seed, model=self.model, jobs=self.jobs)
         return self
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..defaults import GRAINS, LENGTH, SEED
 from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_done
-from ..dem.cell import CELL_VARIABLE_KINDS, Cell
+from ..dem.cell import Cell
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.windows import triangle_window, window_rows
 from ..stats import bootstrap_means, mean_and_error, slope, spread
@@ -28,9 +28,6 @@ from ..theory.edwards import EdwardsEnsemble, rho_dict
 from .study import (aggregate, fit_each, fit_or_nan, predictions, read_record,
                     statistics_record)
 
-# The physics a run's cell.txt records (check_cell's list, data/cell_variables.txt):
-# compared with the config's deck values, or the deck's defaults.
-PHYSICS = CELL_VARIABLE_KINDS["physics"]
 AGREE_SIGMAS = 2.0      # a coupling agrees when every |predicted - measured| <= 2 sigma
 
 
@@ -57,15 +54,17 @@ def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
     return statistics_record(cell, seed, status, run, reached, window)
 
 
-def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str]]:
-    """(missing, wrong): the config's runs (cell, seed) that have no run folder under
+def study_mismatches(out: Path, plan, runs=None) -> tuple[list[str], list[str]]:
+    """(missing, wrong): the plan's runs (or those given) that have no run folder under
     out/runs, and those whose cell.txt holds another cell, seed, grains or deck value
     than the config asks; each a line naming the run."""
     missing, wrong = [], []
+    config = plan.config
     deck = {**(config.get("deck") or {})}
     defaults_of = {}         # each deck file read once
-    for cell, seed in sorted(runs):
-        folder = Path(out) / "runs" / cell / f"seed{seed}"
+    for run in (plan.runs if runs is None else runs):
+        cell, seed, parsed = run.cell.name, run.seed, run.cell
+        folder = run.path(out)
         if not (folder / "taps.txt").exists():
             missing.append(f"{cell} seed {seed}: no run in {folder}")
             continue
@@ -76,13 +75,14 @@ def study_mismatches(out: Path, config: dict, runs) -> tuple[list[str], list[str
             continue
         # the physics the config leaves to the deck is the deck's default: a run made at
         # another dt (the timestep's reference runs) is another study's, never mixed in
-        parsed = Cell.parse(cell)
         deck_file = parsed.deck
         if deck_file not in defaults_of:
             defaults_of[deck_file] = deck_defaults(DECKS / deck_file)
         defaults = defaults_of[deck_file]
-        physics = {key: defaults[key] for key in PHYSICS
-                   if key in held and key in defaults and key not in deck}
+        # the physics the run's cell.txt records (CellRecord.physics: check_cell's list,
+        # data/cell_variables.txt), against the config's deck values or the deck's defaults
+        physics = {key: defaults[key] for key in held.physics
+                   if key in defaults and key not in deck}
         asked = {"cell": parsed.kind, **parsed.variables,
                  "seed": seed, **deck}
         for key, value in {**asked, **physics}.items():
@@ -322,37 +322,38 @@ def judge_shape(entry: dict, coupling: str) -> dict:
     return out
 
 
-def analyse(out: Path, config: dict, runs: dict, resamples: int = 200,
+def analyse(out: Path, plan, runs=None, resamples: int = 200,
             seed: int = SEED, model: str = "paper", jobs: int = 1) -> dict:
-    """The study's result from the workflow's folder `out` (runs/CELL/seedP/): runs maps
-    (cell, seed) to its windows.  Every run counts at the windows it has reached
+    """The study's result from the workflow's folder `out` (runs/CELL/seedP/): the
+    plan's runs (StudyPlan), or the Runs given.  Every run counts at the windows it has reached
     (run_record: the workflow's stats.json, or statistics made from the folder of a run
     not finished), so the page can be made while a study goes on; the aggregate and the
     predictions are tapcell.pipeline.study's."""
-    out = Path(out)
+    out, config = Path(out), plan.config
+    runs = sorted(plan.runs if runs is None else runs, key=lambda r: r.key)
     # The model's cell: the grains and the length of the DEM's.
     M, L = int(config["grains"]), float(config.get("deck", {}).get("length", 69))
     by_run = {}
-    folders = {key: RunFolder(out / "runs" / key[0] / f"seed{key[1]}") for key in runs}
-    for (cell, seed_), windows in sorted(runs.items()):
-        record = run_record(folders[cell, seed_], cell, seed_, windows, int(config["window"]))
+    folders = {run.key: run.folder(out) for run in runs}
+    for run in runs:
+        record = run_record(folders[run.key], *run.key, run.windows, plan.window)
         if record is not None:
-            by_run[cell, seed_] = record
+            by_run[run.key] = record
     records = list(by_run.values())
     agg = aggregate(records)
-    cells = {Cell.parse(c) for c, _ in runs}
+    cells = {run.cell for run in runs}
     pure = sorted(c.deltas[0] for c in cells if c.kind == "pure")
     coupled = sorted(c.deltas for c in cells if c.kind == "coupled")
     pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
                        model=model, jobs=jobs)
     rng = np.random.default_rng(seed)
     extras, series = {}, {}
-    for (cell, seed_), windows in sorted(runs.items()):
-        folder = folders[cell, seed_]
-        record = by_run.get((cell, seed_), {})
+    for run in runs:
+        (cell, seed_), folder = run.key, folders[run.key]
+        record = by_run.get(run.key, {})
         if record.get("status") != "ok" or not (folder.path / "taps.txt").exists():
             continue
-        more = run_extras(folder, windows, config["window"])
+        more = run_extras(folder, run.windows, plan.window)
         for S, entry in more.items():
             if S in record["stats"]:
                 st = record["stats"][S]

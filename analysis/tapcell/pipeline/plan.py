@@ -1,13 +1,23 @@
 """A study's plan from its config (workflow/config/*.yaml): the config checked key by
-key (validate_config), its run groups, every run (cell, seed) with its taps and windows
-(study_runs), and the stages a run goes to its taps in (stage_ends)."""
+key and made a StudyPlan (validate_config), its run groups, every Run (cell, seed) with
+its taps, windows and folder, and the stages a run goes to its taps in (stage_ends).
+
+>>> plan = validate_config({"out": "out/x", "grains": 690, "window": 2, "ranks": 1,
+...                         "pure": [0.3], "taps": 4, "windows": [2, 4], "seeds": [15485863]})
+>>> run = plan.runs[0]
+>>> run.name, run.taps, run.windows, run.stages, str(run.path(plan.out))
+('pure_0.3/seed15485863', 4, (2, 4), (2, 4), 'out/x/runs/pure_0.3/seed15485863')
+"""
 
 from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
+from pathlib import Path
 
 from ..dem.cell import Cell
+from ..dem.runfolder import RunFolder, run_path
 from ..dem.runner import check_deck_variable
 from ..theory.model import check_delta
 
@@ -78,10 +88,90 @@ def _is_prime(n: int) -> bool:
     return n > 1 and all(n % d for d in range(2, math.isqrt(n) + 1))
 
 
-def validate_config(cfg: dict) -> None:
+@dataclass(frozen=True)
+class Run:
+    """One DEM run of a study: its cell, its seed, the taps it goes to and the window
+    ends it is analysed at (a run in several groups: the largest S, every window)."""
+
+    cell: Cell
+    seed: int
+    taps: int
+    windows: tuple
+
+    @property
+    def key(self) -> tuple[str, int]:
+        """(cell name, seed): how the workflow's wildcards name the run."""
+        return self.cell.name, self.seed
+
+    @property
+    def name(self) -> str:
+        return f"{self.cell.name}/seed{self.seed}"
+
+    @property
+    def stages(self) -> tuple:
+        """The taps its stages end at (stage_ends)."""
+        return tuple(stage_ends(self.taps, self.windows))
+
+    def path(self, out) -> Path:
+        """Its folder under the study's folder out (OUT/runs/CELL/seedP)."""
+        return run_path(out, self.cell.name, self.seed)
+
+    def folder(self, out) -> RunFolder:
+        return RunFolder(self.path(out))
+
+    def stage_status(self, out, stage: int) -> Path:
+        """The status file its stage of `stage` taps writes."""
+        return self.path(out) / f"status_S{int(stage)}.json"
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """A validated study config and its runs, in (cell, seed) order."""
+
+    config: dict
+    runs: tuple
+
+    @property
+    def out(self) -> Path:
+        return Path(self.config["out"])
+
+    @property
+    def window(self) -> int:
+        return int(self.config["window"])
+
+    @property
+    def pure(self) -> list[float]:
+        """The widths of the pure cells, ascending."""
+        return sorted({r.cell.deltas[0] for r in self.runs if r.cell.kind == "pure"})
+
+    @property
+    def coupled(self) -> list[tuple]:
+        """The (delta1, delta2) of the coupled cells."""
+        return sorted({r.cell.deltas for r in self.runs if r.cell.kind == "coupled"})
+
+    @property
+    def levels(self) -> list[int]:
+        """Every stage end of any run: the study's breadth-first levels."""
+        return sorted({S for r in self.runs for S in r.stages})
+
+    def run(self, cell: str, seed) -> Run:
+        """The run of that cell name and seed; ValueError if the study has none."""
+        for r in self.runs:
+            if r.key == (str(cell), int(seed)):
+                return r
+        raise ValueError(f"the study has no run {cell} seed {seed}")
+
+
+def as_plan(config) -> StudyPlan:
+    """A StudyPlan as it is, a config validated into one."""
+    return config if isinstance(config, StudyPlan) else validate_config(config)
+
+
+def validate_config(cfg: dict) -> StudyPlan:
     """A study's config (workflow/config/*.yaml) as the workflow needs it: every key
     known, every value of its type and in its range, before any job starts (values
-    reach command lines: nothing may add words to them).  ValueError naming the key."""
+    reach command lines: nothing may add words to them).  ValueError naming the key;
+    else the StudyPlan of its runs."""
     if not isinstance(cfg, dict):
         raise ValueError("config: expected a mapping of keys (out, grains, window, ...)")
     unknown = sorted(set(map(str, cfg)) - CONFIG_KEYS)
@@ -150,6 +240,7 @@ def validate_config(cfg: dict) -> None:
         windows = [_whole(f"{where}windows", S, 1) for S in group["windows"]]
         if not windows or max(windows) > taps or min(windows) < cfg["window"]:
             raise ValueError(f"config: {where}every window end must lie in window..taps")
+    return StudyPlan(cfg, study_runs(cfg))
 
 
 def cell_names(group: dict) -> list[str]:
@@ -157,9 +248,9 @@ def cell_names(group: dict) -> list[str]:
             + [Cell.coupled(a, b).name for a, b in group.get("coupled", [])])
 
 
-def study_runs(config: dict) -> tuple[dict, dict]:
-    """Every DEM run (cell, seed) of a study with the taps it goes to and its windows:
-    a run in several groups goes to the largest S of them and is analysed at all their
+def study_runs(config: dict) -> tuple:
+    """Every DEM run of a checked config, as Runs in (cell, seed) order: a run in
+    several groups goes to the largest S of them and is analysed at all their
     windows."""
     taps, windows = {}, {}
     for group in run_groups(config):
@@ -168,7 +259,8 @@ def study_runs(config: dict) -> tuple[dict, dict]:
                 taps[cell, seed] = max(taps.get((cell, seed), 0), int(group["taps"]))
                 windows[cell, seed] = sorted(set(windows.get((cell, seed), []))
                                              | {int(S) for S in group["windows"]})
-    return taps, windows
+    return tuple(Run(Cell.parse(cell), seed, taps[cell, seed], tuple(windows[cell, seed]))
+                 for cell, seed in sorted(taps))
 
 
 def stage_ends(taps: int, windows) -> list[int]:

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.cell import Cell
 from ..dem.runfolder import RunFolder, Window
 from ..dem.windows import present_areas
 from ..files import save_figure, strict_json, write_text_atomic
@@ -36,8 +35,7 @@ def run_label(folder: RunFolder) -> str:
     """A run's name in a report: CELL/seedP as the study lays runs out, from its
     cell.txt (the folder's name where the cell.txt has no seed)."""
     cell = folder.cell
-    deltas = (cell["delta"],) if cell["cell"] == "pure" else (cell["delta1"], cell["delta2"])
-    name = Cell(cell["cell"], tuple(float(d) for d in deltas)).name
+    name = cell.cell.name
     return f"{name}/seed{int(cell['seed'])}" if "seed" in cell else f"{name}/{folder.path.name}"
 
 
@@ -166,17 +164,17 @@ def make_report(runs, out: Path, window: int = 10, model="paper",
         taps = stats["tap"]
         rho_mean = stats["rho"][last].mean(axis=0)
         area_mean = _mean_area(stats["area"][last], stats["rho"][last])
-        entry = {"run": str(run), "name": label, "cell": cell["cell"], "taps": int(taps.max()),
+        entry = {"run": str(run), "name": label, "cell": cell.kind, "taps": int(taps.max()),
                  "window": [int(taps[last][0]), int(taps[last][-1])],
                  "rho": dict(zip(GROUPS, map(float, rho_mean))),
                  "A": dict(zip(GROUPS, map(float, area_mean)))}
-        lines += [f"## {label} ({cell['cell']} cell)", "", f"Run folder: `{run}`", "",
+        lines += [f"## {label} ({cell.kind} cell)", "", f"Run folder: `{run}`", "",
                   "Cell: " + ", ".join(f"{k} = {_number(v)}" for k, v in cell.items()
                                       if k != "cell"), "",
                   f"Taps recorded: {int(taps.max())}; averages over taps "
                   f"{entry['window'][0]}..{entry['window'][1]}.", ""]
         panels = []
-        if cell["cell"] == "pure":
+        if cell.kind == "pure":
             delta = cell["delta"]
             echo(f"{label}: the compactivity of {int(tapped.sum())} taps (cached in fits.json)")
             X_taps = fitted_compactivities(Path(out) / "fits.json", delta, taps[tapped],

@@ -17,8 +17,9 @@ files), so that they can be tested on synthetic realisations.
 from __future__ import annotations
 
 from ..stats import bootstrap_means, mean_and_error, nan_for_null  # noqa: F401
-from .plan import (CONFIG_KEYS, GROUP_KEYS, MODELS, STUDY_VARIABLES,  # noqa: F401
-                   cell_names, run_groups, stage_ends, study_runs, validate_config)
+from .plan import (CONFIG_KEYS, GROUP_KEYS, MODELS, STUDY_VARIABLES, Run,  # noqa: F401
+                   StudyPlan, as_plan, cell_names, run_groups, stage_ends, study_runs,
+                   validate_config)
 from .study_control import (STUDY_LOCK, stop_study, study_processes,  # noqa: F401
                             study_progress)
 from .study_predictions import (PREDICTED, fit_each, fit_or_nan, joint_at,  # noqa: F401

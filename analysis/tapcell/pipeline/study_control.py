@@ -7,22 +7,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .plan import study_runs
+from .plan import as_plan
 
 
-def study_progress(out: Path, config: dict, cores: int = 2, last: int = 10) -> dict:
-    """Where a study stands: per run (cell, seed) its taps done of its target and the
+def study_progress(out: Path, plan, cores: int = 2, last: int = 10) -> dict:
+    """Where a study (a StudyPlan, or its config) stands: per run its taps done of its
+    target and the
     mean wall-clock seconds of its last `last` taps (the table's `wall` column); the
     taps left, their cost (a run not started, or one whose table has no timing, costs
     the median of the runs of its kind that have one) and the time left on `cores`
     cores, one run per core.  A damaged table is reported as such, not counted."""
     from ..dem.runfolder import RunFolderError
     from ..dem.taptable import TapTableError, read_tap_table
-    taps, _ = study_runs(config)
-    rows = []
-    for (cell, seed), target in sorted(taps.items()):
-        folder = Path(out) / "runs" / cell / f"seed{seed}"
-        row = {"cell": cell, "seed": seed, "target": target, "done": 0,
+    runs, rows = as_plan(plan).runs, []
+    for run in runs:
+        folder = run.path(out)
+        row = {"cell": run.cell.name, "seed": run.seed, "target": run.taps, "done": 0,
                "seconds_per_tap": None, "problem": None}
         if (folder / "taps.txt").exists():
             try:
@@ -37,12 +37,13 @@ def study_progress(out: Path, config: dict, cores: int = 2, last: int = 10) -> d
             if len(wall):
                 row["seconds_per_tap"] = float(np.mean(wall))
         rows.append(row)
+    kinds = [run.cell.kind for run in runs]
     for kind in ("pure", "coupled"):
-        known = [r["seconds_per_tap"] for r in rows
-                 if r["cell"].startswith(kind) and r["seconds_per_tap"] is not None]
+        known = [r["seconds_per_tap"] for r, k in zip(rows, kinds)
+                 if k == kind and r["seconds_per_tap"] is not None]
         typical = float(np.median(known)) if known else None
-        for r in rows:
-            if r["cell"].startswith(kind):
+        for r, k in zip(rows, kinds):
+            if k == kind:
                 r["cost_per_tap"] = r["seconds_per_tap"] if r["seconds_per_tap"] is not None \
                     else typical
     for r in rows:
@@ -65,7 +66,7 @@ def study_progress(out: Path, config: dict, cores: int = 2, last: int = 10) -> d
 STUDY_LOCK = ".study.lock"      # OUT/.study.lock: held by the workflow's snakemake
 
 
-def study_processes(out: Path, config: dict) -> list[tuple[str, str]]:
+def study_processes(out: Path, plan) -> list[tuple[str, str]]:
     """(where, holder) of every process that holds a lock of this study: the workflow's
     snakemake (OUT/.study.lock, taken when it starts) and each run's tapcell dem (the
     run folder's .dem.lock)."""
@@ -74,16 +75,15 @@ def study_processes(out: Path, config: dict) -> list[tuple[str, str]]:
     holder = lock_holder(Path(out) / STUDY_LOCK)
     if holder:
         found.append((str(Path(out) / STUDY_LOCK), holder))
-    taps, _ = study_runs(config)
-    for cell, seed in sorted(taps):
-        lock = Path(out) / "runs" / cell / f"seed{seed}" / DEM_LOCK
+    for run in as_plan(plan).runs:
+        lock = run.path(out) / DEM_LOCK
         holder = lock_holder(lock)
         if holder:
             found.append((str(lock.parent), holder))
     return found
 
 
-def stop_study(out: Path, config: dict, wait: float = 120.0, echo=print) -> dict:
+def stop_study(out: Path, plan, wait: float = 120.0, echo=print) -> dict:
     """Stops what this study started, by the process ids its locks name: first the
     workflow's snakemake (so that it starts nothing new), then each run's tapcell dem,
     which stops its lmp and writes no status (the run resumes from its restart file).
@@ -94,10 +94,11 @@ def stop_study(out: Path, config: dict, wait: float = 120.0, echo=print) -> dict
     import socket
     import time
     from ..files import holder_process
+    plan = as_plan(plan)
     here = socket.gethostname()
     signalled, elsewhere = [], []
     for phase in ("snakemake", "tapcell dem"):
-        for where, holder in study_processes(out, config):
+        for where, holder in study_processes(out, plan):
             process = holder_process(holder)
             if not holder.startswith(phase) or process is None:
                 continue
@@ -114,7 +115,7 @@ def stop_study(out: Path, config: dict, wait: float = 120.0, echo=print) -> dict
         if phase == "snakemake" and signalled:
             time.sleep(2.0)        # it passes the signal to its jobs first
     def running_here():
-        return [(w, h) for w, h in study_processes(out, config)
+        return [(w, h) for w, h in study_processes(out, plan)
                 if (holder_process(h) or (0, here))[1] == here]
     deadline = time.time() + wait
     left = running_here()
