@@ -26,7 +26,9 @@ A session lives on one machine: `--pack` writes each module's results so far (a 
 session's too) and its equivalent.txt and retested.txt into CARRY/MODULE, to be
 committed; a new session (or a retest) of a module with a carry there starts from it.
 Needs the `mutation` extra (pip install -e 'analysis[mutation]').  Not part of CI: a
-tool to run before a change to the core lands (docs/testing.md).
+tool to run before a change to the core lands (docs/testing.md).  Its parts:
+mutation_timing.py (how a mutant's tests are run and timed), mutation_sessions.py (a
+session on disk and its carry), mutation_limits.py (the per-test limits, a pytest plugin).
 """
 
 from __future__ import annotations
@@ -35,17 +37,25 @@ import argparse
 import hashlib
 import json
 import os
-import re
-import shlex
 import shutil
 import sqlite3
 import subprocess
 import sys
-from contextlib import closing
 from pathlib import Path
 
+# the session on disk and its carry (scripts/mutation_sessions.py), importable from here too
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutation_timing import (BASELINE_TIMEOUT, PYTHON, TEST_LIMIT_FLOOR,  # noqa: E402,F401
+                             fastest_first, limited_env, mutant_timeouts, parse_durations,
+                             run, test_limits, tests_command)
+from mutation_sessions import (CARRIED_NOTES, HUNK, OUTPUT_KEPT, RECORD, RESULTS,  # noqa: E402,F401
+                               PROGRESS_EVERY, classed_equivalent, descendants, load_carry,
+                               merge_retested, parse_changed_lines, progress, read_only,
+                               run_with_progress, score, session_results, skip_unchanged,
+                               stop_tree,
+                               write_whole)
+
 REPO = Path(__file__).resolve().parents[1]
-PYTHON = sys.executable
 CARRY = REPO / "runs" / "mutation"      # sessions packed to be committed (--pack)
 
 # Each module with the tests that exercise it (fast ones: every mutant runs them).
@@ -62,6 +72,8 @@ MODULES = {
        for name in ("base", "independent", "equal_height", "equal_c", "exchange", "own_x")},
     "theory/montecarlo.py": ["tests/test_montecarlo.py"],
     "dem/runfolder.py": ["tests/test_carry.py", "tests/test_run_types.py"],
+    "dem/carried_rows.py": ["tests/test_carry.py", "tests/test_run_types.py",
+                            "tests/test_wall_switches.py"],
     "dem/windows.py": ["tests/test_carry.py", "tests/test_run_types.py"],
     "dem/cell.py": ["tests/test_run_types.py", "tests/test_docstrings.py",
                     "tests/test_cell_variables.py"],
@@ -85,11 +97,6 @@ EXCLUDED_OPERATORS = [
     r"core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|RShift|LShift)_.*",
 ]
 
-DURATION_LINE = re.compile(r"^(\d+(?:\.\d+)?)s (setup|call|teardown)\s+(\S.*)$")
-
-BASELINE_TIMEOUT = 600.0   # seconds a test may take unmutated, when it is timed
-PROGRESS_EVERY = 600.0     # seconds between two progress lines of a session
-TEST_LIMIT_FLOOR = 20.0    # seconds any one test may take in a mutant (test_limits)
 
 # What the tests read of the checkout (the study page's tests read docs/ and README.md,
 # the deck variables' tests lmp_driver/ and CMakeLists.txt).
@@ -111,67 +118,6 @@ def scratch_copy(target: Path) -> None:
             shutil.copy2(source, target / name)
 
 
-def tests_command(tests: list[str], timeout: float) -> str:
-    """The command every mutant of a module is tested with: its tests, first failure ends."""
-    return (f"{PYTHON} -m pytest -x -q -p no:cacheprovider -p no:randomly "
-            f"-p mutation_limits --timeout {int(timeout)} "
-            + " ".join(shlex.quote(t) for t in tests))
-
-
-def parse_durations(report: str) -> dict[str, float]:
-    """Seconds per test (setup, call and teardown summed) from pytest's
-    `--durations=0 -vv` lines such as `1.23s call     tests/test_x.py::test_y[a]`."""
-    seconds: dict[str, float] = {}
-    for line in report.splitlines():
-        match = DURATION_LINE.match(line.strip())
-        if match:
-            node = match.group(3)
-            seconds[node] = seconds.get(node, 0.0) + float(match.group(1))
-    return seconds
-
-
-def fastest_first(tests: list[str], tree: Path, env: dict,
-                  timeout: float = BASELINE_TIMEOUT) -> tuple[list[str], dict[str, float]]:
-    """Every test id of `tests`, quickest first (timed once, unmutated), and each one's
-    seconds: with -x a killed mutant stops at its first failing test, so the quick tests
-    kill most mutants in seconds and only a survivor pays for the slow ones.  Fails if
-    the tests fail unmutated."""
-    command = shlex.split(tests_command(tests, timeout))
-    collected = run(command + ["--collect-only"], tree, env)      # -q: one id a line
-    nodes = [line for line in collected.stdout.splitlines() if "::" in line]
-    baseline = run(command + ["--durations=0", "--durations-min=0", "-vv"], tree, env)
-    if collected.returncode != 0 or baseline.returncode != 0 or not nodes:
-        raise SystemExit(f"mutation: the tests fail unmutated ({' '.join(tests)}):\n"
-                         f"{collected.stdout[-1000:]}{baseline.stdout[-2000:]}")
-    seconds = parse_durations(baseline.stdout)
-    order = sorted(nodes, key=lambda node: seconds.get(node, 0.0))   # stable: ties keep order
-    return order, {node: seconds.get(node, 0.0) for node in order}
-
-
-def mutant_timeouts(seconds: dict[str, float]) -> tuple[float, float]:
-    """(seconds a test may take, seconds all of a mutant's tests may take), from the
-    unmutated times: a mutant that loops is stopped (and counted as killed) after ten
-    times the slowest test or four times the whole set, not after a fixed ten minutes
-    (the floors leave room for a machine busy with other work)."""
-    slowest = max(seconds.values(), default=0.0)
-    return max(60.0, 10.0 * slowest), max(120.0, 4.0 * sum(seconds.values()))
-
-
-def test_limits(seconds: dict[str, float]) -> dict[str, float]:
-    """Each test's own limit, ten times its unmutated time and at least TEST_LIMIT_FLOOR
-    (scripts/mutation_limits.py applies them)."""
-    return {node: max(TEST_LIMIT_FLOOR, 10.0 * time) for node, time in seconds.items()}
-
-
-def limited_env(tree: Path, work: Path, seconds: dict[str, float]) -> dict:
-    """The environment of a module's mutants: the scratch copy's package and
-    scripts/mutation_limits.py importable, and each test's limit in work/limits.json."""
-    limits = work / "limits.json"
-    limits.write_text(json.dumps(test_limits(seconds), indent=0))
-    return {**os.environ, "MUTATION_TEST_LIMITS": str(limits),
-            "PYTHONPATH": f"{tree / 'analysis'}{os.pathsep}{tree / 'scripts'}"}
-
-
 def config_text(module: str, tests: list[str], test_timeout: float,
                 whole_timeout: float) -> str:
     test_command = tests_command(tests, test_timeout)
@@ -183,110 +129,6 @@ def config_text(module: str, tests: list[str], test_timeout: float,
             f"test-command = {json.dumps(test_command)}\n\n"
             f"[cosmic-ray.distributor]\nname = \"local\"\n\n"
             f"[cosmic-ray.filters.operators-filter]\nexclude-operators = [{excluded}]\n")
-
-
-def run(command: list, cwd: Path, env: dict) -> subprocess.CompletedProcess:
-    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
-
-
-def read_only(session: Path, timeout: float = 5.0):
-    """A read-only connection to a cosmic-ray session, closed on leaving its `with`: a
-    running session can be read beside it (timeout: seconds to wait for its lock)."""
-    return closing(sqlite3.connect(f"file:{session}?mode=ro", uri=True, timeout=timeout))
-
-
-def progress(session: Path) -> tuple[int, int]:
-    """(mutants run, mutants to run in all) of a cosmic-ray session: those of the
-    operators left out (recorded as skipped) are in neither."""
-    with read_only(session) as db:
-        skipped, run_ = db.execute(
-            "SELECT COALESCE(SUM(worker_outcome = 'SKIPPED'), 0), "
-            "COALESCE(SUM(worker_outcome != 'SKIPPED'), 0) FROM work_results").fetchone()
-        items = db.execute("SELECT COUNT(*) FROM work_items").fetchone()[0]
-    return run_, items - skipped
-
-
-def run_with_progress(command: list, cwd: Path, env: dict, session: Path, module: str,
-                      every: float = PROGRESS_EVERY) -> subprocess.CompletedProcess:
-    """run(), printing `MODULE: K of M mutants run` every `every` seconds meanwhile (no
-    line without a session); stopped, it stops the command's whole tree."""
-    with subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, text=True) as process:
-        try:
-            while True:
-                try:
-                    stdout, stderr = process.communicate(timeout=every)
-                    break
-                except subprocess.TimeoutExpired:
-                    if session is not None:
-                        done, total = progress(session)
-                        print(f"{module}: {done} of {total} mutants run", flush=True)
-        except BaseException:      # stopped (SIGTERM, SIGHUP, Ctrl-C): no test left running
-            stop_tree(process.pid)
-            raise
-    return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
-
-
-def descendants(pid: int) -> list[int]:
-    """Every process below pid, read from /proc: cosmic-ray starts each mutant's tests in
-    a session of their own, so stopping its process group would leave them running."""
-    parents = {}
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            text = stat.read_text()
-        except OSError:            # ended meanwhile
-            continue
-        # "pid (name) state ppid ...": the name may hold spaces and parentheses
-        parents[int(stat.parent.name)] = int(text[text.rindex(")") + 2:].split()[1])
-    found, frontier = [], [pid]
-    while frontier:
-        children = [child for child, parent in parents.items() if parent in frontier]
-        found += children
-        frontier = children
-    return found
-
-
-def stop_tree(pid: int) -> None:
-    """SIGTERM to pid and everything below it, found before any is stopped (a stopped
-    parent's children would pass to init and be lost from the tree)."""
-    import signal
-    for member in [pid] + descendants(pid):
-        try:
-            os.kill(member, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
-
-
-def score(dump: str) -> tuple[int, int, int, int]:
-    """(killed, run, survived, timeouts) from cosmic-ray dump's lines: the mutants that
-    were run (those of the operators left out are skipped, and not counted)."""
-    killed = survived = timeouts = 0
-    for line in dump.splitlines():
-        _, result = json.loads(line)
-        if not result or result.get("worker_outcome") == "skipped":
-            continue
-        if result.get("worker_outcome") != "normal":
-            timeouts += 1             # a hang or a crash of the tests: counted as killed
-        elif result.get("test_outcome") == "survived":
-            survived += 1
-        else:
-            killed += 1
-    return killed + timeouts, killed + timeouts + survived, survived, timeouts
-
-
-HUNK = re.compile(r"^@@ -\d+(?:,\d+)? \+(\d+)(?:,(\d+))? @@")
-
-
-def parse_changed_lines(diff: str) -> set[int]:
-    """The new file's line numbers that `git diff -U0` shows added or changed (a hunk
-    that only removes lines adds none)."""
-    lines = set()
-    for text in diff.splitlines():
-        match = HUNK.match(text)
-        if match:
-            start, count = int(match.group(1)), int(match.group(2) or 1)
-            lines.update(range(start, start + count))
-    return lines
 
 
 def git_diff(rev: str, *options: str, path: str = "analysis/tapcell") -> str:
@@ -303,21 +145,6 @@ def changed_lines(module: str, rev: str) -> set[int]:
     """Lines of the module that differ from REV in the working tree."""
     return parse_changed_lines(git_diff(rev, "-U0", "--no-color",
                                         path=str(module_source(module).relative_to(REPO))))
-
-
-def skip_unchanged(session: Path, lines: set[int], rev: str) -> tuple[int, int]:
-    """Every mutant of session not run yet that touches none of `lines` is marked
-    skipped (as cosmic-ray's filters mark theirs); returns (to run, skipped)."""
-    with closing(sqlite3.connect(session)) as db, db:
-        pending = db.execute(
-            "SELECT s.job_id, s.start_pos_row, s.end_pos_row FROM mutation_specs s "
-            "LEFT JOIN work_results r ON s.job_id = r.job_id WHERE r.job_id IS NULL").fetchall()
-        skipped = [job for job, first, last in pending
-                   if not lines & set(range(first, last + 1))]
-        db.executemany("INSERT INTO work_results (worker_outcome, output, test_outcome, diff, "
-                       "job_id) VALUES ('SKIPPED', ?, NULL, NULL, ?)",
-                       [(f"unchanged since {rev}", job) for job in skipped])
-    return len(pending) - len(skipped), len(skipped)
 
 
 def work_folder(out: Path, module: str) -> Path:
@@ -486,13 +313,6 @@ def retest(module: str, out: Path, timeout: float, only=None, carry: Path = CARR
     return f"{module}: survivors retested: {killed} of {total} killed now{left_out}"
 
 
-# A carry of a session: what it is of (record.json), the mutants run with their results
-# (results.jsonl, one a line, by name) and the survivors' classes and retests as they were.
-RECORD, RESULTS = "record.json", "results.jsonl"
-CARRIED_NOTES = ("equivalent.txt", "retested.txt")
-OUTPUT_KEPT = 600      # characters of a mutant's test output kept: its last lines
-
-
 def source_digest(module: str) -> str:
     return hashlib.sha256(module_source(module).read_bytes()).hexdigest()
 
@@ -500,22 +320,6 @@ def source_digest(module: str) -> str:
 def cosmic_ray_version() -> str:
     from importlib.metadata import version
     return version("cosmic-ray")
-
-
-def session_results(session: Path) -> list[dict]:
-    """Each mutant of a session that was run (not those skipped), sorted by name: its
-    name, line, outcomes as cosmic-ray stores them, the end of its tests' output and its
-    diff.  Read-only, so a running session can be read."""
-    with read_only(session, timeout=60) as db:
-        rows = db.execute(
-            "SELECT s.operator_name, s.occurrence, s.start_pos_row, r.worker_outcome, "
-            "r.test_outcome, r.output, r.diff FROM mutation_specs s JOIN work_results r "
-            "ON s.job_id = r.job_id WHERE r.worker_outcome != 'SKIPPED'").fetchall()
-    results = [{"mutant": f"{operator}:{occurrence}", "line": line,
-                "worker_outcome": worker, "test_outcome": test,
-                "output": (output or "")[-OUTPUT_KEPT:], "diff": diff}
-               for operator, occurrence, line, worker, test, output, diff in rows]
-    return sorted(results, key=lambda result: result["mutant"])
 
 
 def git_describe() -> str:
@@ -551,103 +355,10 @@ def pack(module: str, out: Path, carry: Path) -> str:
     return f"{module}: {len(results)} of {total} mutants' results packed into {target}"
 
 
-def write_whole(target: Path, files: dict[str, str]) -> None:
-    """The folder target holding exactly `files` (name: text): written beside it, then
-    put in its place; a full disk or a kill leaves the folder as it was."""
-    staged = target.with_name(f".{target.name}.packing")
-    old = target.with_name(f".{target.name}.old")
-    if old.exists() and not target.exists():      # a pack killed between its renames
-        old.rename(target)
-    for leftover in (staged, old):
-        shutil.rmtree(leftover, ignore_errors=True)
-    try:
-        staged.mkdir(parents=True)
-        for name, text in files.items():
-            with open(staged / name, "w") as file:
-                file.write(text)
-                file.flush()
-                os.fsync(file.fileno())
-        if target.exists():
-            target.rename(old)
-        staged.rename(target)
-    except OSError as err:
-        shutil.rmtree(staged, ignore_errors=True)
-        if old.exists() and not target.exists():
-            old.rename(target)
-        raise SystemExit(f"mutation: cannot pack into {target} ({err.strerror or err}): "
-                         f"what was there is as it was") from None
-    shutil.rmtree(old, ignore_errors=True)
-
-
 def unpack(module: str, carried: Path, work: Path, session: Path) -> str:
-    """The results packed in `carried` written into a new session of module (made by
-    cosmic-ray init and the operators' filter), with its equivalent.txt and retested.txt
-    where work has none; refused, with nothing written, for a carry of another version of
-    the module or of cosmic-ray, or one that names a mutant the session does not have."""
-    def refuse(why):
-        raise SystemExit(f"mutation: {carried}: {why}")
-    try:
-        record = json.loads((carried / RECORD).read_text())
-        results = [json.loads(line) for line in
-                   (carried / RESULTS).read_text().splitlines() if line.strip()]
-    except (OSError, ValueError) as err:
-        refuse(f"cannot be read ({err})")
-    fields = {"mutant", "line", "worker_outcome", "test_outcome", "output", "diff"}
-    if not isinstance(record, dict) or not all(
-            isinstance(result, dict) and fields <= result.keys() for result in results):
-        refuse(f"its {RECORD} or {RESULTS} is not a pack's (fields: {', '.join(sorted(fields))})")
-    if record.get("module") != module or record.get("sha256") != source_digest(module):
-        refuse(f"a session of {record.get('module')} as it was at {record.get('commit')}, "
-               f"not of {module} as it is now (check that commit out, or remove the carry "
-               f"to start afresh)")
-    if record.get("cosmic_ray") != cosmic_ray_version():
-        refuse(f"packed with cosmic-ray {record.get('cosmic_ray')}, whose mutants may be "
-               f"numbered otherwise than {cosmic_ray_version()}'s")
-    if len(results) != record.get("run"):
-        refuse(f"{RESULTS} holds {len(results)} results, {RECORD} says {record.get('run')}")
-    with closing(sqlite3.connect(session)) as db:
-        jobs = {f"{operator}:{occurrence}": (job, line) for operator, occurrence, line, job
-                in db.execute("SELECT operator_name, occurrence, start_pos_row, job_id "
-                              "FROM mutation_specs")}
-        skipped = {job for (job,) in db.execute(
-            "SELECT job_id FROM work_results WHERE worker_outcome = 'SKIPPED'")}
-        rows = []
-        for result in results:
-            job, line = jobs.get(result["mutant"], (None, None))
-            if job is None or job in skipped or line != result["line"]:
-                refuse(f"{result['mutant']} (line {result['line']}) is no mutant this "
-                       f"session runs")
-            rows.append((result["worker_outcome"], result["output"],
-                         result["test_outcome"], result["diff"], job))
-        with db:
-            db.executemany("INSERT INTO work_results (worker_outcome, output, test_outcome, "
-                           "diff, job_id) VALUES (?, ?, ?, ?, ?)", rows)
-    for name in CARRIED_NOTES:
-        if (carried / name).exists() and not (work / name).exists():
-            shutil.copy2(carried / name, work / name)
-    return (f"{module}: {len(results)} of {record.get('mutants')} mutants' results "
-            f"unpacked from {carried} (packed at {record.get('commit')})")
-
-
-def classed_equivalent(work: Path) -> set[str]:
-    """The survivors of a session classed as equivalent, OPERATOR:OCCURRENCE one a line
-    in OUT/MODULE/equivalent.txt (after a # a comment): a --retest without --only
-    leaves them out, as no test can kill them."""
-    listed = work / "equivalent.txt"
-    if not listed.exists():
-        return set()
-    return {line.split("#", 1)[0].strip() for line in listed.read_text().splitlines()} - {""}
-
-
-def merge_retested(kept: str, lines: list[str]) -> str:
-    """retested.txt with `lines` (`OPERATOR OCCURRENCE line N: outcome`) in place of the
-    kept lines of the same mutants: a --retest --only of a few survivors keeps what an
-    earlier retest found for the others."""
-    def mutant(line):
-        return tuple(line.split()[:2])
-    new = {mutant(line): line for line in lines}
-    merged = [new.pop(mutant(line), line) for line in kept.splitlines() if line.strip()]
-    return "\n".join(merged + list(new.values())) + "\n"
+    """mutation_sessions.load_carry for the module as it is now and this cosmic-ray."""
+    return load_carry(module, carried, work, session, source_digest(module),
+                      cosmic_ray_version())
 
 
 def changed_modules(rev: str) -> list[str]:

@@ -11,6 +11,7 @@ import pytest
 
 from tapcell.cli import main
 from tapcell.theory import joint_readings as jr
+from tapcell.theory import reading_comparison as rc
 from tapcell.theory.edwards import EdwardsEnsemble
 from tapcell.theory.joint_ensemble import CoupledEnsemble
 from tapcell.theory.model import (AREA_COEFFICIENTS, VORONOI_SHARE, area_gap,
@@ -167,16 +168,16 @@ def test_the_effective_ratio_of_equal_c_is_one():
 
 
 def test_the_points_file_is_read_and_a_bad_line_is_named(tmp_path):
-    points = jr.read_coupled_points()
+    points = rc.read_coupled_points()
     assert [(p.deltas, p.S) for p in points][:2] == [((0.2, 0.3), 100), ((0.2, 0.3), 300)]
     assert points[0].rho_a == (0.582, 0.534) and points[2].rho_a is None
     bad = tmp_path / "points.txt"
     bad.write_text("0.2 0.3 100 0.1677 0.582\n")
     with pytest.raises(ValueError, match="points.txt:1: expected"):
-        jr.read_coupled_points(bad)
+        rc.read_coupled_points(bad)
     bad.write_text("# header\n0.2 0.3 100 x 0.5 0.5\n")
     with pytest.raises(ValueError, match="points.txt:2: not a number"):
-        jr.read_coupled_points(bad)
+        rc.read_coupled_points(bad)
 
 
 def test_a_reading_needs_what_it_reads():
@@ -205,7 +206,7 @@ def test_the_readings_command_prints_its_table_and_names_bad_input(capsys):
 def test_the_papers_pairs_lie_on_one_tilt_of_equal_c_each():
     """docs/coupled_reading.md: fitted to the narrow half, the tilt r of
     sum n^1 c = r sum n^2 c gives the wide half of each published pair within 0.003."""
-    for point in jr.read_coupled_points()[:2]:
+    for point in rc.read_coupled_points()[:2]:
         r = jr.effective_ratio(point.deltas, point.X, point.rho_a[0])
         narrow, wide = jr.ratio_pair(point.deltas, point.X, r)
         assert narrow == pytest.approx(point.rho_a[0], abs=1e-5)

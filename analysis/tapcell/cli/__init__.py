@@ -2,7 +2,8 @@
 
 Every command prints a short human-readable table, or with ``--json`` the same
 numbers as a JSON object.  Bad input ends with a one-line error and exit code 2.
-Each command's parser sits next to its handler: theory_commands, dem_commands.
+Each command's parser sits next to its handler: theory_commands, coupled_commands,
+dem_commands, run_commands.
 """
 
 from __future__ import annotations

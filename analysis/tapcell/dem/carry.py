@@ -44,8 +44,9 @@ from pathlib import Path
 from ..errors import TapcellError
 from ..files import (DEM_LOCK, RUN_LOCK, finish_replacing, lock_holder, replace_folder,
                      write_file_atomic, write_text_atomic)
-from .runfolder import (ROWS, SIDES, RunFolder, RunFolderError, read_rows, read_sides,
-                        taps_done, write_rows, write_sides)
+from .carried_rows import (ROWS, SIDES, RunFolderError, read_rows, read_sides, write_rows,
+                           write_sides)
+from .runfolder import RunFolder, taps_done
 from .taptable import TapTableError
 
 RESTART = "tap.restart"

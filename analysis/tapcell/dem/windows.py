@@ -8,7 +8,8 @@ import numpy as np
 
 from ..results import Results
 from ..stats import mean_and_error
-from .runfolder import HALF_GRAINS, TOPS, TRIANGLES, RunFolder, RunFolderError, Window
+from .carried_rows import HALF_GRAINS, TOPS, TRIANGLES, RunFolderError
+from .runfolder import RunFolder, Window
 
 
 def present_areas(area: np.ndarray, rho: np.ndarray) -> np.ndarray:

@@ -36,7 +36,7 @@ def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
     made here from the run folder where the rule has not run (a carried run, or one
     under way).  A run short of its last window counts at the windows it has reached,
     marked "in_progress"; a window's taps do not change once written.  None for a run
-    that has not reached a window."""
+    that has not reached a window.  windows: whole taps (a Run's windows)."""
     run = RunFolder.of(run)
     folder = run.path
     if (folder / "stats.json").exists():
@@ -47,10 +47,10 @@ def run_record(run, cell: str, seed: int, windows, window: int) -> dict | None:
         if status.get("status") != "ok":
             return statistics_record(cell, seed, status, run, [], window)
     done = run.taps_done
-    reached = [S for S in windows if int(S) <= done]
+    reached = [S for S in windows if S <= done]
     if not reached:
         return None
-    status.update(taps_done=done, in_progress=done < max(int(S) for S in windows))
+    status.update(taps_done=done, in_progress=done < max(windows))
     return statistics_record(cell, seed, status, run, reached, window)
 
 
@@ -107,7 +107,7 @@ def run_extras(run, windows, window: int) -> dict:
     triangles' rho_i and the halves' tops (coupled cells)."""
     run = RunFolder.of(run)
     done = run.taps_done
-    reached = [Window(int(S), window) for S in windows if int(S) <= done]
+    reached = [Window(S, window) for S in windows if S <= done]
     out = {}
     if not reached:
         return out

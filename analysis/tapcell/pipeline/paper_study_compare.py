@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 from ..theory.calibrate import paper_dem_values
-from ..theory.joint_readings import read_coupled_points
+from ..theory.reading_comparison import read_coupled_points
 
 HALF_NAMES = {"1": "narrow", "2": "wide"}
 # The paper's DEM coupled cell.  Its 0.25 | 0.35 cell is the experiment's ("In the

@@ -83,7 +83,7 @@ def plot_height(table: dict[str, np.ndarray], path) -> None:
 
 
 def plot_readings(result: dict, path, family=None) -> None:
-    """The readings of the joint calculation (theory.joint_readings.compare_readings) in
+    """The readings of the joint calculation (theory.reading_comparison.compare_readings) in
     the plane of the halves' rho_a, one panel per cell and S that has the paper's pair;
     family: optional {S: [(narrow, wide), ...]} of a one-parameter curve to draw."""
     plt = pyplot()
