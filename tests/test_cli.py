@@ -160,6 +160,32 @@ def test_classify_takes_the_walls_and_halves_from_the_runs_cell(capsys, tmp_path
     assert code == 0
 
 
+def test_an_xrange_that_is_empty_or_outside_the_box_is_refused(capsys, tmp_path):
+    """--xrange XLO XHI selects the grains of [XLO, XHI) m (XLO > XHI wraps): equal ends
+    select nothing and an end beyond the dump's box selects what is not there; both are
+    refused by name (the library's ConfigGroupAnalysis too), a wrapping range is taken."""
+    from tapcell.dem.classify import CellWalls
+    from tapcell.dem.configanalysis import ConfigGroupAnalysis
+    from tapcell.dem.dump import dump_box_bounds
+    dump = tmp_path / "jammed.dump"
+    write_lattice_dump(dump, [(100, lambda i, j: 1)], rear_y=0.62)
+    xhi = float(dump_box_bounds(dump)[0][0, 1])
+    for xrange, needle in (((0.004, 0.004), "--xrange: range 1 (0.004, 0.004) m is empty"),
+                           ((0.004, xhi + 0.001), "--xrange: range 1 (0.004, "),
+                           ((-0.001, 0.004), "reaches outside the box's x from 0 to")):
+        code, _, err = run(capsys, "classify", str(dump), "--xrange", *map(str, xrange))
+        assert code == 2 and needle in err and "Traceback" not in err, err
+    code, out, _ = run(capsys, "classify", str(dump), "--xrange", str(0.75 * xhi),
+                       str(0.25 * xhi), "--xrange", "0", str(xhi), "--json")
+    ranges = json.loads(out)["taps"][0]["ranges"]
+    assert code == 0 and len(ranges) == 2
+    with pytest.raises(ValueError, match=r"xranges: range 2 \(0\.004, 0\.004\) m is empty"):
+        ConfigGroupAnalysis(dump, CellWalls(0.0, 0.0026), 0.002,
+                            xranges=[(0.0, 0.004), (0.004, 0.004)])
+    with pytest.raises(ValueError, match=r"xranges: range 1 is \(0\.004,\), not"):
+        ConfigGroupAnalysis(dump, CellWalls(0.0, 0.0026), 0.002, xranges=[(0.004,)])
+
+
 def test_fit_of_a_table_takes_delta_from_the_runs_cell(capsys, tmp_path):
     table = tmp_path / "taps.txt"
     rows = ["tap step time jammed steps height top ke_trans ke_rot wall c_cg[2]"]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dem.classify import CellWalls, cell_halves, cell_walls, classify_state
+from ..dem.classify import CellWalls, cell_halves, cell_walls, check_xranges, classify_state
 from ..dem.dump import dump_box_bounds, first_frame_radii, read_jammed_states
 from ..pipeline.plots import plot_fractions, plot_state
 from ..pipeline.run_report import make_report
@@ -74,6 +74,10 @@ def cmd_classify(args) -> dict:
         yfront, yrear = args.walls if args.walls else (bounds[0][1, 0], bounds[0][1, 1])
         require(yrear > yfront, f"--walls needs yfront < yrear, got {yfront} {yrear}")
         walls = CellWalls(yfront, yrear, [tuple(r) for r in args.rear or []])
+    try:
+        check_xranges(args.xrange or [], *bounds[0][0], name="--xrange")
+    except ValueError as err:
+        raise UsageError(str(err)) from None
     from ..dem.configanalysis import ConfigGroupAnalysis   # MDAnalysis: only here
     ana = ConfigGroupAnalysis(args.dump, walls, args.dp, stripes=args.stripes,
                               xranges=[tuple(r) for r in args.xrange or []]).run()

@@ -27,6 +27,23 @@ def in_xrange(x, lo, hi):
     return (x >= lo) & (x < hi) if lo <= hi else (x >= lo) | (x < hi)
 
 
+def check_xranges(xranges, xlo: float, xhi: float, name: str = "xranges") -> None:
+    """Each x-range (m) selects something inside the box's x extent [xlo, xhi]: not
+    empty (its ends equal) and not outside the box; ValueError naming the range (as
+    `name`, the argument that gave it)."""
+    for k, r in enumerate(xranges, start=1):
+        if len(r) != 2:
+            raise ValueError(f"{name}: range {k} is {r}, not (xlo, xhi)")
+        a, b = map(float, r)
+        if a == b:
+            raise ValueError(f"{name}: range {k} ({a:g}, {b:g}) m is empty: its ends are "
+                             "equal (xlo > xhi wraps through the periodic boundary)")
+        for end in (a, b):
+            if not xlo <= end <= xhi:
+                raise ValueError(f"{name}: range {k} ({a:g}, {b:g}) m reaches outside the "
+                                 f"box's x from {xlo:g} to {xhi:g} m")
+
+
 def wrap_x(x, length, xlo=0.0):
     """x folded into the periodic cell [xlo, xlo + length)."""
     return xlo + np.mod(np.asarray(x, dtype=float) - xlo, length)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
-from .classify import CellWalls, classify_state, in_xrange, wrap_x
+from .classify import CellWalls, check_xranges, classify_state, in_xrange, wrap_x
 from .dump import dump_box_bounds, open_dump
 
 
@@ -62,6 +62,7 @@ class ConfigGroupAnalysis(AnalysisBase):
         self._bounds = dump_box_bounds(self.path)
         if stripes < 1:
             raise ValueError(f"stripes must be >= 1, got {stripes}")
+        check_xranges(self.xranges, *self._bounds[0][0])
 
     def _prepare(self):
         n = self.n_frames
