@@ -579,6 +579,13 @@ def test_a_half_without_narrow_groups_sums_to_its_pure_partition_function():
                                rtol=0, atol=1e-4)
 
 
+def test_the_exact_histogram_refuses_a_half_of_more_grains_than_the_exact_sums_limit():
+    """At the real limit (partition.EXACT_FALLBACK_M, 200 grains a half): 201 is refused
+    before a composition is made."""
+    with pytest.raises(ValueError, match=r"small M \(<= 200 per half\), got M = 201"):
+        exact_histogram(LogWeight(0.3, 1.0, M=201, L=HALF_L), 1.0, 1.5)
+
+
 def test_the_exact_histogram_and_the_fast_ones_fallback_end_at_the_exact_sums_limit(monkeypatch):
     """exact_histogram takes M up to EXACT_FALLBACK_M (here made 10, as partition's
     tests do, so that the limit is cheap to reach) and refuses one grain more; a fast

@@ -1,5 +1,7 @@
 """The Edwards ensemble of the pure cell: exact versus fast, limits, fit, calibration."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -154,14 +156,43 @@ def test_grains_per_row_enter_as_in_the_grand_canonical_sum():
     assert grand.ln_z[0] == pytest.approx(default.ln_z, rel=1e-12)
 
 
-def test_the_halving_fit_gives_up_with_an_error_instead_of_looping(monkeypatch):
-    # a tolerance no X meets (and a mutant that swaps the bounds) ended in while True
+def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(monkeypatch):
+    """A tolerance no X meets (and a mutant that swaps the bounds) ended in while True.
+    At the real HALVING_CAP (200) the fit evaluates rho_a exactly 200 times after its
+    bracket, then says so.  The ensemble is a stand-in whose rho_a jumps from 0.6 to 0.4
+    at X = 1, so that no X meets rho_a = 0.5 and the 200 evaluations cost nothing (each
+    is a full sum in the model)."""
     import tapcell.theory.edwards as edwards
-    monkeypatch.setattr(edwards, "HALVING_CAP", 6)      # each step is a full sum
-    with pytest.raises(edwards.FitError, match="did not come within 0.0 in 6 steps"):
-        edwards.fit_compactivity(0.3, 0.565, tolerance=0.0)
+    evaluations = []
+
+    def stand_in(self, X):
+        evaluations.append(X)
+        self._results = edwards.Results(rho=np.array([0.6 if X < 1.0 else 0.4, 0, 0, 0, 0]))
+        return self
+    monkeypatch.setattr(edwards.EdwardsEnsemble, "compute", stand_in)
+    with pytest.raises(edwards.FitError, match=r"did not come within 0.0 in 200 steps "
+                                               r"\(X between 1 and 1\)"):
+        edwards.fit_compactivity(0.3, 0.5, tolerance=0.0)
+    # the bracket's evaluations, then one per halving
+    assert evaluations[:3] == [edwards.X_INFINITE, 1e-3, 1.0] and len(evaluations) == 203
+    evaluations.clear()
+    assert edwards.fit_compactivity(0.3, 0.5, tolerance=0.1) == pytest.approx(
+        math.sqrt(1e-3), rel=1e-12)               # the first halving meets a wide tolerance
+    assert len(evaluations) == 4
     monkeypatch.undo()
     assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0
+
+
+def test_the_rows_of_the_grand_sum_end_before_a_row_with_no_free_volume():
+    """At delta = 0.26406039300974810, L = 20 the widest row with free volume is exactly
+    L / (1 - 12 (A1 - A2) / sqrt3) = 21.0 grains in double precision, and a row of 21 has
+    none (ln Z is NaN there): the sum ends at 20, and <N> is a number."""
+    from tapcell.theory.model import area_gap
+    delta = 0.2640603930097481
+    assert 20 / (1.0 - 12.0 * area_gap(delta) / math.sqrt(3.0)) == 21.0
+    grand = grand_canonical(delta, 0.3, M=40, L=20)
+    assert grand.rows[-1] == 20 and np.isfinite(grand.ln_z).all()
+    assert np.isfinite(grand.mean_N)
 
 
 def test_a_weight_moved_to_another_X_is_the_weight_built_there():

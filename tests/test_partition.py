@@ -267,10 +267,15 @@ def test_the_fast_sum_integrates_all_four_free_groups_of_a_built_gaussian():
     np.testing.assert_allclose(result.mean_n, weight.centre, atol=1e-6)
 
 
-def test_a_summand_without_a_peak_is_summed_exactly_up_to_the_fallbacks_M(monkeypatch):
+def test_a_summand_without_a_peak_is_summed_exactly_up_to_the_fallbacks_M():
+    """At the real EXACT_FALLBACK_M (200): a flat summand of 200 grains, with no
+    Gaussian peak, is summed exactly (Z = C(204, 4), 7e7 compositions, seconds), one of
+    201 is refused by the fast sum and by the exact sum alike."""
     import math
     from tapcell.theory import partition
-    monkeypatch.setattr(partition, "EXACT_FALLBACK_M", 10)     # the exact sum kept small
-    assert partition.fast_sum(Flat(10)).ln_z == pytest.approx(math.log(math.comb(14, 4)))
-    with pytest.raises(ArithmeticError, match="no Gaussian maximum at M = 11"):
-        partition.fast_sum(Flat(11))
+    assert partition.fast_sum(Flat(200)).ln_z == pytest.approx(math.log(math.comb(204, 4)),
+                                                               rel=1e-12)
+    with pytest.raises(ArithmeticError, match="no Gaussian maximum at M = 201"):
+        partition.fast_sum(Flat(201))
+    with pytest.raises(ValueError, match=r"the exact sum is for small M \(<= 200\), got M = 201"):
+        partition.exact_sum(Flat(201))
