@@ -8,7 +8,8 @@
 # A lane is a comma-separated list of config names: bash runs/protocol_scan/scan.sh "a,b" "c".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
-lanes=("friction_0.2,restitution_0.75,kick_5dp" "friction_0.15,restitution_0.25,gravity_10g")
+lanes=("friction_0.2,restitution_0.75,kick_5dp,friction_0.15_restitution_0.75"
+       "friction_0.15,restitution_0.25,gravity_10g,friction_0.15_to_300")
 [ $# -gt 0 ] && lanes=("$@")
 
 run_protocol() {
