@@ -54,7 +54,7 @@ def test_a_name_is_looked_up_and_an_unknown_one_refused_with_the_choices():
 
 def test_register_refuses_a_second_coupling_of_a_name_and_one_without_meaning(registry):
     class Again(FixedGrains):
-        name, meaning = "equal-c", "a second equal-c"
+        name, meaning, listed = "equal-c", "a second equal-c", 30
     with pytest.raises(TypeError, match="coupling 'equal-c' is registered already"):
         register(Again)
 
@@ -62,6 +62,15 @@ def test_register_refuses_a_second_coupling_of_a_name_and_one_without_meaning(re
         name = "mute"
     with pytest.raises(TypeError, match="Mute: a coupling declares a name and a meaning"):
         register(Mute)
+
+    class Unplaced(FixedGrains):
+        name, meaning = "unplaced", "no place in the lists"
+    with pytest.raises(TypeError, match=r"Unplaced: a coupling declares its place in lists "
+                                        r"\(listed, a whole number\), got None"):
+        register(Unplaced)
+    Unplaced.listed = True
+    with pytest.raises(TypeError, match="got True"):
+        register(Unplaced)
     assert list(registry) == ["independent", "equal-height", "equal-c", "exchange", "own-x"]
 
 
@@ -105,3 +114,35 @@ def test_a_coupling_refuses_a_method_it_does_not_declare(registry):
 def test_a_coupling_that_does_not_say_how_to_sum_is_an_error_not_a_result():
     with pytest.raises(NotImplementedError):
         Coupling().solve(None, (0.3, 0.3), "fast")
+
+
+def test_a_fixed_grain_coupling_of_each_halfs_own_X_sums_each_half_at_its_X(registry):
+    """A coupling without a constraint whose halves keep their own pure X (a class
+    declaring compactivities as own-x does): each half is the pure ensemble of M/2 grains
+    and length L/2 at its own X, exactly, by the histogram sums and the saddle point."""
+    from tapcell.theory.edwards import EdwardsEnsemble
+
+    @register
+    class OwnIndependent(FixedGrains):
+        name, meaning, listed = "own-independent", "independent halves at their own X", 70
+        own_compactivity = True
+
+        def compactivities(self, X=None, X1=None, X2=None):
+            return float(X1), float(X2)
+    X1, X2 = 0.12, 0.3
+    for method, tolerance in (("fast", 1e-12), ("exact", 1e-12), ("saddle", 2e-3)):
+        M = 200 if method == "exact" else 6000
+        res = CoupledEnsemble(0.2, 0.3, M=M, coupling="own-independent",
+                              method=method).compute(X1=X1, X2=X2).results
+        for key, delta, X in (("1", 0.2, X1), ("2", 0.3, X2)):
+            pure = EdwardsEnsemble(delta, M=M // 2, L=34.5, method=method if method != "saddle"
+                                   else "fast").compute(X).rho
+            np.testing.assert_allclose(res.halves[key].rho, pure, atol=tolerance)
+            assert res.halves[key].X == X
+
+
+def test_a_coupling_asked_to_sum_by_a_method_it_lacks_refuses_before_summing():
+    for name, coupling in COUPLINGS.items():
+        with pytest.raises(ValueError, match="method must be one of fast, exact, saddle, "
+                                             "got 'quick'"):
+            coupling.solve(None, (0.3, 0.3), "quick")

@@ -116,9 +116,7 @@ class CoupledEnsemble(HasResults):
                  model="paper", coupling: str = "equal-height", method: str = "fast"):
         self.deltas = (check_delta(delta1), check_delta(delta2))
         self.coupling_model = coupling_named(coupling)
-        if method not in self.coupling_model.methods:
-            raise ValueError(f"method must be one of "
-                             f"{', '.join(self.coupling_model.methods)}, got '{method}'")
+        self.coupling_model.check_method(method)
         if int(M) != M or M < 2:
             raise ValueError(f"M must be an integer >= 2, got {M}")
         if not L > 0:
@@ -130,13 +128,14 @@ class CoupledEnsemble(HasResults):
         self._weights = None          # built at the first X, then moved to each X
         self._results = None
 
-    def weights(self, X: float) -> tuple[LogWeight, LogWeight]:
-        """The halves' pure weights (M/2 grains, L/2) at one X."""
+    def weights(self, Xs) -> tuple[LogWeight, LogWeight]:
+        """The halves' pure weights (M/2 grains, L/2), each at its X of Xs."""
         if self._weights is None:
-            self._weights = tuple(LogWeight(d, X, M=self.half_M, L=self.half_L,
-                                            model=self.convention) for d in self.deltas)
+            self._weights = tuple(LogWeight(d, x, M=self.half_M, L=self.half_L,
+                                            model=self.convention)
+                                  for d, x in zip(self.deltas, Xs))
             return self._weights
-        return tuple(w.at(X) for w in self._weights)
+        return tuple(w.at(x) for w, x in zip(self._weights, Xs))
 
     def open_weights(self, Xs) -> tuple[OpenWeight, OpenWeight]:
         """The halves' weights with their grain numbers free, each at its own X."""

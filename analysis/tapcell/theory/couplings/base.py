@@ -36,6 +36,9 @@ def register(cls):
     coupling = cls()
     if not coupling.name or not coupling.meaning:
         raise TypeError(f"{cls.__name__}: a coupling declares a name and a meaning")
+    if isinstance(coupling.listed, bool) or not isinstance(coupling.listed, int):
+        raise TypeError(f"{cls.__name__}: a coupling declares its place in lists (listed, "
+                        f"a whole number), got {coupling.listed!r}")
     if coupling.name in COUPLINGS:
         raise TypeError(f"{cls.__name__}: coupling '{coupling.name}' is registered already")
     ordered = sorted([*COUPLINGS.items(), (coupling.name, coupling)],
@@ -83,7 +86,7 @@ class Coupling:
 
     name = ""
     meaning = ""
-    listed = 0
+    listed = None
     style = ("x", "#000000")
     methods = METHODS
     exchanges_grains = False
@@ -97,6 +100,12 @@ class Coupling:
     def method_taken(self, method: str) -> str:
         """The sum `solve` takes for the method asked for."""
         return method
+
+    def check_method(self, method) -> None:
+        """ValueError unless the coupling sums by method (one of its `methods`)."""
+        if method not in self.methods:
+            raise ValueError(f"method must be one of {', '.join(self.methods)}, "
+                             f"got '{method}'")
 
     def solve(self, ensemble, Xs, method: str):
         """(mean compositions of the two halves, ln Z or None, extra results) of a
@@ -113,10 +122,11 @@ class FixedGrains(Coupling):
         return None
 
     def solve(self, ensemble, Xs, method):
+        self.check_method(method)
         kappas = self.scales(ensemble.deltas)
         if method == "saddle":
             return self._saddle(ensemble, Xs, kappas)
-        w1, w2 = ensemble.weights(Xs[0])
+        w1, w2 = ensemble.weights(Xs)
         if kappas is None:
             summed = [exact_sum(w) if method == "exact" else fast_sum(w) for w in (w1, w2)]
             return (tuple(s.mean_n for s in summed), summed[0].ln_z + summed[1].ln_z, {})
@@ -150,6 +160,7 @@ class Exchanging(Coupling):
         return "saddle" if method == "fast" else method
 
     def solve(self, ensemble, Xs, method):
+        self.check_method(method)
         if method == "exact":
             found = exact_exchange(ensemble.deltas, Xs, ensemble.M, ensemble.L,
                                    model=ensemble.convention)
