@@ -77,7 +77,8 @@ class Coupling:
     """One coupling: declare the class attributes, and sum in `solve`.
 
     name, meaning : the name users give (`--coupling NAME`) and one line on what it holds
-    listed : its place in lists, tables and the command line's choices
+    listed : its place in lists, tables and the command line's choices (a whole number;
+        register refuses a coupling without one)
     style : (marker, colour) of its points on the pages' figures
     methods : the methods it sums by (CoupledEnsemble's `method`)
     exchanges_grains : grains move between the halves (M_1 + M_2 = M)
