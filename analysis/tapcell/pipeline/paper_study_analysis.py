@@ -62,7 +62,7 @@ def study_mismatches(out: Path, plan, runs=None) -> tuple[list[str], list[str]]:
     config = plan.config
     deck = {**(config.get("deck") or {})}
     defaults_of = {}         # each deck file read once
-    for run in (plan.runs if runs is None else runs):
+    for run in sorted(plan.runs if runs is None else runs, key=lambda r: r.key):
         cell, seed, parsed = run.cell.name, run.seed, run.cell
         folder = run.path(out)
         if not (folder / "taps.txt").exists():
