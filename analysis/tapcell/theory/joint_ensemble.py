@@ -37,7 +37,8 @@ from .couplings import (COUPLINGS, METHODS, FixedGrains, composition_step, coupl
                         mean_compactivity)
 from .edwards import FitError, fit_compactivity
 from .joint_saddle import VISIBLE_SHARE, OpenWeight, pure_saddle, top_coefficients
-from .model import AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume, mean_areas, minimal_areas
+from .model import (AREA_COEFFICIENTS, LogWeight, check_delta, convention, free_volume,
+                    mean_areas, minimal_areas)
 
 #: couplings in which grains move between the halves (M_1 + M_2 = M)
 EXCHANGING = tuple(name for name, c in COUPLINGS.items() if c.exchanges_grains)
