@@ -30,6 +30,8 @@ def test_every_module_of_the_package_registers_one_coupling_in_its_listed_order(
     assert sorted(c.__module__.rsplit(".", 1)[1] for c in map(type, COUPLINGS.values())) \
         == sorted(modules)
     assert [c.listed for c in COUPLINGS.values()] == sorted(c.listed for c in COUPLINGS.values())
+    # their places leave room for a new coupling between any two (docs/methods.md)
+    assert [c.listed for c in COUPLINGS.values()] == [10, 20, 30, 40, 50]
 
 
 def test_each_coupling_declares_a_meaning_methods_and_a_style_of_its_own():
