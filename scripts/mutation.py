@@ -36,24 +36,22 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 import shutil
 import sqlite3
 import subprocess
 import sys
 from pathlib import Path
 
-# the session on disk and its carry (scripts/mutation_sessions.py), importable from here too
+# how a mutant is tested, and a session on disk with its carry (the tests read
+# OUTPUT_KEPT, descendants, parse_durations and test_limits through this module)
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mutation_timing import (BASELINE_TIMEOUT, PYTHON, TEST_LIMIT_FLOOR,  # noqa: E402,F401
-                             fastest_first, limited_env, mutant_timeouts, parse_durations,
-                             run, test_limits, tests_command)
-from mutation_sessions import (CARRIED_NOTES, HUNK, OUTPUT_KEPT, RECORD, RESULTS,  # noqa: E402,F401
-                               PROGRESS_EVERY, classed_equivalent, descendants, load_carry,
-                               merge_retested, parse_changed_lines, progress, read_only,
-                               run_with_progress, score, session_results, skip_unchanged,
-                               stop_tree,
-                               write_whole)
+from mutation_timing import (PYTHON, fastest_first, limited_env,  # noqa: E402,F401
+                             mutant_timeouts, parse_durations, run, test_limits,
+                             tests_command)
+from mutation_sessions import (CARRIED_NOTES, OUTPUT_KEPT, RECORD, RESULTS,  # noqa: E402,F401
+                               classed_equivalent, descendants, load_carry, merge_retested,
+                               parse_changed_lines, progress, run_with_progress, score,
+                               session_results, skip_unchanged, write_whole)
 
 REPO = Path(__file__).resolve().parents[1]
 CARRY = REPO / "runs" / "mutation"      # sessions packed to be committed (--pack)

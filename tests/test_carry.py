@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from tapcell.dem.carry import pack, unpack
-from tapcell.dem.runfolder import (COUPLED_STATE, RunFolder, RunFolderError, Window, coupled_state, merge_rows,
-                                   read_rows, taps_done, write_rows)
+from tapcell.dem.carried_rows import merge_rows, read_rows, write_rows
+from tapcell.dem.runfolder import (COUPLED_STATE, RunFolder, RunFolderError, Window,
+                                   coupled_state, taps_done)
 from tapcell.dem.windows import triangle_statistics, triangle_window
 from tests.conftest import layout_line
 

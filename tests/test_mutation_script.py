@@ -410,7 +410,7 @@ def test_a_pack_that_fails_to_write_leaves_the_carry_as_it_was(tmp_path, monkeyp
 
     def full(fd):
         raise OSError(errno.ENOSPC, "No space left on device")
-    monkeypatch.setattr(mutation.os, "fsync", full)
+    monkeypatch.setattr(os, "fsync", full)          # write_whole (mutation_sessions)
     with pytest.raises(SystemExit, match=r"cannot pack into .*theory_toy \(No space left on "
                                          r"device\): what was there is as it was"):
         mutation.write_whole(target, {"record.json": "new\n"})
@@ -435,7 +435,7 @@ def test_a_pack_that_fails_to_write_leaves_the_carry_as_it_was(tmp_path, monkeyp
     # it is there even if this pack fails too
     monkeypatch.undo()
     target.rename(target.with_name(".theory_toy.old"))
-    monkeypatch.setattr(mutation.os, "fsync", full)
+    monkeypatch.setattr(os, "fsync", full)          # write_whole (mutation_sessions)
     with pytest.raises(SystemExit, match="No space left on device"):
         mutation.write_whole(target, {"record.json": "new\n"})
     assert {p.name: p.read_text() for p in target.iterdir()} == \

@@ -381,7 +381,7 @@ def test_a_cell_line_of_another_kind_or_odd_length_is_refused(tmp_path, text):
 
 
 def test_carried_rows_need_their_header_and_the_cells_parts(tmp_path):
-    from tapcell.dem.runfolder import merge_rows, read_rows
+    from tapcell.dem.carried_rows import merge_rows, read_rows
     (tmp_path / "rows.txt").write_text("width cell\n0 69\n")
     with pytest.raises(RunFolderError, match="expected a header line 'tap PART"):
         read_rows(tmp_path / "rows.txt")

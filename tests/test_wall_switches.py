@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from tapcell.dem.carry import pack, unpack
-from tapcell.dem.runfolder import (SIDES, RunFolder, RunFolderError, read_rows, read_sides,
-                                   wall_switches, write_sides)
+from tapcell.dem.carried_rows import SIDES, read_rows, read_sides, wall_switches, write_sides
+from tapcell.dem.runfolder import RunFolder, RunFolderError
 
 from test_run_types import DP_ROWS, _table
 

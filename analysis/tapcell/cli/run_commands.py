@@ -121,11 +121,23 @@ def print_classify(result: dict) -> None:
             print(f"{key}: {result[key]}")
 
 
+def _require_run_files(run, names=("cell.txt", "taps.txt", "jammed.dump")) -> None:
+    """Each of the files a command reads is in the run folder (UsageError naming it)."""
+    for name in names:
+        require((Path(run) / name).exists(), f"{run}: no {name} (a run folder of "
+                                             "tap_pure.in or tap_coupled.in is needed)")
+
+
+def _require_tap_range(args) -> None:
+    """--first and --last, each optional, in order and not below tap 0."""
+    require(args.first is None or args.first >= 0, f"--first must be >= 0, got {args.first}")
+    require(args.last is None or args.first is None or args.last >= args.first,
+            f"--last {args.last} is before --first {args.first}")
+
+
 def cmd_report(args) -> dict:
     for run in args.runs:
-        for name in ("cell.txt", "taps.txt"):
-            require((Path(run) / name).exists(), f"{run}: no {name} (a run folder of "
-                                                 "tap_pure.in or tap_coupled.in is needed)")
+        _require_run_files(run, ("cell.txt", "taps.txt"))
     require(args.window >= 1, f"--window must be >= 1, got {args.window}")
     echo = quiet_progress("report", args)
     summary = make_report(args.runs, Path(args.out), window=args.window,
@@ -136,13 +148,9 @@ def cmd_report(args) -> dict:
 
 def cmd_movie(args) -> dict:
     from ..pipeline.movie import make_movie
-    for name in ("cell.txt", "taps.txt", "jammed.dump"):
-        require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
-                                                   "tap_pure.in or tap_coupled.in is needed)")
+    _require_run_files(args.run)
     require(args.fps > 0, f"--fps must be > 0, got {args.fps}")
-    require(args.first is None or args.first >= 0, f"--first must be >= 0, got {args.first}")
-    require(args.last is None or args.first is None or args.last >= args.first,
-            f"--last {args.last} is before --first {args.first}")
+    _require_tap_range(args)
     out = Path(args.out) if args.out else Path(args.run) / "movie"
     echo = quiet_progress("movie", args)
     try:
@@ -157,12 +165,8 @@ def cmd_movie(args) -> dict:
 
 def cmd_export(args) -> dict:
     from ..pipeline.export import export_run
-    for name in ("cell.txt", "taps.txt", "jammed.dump"):
-        require((Path(args.run) / name).exists(), f"{args.run}: no {name} (a run folder of "
-                                                   "tap_pure.in or tap_coupled.in is needed)")
-    require(args.first is None or args.first >= 0, f"--first must be >= 0, got {args.first}")
-    require(args.last is None or args.first is None or args.last >= args.first,
-            f"--last {args.last} is before --first {args.first}")
+    _require_run_files(args.run)
+    _require_tap_range(args)
     out = Path(args.out) if args.out else Path(args.run) / "export"
     return export_run(args.run, out, args.format, args.first, args.last)
 

@@ -17,10 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from ..results import Results
-# what a carry keeps (carried_rows), importable from here too
-from .carried_rows import (HALF_GRAINS, LATER_COLUMNS, ROWS, SIDES, SWITCHED,  # noqa: F401
-                           TOPS, TRIANGLES, RunFolderError, merge_rows, read_rows,
-                           read_sides, wall_switches, write_rows, write_sides)
+from .carried_rows import (HALF_GRAINS, LATER_COLUMNS, ROWS, SIDES, SWITCHED, TOPS,
+                           TRIANGLES, RunFolderError, merge_rows, read_rows, read_sides,
+                           wall_switches)
 from .cell import CellRecord
 from .dump import dump_box_bounds, dump_columns, dump_steps, open_dump
 from .halves import half_tops, in_triangles
