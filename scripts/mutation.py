@@ -84,6 +84,8 @@ MODULES = {
     "pipeline/plan.py": ["tests/test_plan.py", "tests/test_study.py",
                          "tests/test_paper_study_page.py"],
     "stats.py": ["tests/test_stats.py", "tests/test_study.py"],
+    # the protocol scan's rule (docs/protocol): it chooses the decks' protocol
+    "pipeline/protocol_scan.py": ["tests/test_protocol_scan.py"],
 }
 
 # Operators left out, a cost bound: bit and shift operators (on floats they raise

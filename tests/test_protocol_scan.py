@@ -85,3 +85,57 @@ def test_the_rule_takes_the_smallest_rms_and_of_equals_the_cheaper():
     choice = ps.choose(result)                        # within the combined error now
     assert set(choice["equal_to_best"]) == {"close", "closer"}
     assert choice["chosen"] == "close"                # the cheaper of the equals
+
+
+def _protocol(cells, steps=10000):
+    """{cell: {S: [rho_a per realisation]}} as scan_result gives it."""
+    return {"cells": {c: {"rho_a": {str(S): v for S, v in by_S.items()},
+                          "steps_per_tap": {"total": steps}} for c, by_S in cells.items()}}
+
+
+def test_the_rule_waits_for_a_protocol_short_of_its_realisations_or_a_width():
+    paper = ps.paper_dem_values()
+    at = {d: paper[d][100][1] for d in ("0.2", "0.3")}
+    done = _protocol({"pure_0.2": {100: [at["0.2"] + 0.01] * 2},
+                      "pure_0.3": {100: [at["0.3"] + 0.01] * 2}})
+    one_seed = _protocol({"pure_0.2": {100: [at["0.2"]] * 3}, "pure_0.3": {100: [at["0.3"]]}})
+    one_width = _protocol({"pure_0.2": {100: [at["0.2"]] * 2}})
+    result = {"protocols": {"done": done, "one_seed": one_seed, "one_width": one_width}}
+    choice = ps.choose(result)
+    # the two closer ones are not scored on what they have: one realisation, one width
+    assert choice["pending"] == {
+        "one_seed": "short of 2 realisations at S = 100: pure_0.3 R = 1",
+        "one_width": "short of 2 realisations at S = 100: pure_0.3 R = 0"}
+    assert set(choice["scores"]) == {"done"}
+    assert choice["scores"]["done"]["rms"] == pytest.approx(0.01)
+    assert choice["scores"]["done"]["rms_err"] == 0.0            # equal realisations
+    assert choice["scores"]["done"]["compared"] == [("0.2", 100), ("0.3", 100)]
+    assert choice["leading"] == "done" and choice["chosen"] is None
+    result["protocols"]["one_seed"]["cells"]["pure_0.3"]["rho_a"]["100"].append(at["0.3"])
+    del result["protocols"]["one_width"]
+    choice = ps.choose(result)
+    assert choice["pending"] == {} and choice["chosen"] == "one_seed"
+    assert choice["scores"]["one_seed"]["rms"] == pytest.approx(0.0, abs=1e-12)
+    assert choice["scores"]["done"]["rms"] == pytest.approx(0.01)
+    assert ps.realisations(one_seed, "pure_0.3", 100) == 2
+    assert ps.realisations(one_seed, "pure_0.3", 300) == 0
+    assert ps.realisations(one_seed, "pure_0.25", 100) == 0
+
+
+def test_the_rule_takes_the_s_every_protocol_reaches():
+    paper = ps.paper_dem_values()
+    at = {S: paper["0.3"][S][1] for S in (100, 300)}
+    # "long" is closer at S = 100 but far at 300; "short" has no S = 300
+    long = _protocol({"pure_0.3": {100: [at[100]] * 2, 300: [at[300] - 0.2] * 3}})
+    short = _protocol({"pure_0.3": {100: [at[100] + 0.005] * 2}})
+    choice = ps.choose({"protocols": {"long": long, "short": short}})
+    assert choice["ends"] == [100]
+    assert choice["scores"]["long"]["compared"] == [("0.3", 100)]
+    assert choice["chosen"] == "long"
+    # two realisations of "short" at S = 300 as well: both are compared there
+    short["cells"]["pure_0.3"]["rho_a"]["300"] = [at[300] + 0.005] * 2
+    choice = ps.choose({"protocols": {"long": long, "short": short}})
+    assert choice["ends"] == [100, 300]
+    assert choice["scores"]["long"]["compared"] == [("0.3", 100), ("0.3", 300)]
+    assert choice["chosen"] == "short"
+    assert ps.rms_to_paper(long, [100, 300])[0] == pytest.approx(0.2 / math.sqrt(2))

@@ -33,6 +33,8 @@ PROTOCOL_VARIABLES = ("energy", "gravity", "friction", "restitution", "youngs", 
                       "fill")
 WINDOW = 10                       # rho_a at S: the mean over taps S-9..S of a realisation
 ENDS = (50, 100, 300, 600)
+TARGET = 100                      # every protocol of the scan runs to S = 100 ...
+MIN_REALISATIONS = 2              # ... with at least two realisations of each width
 #: written before any scan result was looked at (docs/protocol/README.md, "The rule")
 RULE = ("the smallest rms over the paper's published pure triples (delta 0.2 and 0.3 at "
         "S = 100, 300, 600; data/paper_dem_triples.txt) of the mean rho_a over "
@@ -189,22 +191,55 @@ def rms_to_paper(protocol: dict, ends=None) -> tuple[float, float, list]:
     return rms, err, used
 
 
-def choose(result: dict, ends=(100,)) -> dict:
-    """The RULE applied at the S every protocol reaches (ends): per protocol its rms and
-    error, and the chosen one."""
-    scores = {name: rms_to_paper(p, ends) for name, p in result["protocols"].items()}
+def realisations(protocol: dict, cell: str, S: int) -> int:
+    """How many realisations of the protocol's cell have rho_a at S."""
+    return len(protocol["cells"].get(cell, {}).get("rho_a", {}).get(str(S), []))
+
+
+def rule_ends(result: dict) -> tuple[list[int], dict]:
+    """The S of the rule: those of the paper's triples that every protocol reaches with
+    MIN_REALISATIONS in each of the scan's cells, and {name: why} of the protocols that
+    have not reached TARGET so (the rule waits for them)."""
+    cells = sorted({c for p in result["protocols"].values() for c in p["cells"]})
+    paper_S = sorted({S for triples in paper_dem_values().values() for S in triples})
+    pending, reached = {}, {}
+    for name, p in result["protocols"].items():
+        reached[name] = {S for S in paper_S
+                         if all(realisations(p, c, S) >= MIN_REALISATIONS for c in cells)}
+        if TARGET not in reached[name]:
+            short = [f"{c} R = {realisations(p, c, TARGET)}" for c in cells
+                     if realisations(p, c, TARGET) < MIN_REALISATIONS]
+            pending[name] = (f"short of {MIN_REALISATIONS} realisations at S = {TARGET}: "
+                             + ", ".join(short))
+    complete = [reached[n] for n in result["protocols"] if n not in pending]
+    ends = sorted(set.intersection(*complete)) if complete else []
+    return ends, pending
+
+
+def choose(result: dict) -> dict:
+    """The RULE applied: per protocol its rms and error over rule_ends' S, the protocols
+    equal to the best, the leading one among those complete, and `chosen`, that one once
+    no protocol is pending (None before)."""
+    ends, pending = rule_ends(result)
+    scores = {name: rms_to_paper(p, ends) for name, p in result["protocols"].items()
+              if name not in pending}
     scores = {k: v for k, v in scores.items() if math.isfinite(v[0])}
+    out = {"ends": ends, "pending": pending, "scores": {}, "equal_to_best": [],
+           "leading": None, "chosen": None}
     if not scores:
-        return {"scores": {}, "chosen": None}
+        return out
     best = min(scores, key=lambda k: scores[k][0])
     b_rms, b_err, _ = scores[best]
     equal = [k for k, (rms, err, _) in scores.items()
              if rms - b_rms <= math.hypot(np.nan_to_num(err), np.nan_to_num(b_err))]
     cost = {k: np.mean([c["steps_per_tap"]["total"]
                         for c in result["protocols"][k]["cells"].values()]) for k in equal}
-    return {"scores": {k: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
+    leading = min(cost, key=cost.get)
+    out.update(scores={k: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
                        for k, v in scores.items()},
-            "equal_to_best": equal, "chosen": min(cost, key=cost.get)}
+               equal_to_best=equal, leading=leading,
+               chosen=None if pending else leading)
+    return out
 
 
 def plot_scan(result: dict, path) -> None:
@@ -294,7 +329,8 @@ def main(argv=None) -> int:
     roots = {"decks": args.decks}
     roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
     result = scan_result(roots)
-    result["choice_at_100"] = choose(result, ends=(100,))
+    result["choice"] = choose(result)
+    result["chosen"] = result["choice"]["chosen"]
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
     plot_scan(result, out / "rho_a_S.png")
