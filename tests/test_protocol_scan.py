@@ -139,3 +139,42 @@ def test_the_rule_takes_the_s_every_protocol_reaches():
     assert choice["scores"]["long"]["compared"] == [("0.3", 100), ("0.3", 300)]
     assert choice["chosen"] == "short"
     assert ps.rms_to_paper(long, [100, 300])[0] == pytest.approx(0.2 / math.sqrt(2))
+
+
+def test_a_configured_protocol_without_runs_keeps_the_rule_waiting(tmp_path):
+    (tmp_path / "a.yaml").write_text("carry: runs/protocol_scan/a\n")
+    (tmp_path / "a_to_300.yaml").write_text("carry: runs/protocol_scan/a\n")
+    (tmp_path / "b.yaml").write_text("carry: runs/protocol_scan/b\nout: out/b\n")
+    assert ps.candidates_of(tmp_path) == ["a", "b", "decks"]
+    at = ps.paper_dem_values()["0.3"][100][1]
+    result = {"protocols": {"a": _protocol({"pure_0.3": {100: [at, at]}}),
+                            "decks": _protocol({"pure_0.3": {100: [at + 0.01] * 2}})}}
+    choice = ps.choose(result, ps.candidates_of(tmp_path))
+    assert choice["pending"] == {"b": "no runs carried yet"}
+    assert choice["leading"] == "a" and choice["chosen"] is None
+    assert ps.choose(result, ["a", "decks"])["chosen"] == "a"
+    (tmp_path / "c.yaml").write_text("out: out/c\n")
+    with pytest.raises(ValueError, match="c.yaml: no carry folder"):
+        ps.candidates_of(tmp_path)
+
+
+def test_the_page_builder_writes_the_choice_and_refuses_a_missing_config_folder(tmp_path, capsys):
+    import json
+    for seed in (1, 2):
+        _carry(tmp_path / "scan" / "a" / "pure_0.3" / f"seed{seed}", seed, 0.1, [0.5] * 101)
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "a.yaml").write_text("carry: runs/protocol_scan/a\n")
+    (configs / "b.yaml").write_text("carry: runs/protocol_scan/b\n")
+    argv = ["--scan", str(tmp_path / "scan"), "--decks", str(tmp_path / "none"),
+            "--configs", str(configs), "--out", str(tmp_path / "page")]
+    assert ps.main(argv) == 0
+    scan = json.loads((tmp_path / "page" / "scan.json").read_text())
+    assert scan["choice"]["pending"] == {"b": "no runs carried yet",
+                                         "decks": "no runs carried yet"}
+    assert scan["choice"]["leading"] == "a" and scan["chosen"] is None
+    assert (tmp_path / "page" / "rho_a_S.png").stat().st_size > 0
+    with pytest.raises(SystemExit):
+        ps.main(argv[:4] + ["--configs", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x")])
+    assert f"--configs: no folder {tmp_path / 'nowhere'}" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

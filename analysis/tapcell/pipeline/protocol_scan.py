@@ -19,6 +19,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
 from ..files import save_figure, strict_json, write_text_atomic
@@ -216,11 +217,26 @@ def rule_ends(result: dict) -> tuple[list[int], dict]:
     return ends, pending
 
 
-def choose(result: dict) -> dict:
+def candidates_of(configs) -> list[str]:
+    """The scan's protocols: the decks, and the carry folder of each study config in
+    configs (a config that takes a protocol on to more taps shares its folder)."""
+    names = {"decks"}
+    for config in sorted(Path(configs).glob("*.yaml")):
+        carry = (yaml.safe_load(config.read_text()) or {}).get("carry")
+        if not carry:
+            raise ValueError(f"{config}: no carry folder (the scan's protocols are carried)")
+        names.add(Path(carry).name)
+    return sorted(names)
+
+
+def choose(result: dict, candidates=()) -> dict:
     """The RULE applied: per protocol its rms and error over rule_ends' S, the protocols
     equal to the best, the leading one among those complete, and `chosen`, that one once
-    no protocol is pending (None before)."""
+    no protocol is pending (None before).  candidates: the protocols the scan runs; one
+    without runs yet is pending too."""
     ends, pending = rule_ends(result)
+    pending.update({name: "no runs carried yet" for name in candidates
+                    if name not in result["protocols"]})
     scores = {name: rms_to_paper(p, ends) for name, p in result["protocols"].items()
               if name not in pending}
     scores = {k: v for k, v in scores.items() if math.isfinite(v[0])}
@@ -312,15 +328,15 @@ def main(argv=None) -> int:
                         help="the impact check at every protocol instead (tapcell impact; "
                              "impact.json and impact.md in --out)")
     parser.add_argument("--configs", default="workflow/config/protocol_scan",
-                        help="with --impact: the scan's study configs (one per protocol)")
+                        help="the scan's study configs (one per protocol)")
     parser.add_argument("--impact-dir", default="out/protocol_impact",
                         help="with --impact: the impact runs' folder")
     parser.add_argument("--lmp", default="lmp", help="with --impact: the lmp to run")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if not Path(args.configs).is_dir():
+        parser.error(f"--configs: no folder {args.configs}")
     if args.impact:
-        if not Path(args.configs).is_dir():
-            parser.error(f"--configs: no folder {args.configs}")
         checks = impact_checks(Path(args.configs), Path(args.impact_dir), lmp=args.lmp)
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "impact.json", strict_json(checks) + "\n")
@@ -329,7 +345,7 @@ def main(argv=None) -> int:
     roots = {"decks": args.decks}
     roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
     result = scan_result(roots)
-    result["choice"] = choose(result)
+    result["choice"] = choose(result, candidates_of(args.configs))
     result["chosen"] = result["choice"]["chosen"]
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
