@@ -58,6 +58,18 @@ def test_a_malformed_rows_file_is_named(tmp_path):
     path.write_text("0 69.0\n")
     with pytest.raises(RunFolderError, match="header"):
         read_rows(path)
+    # every line short of one number (or with one more): named, never read as other rows
+    for lines in ("0\n1\n2\n3\n", "0 69 1\n1 69 1\n"):
+        path.write_text("tap cell\n" + lines)
+        with pytest.raises(RunFolderError, match=r"the line '0.*' has [13] words: every "
+                                                 r"line needs a tap and 1 numbers"):
+            read_rows(path)
+    path.write_text("tap cell\n0 x\n")
+    with pytest.raises(RunFolderError, match="every line needs a tap and 1 numbers"):
+        read_rows(path)
+    path.write_text("tap 1 2\n")                      # a header alone: no taps yet
+    taps, columns = read_rows(path)
+    assert taps.shape == (0,) and columns["1"].shape == (0,) and set(columns) == {"1", "2"}
 
 
 def test_tops_missing_from_an_older_carry_are_nan_and_others_are_refused():

@@ -47,8 +47,9 @@ def test_two_states_differ_by_the_grains_that_changed_wall():
     assert wall_switches([0, 1, 1, 0], [0, 1, 1, 0]) == 0
     assert wall_switches([0, 1, 1, 0], [1, 0, 1, 0]) == 2
     assert wall_switches(np.zeros(50), np.ones(50)) == 50      # every grain
-    with pytest.raises(RunFolderError, match="not the same grains"):
-        wall_switches([0, 1], [0, 1, 1])
+    for before, after in (([0, 1], [0, 1, 1]), ([0, 1, 1], [0, 1]), ([[0, 1]], [0, 1])):
+        with pytest.raises(RunFolderError, match="not the same grains"):
+            wall_switches(before, after)
 
 
 def test_a_series_counts_each_taps_switches_against_the_state_before(tmp_path):
@@ -71,9 +72,11 @@ def test_sides_file_round_trip_and_a_damaged_one_is_named(tmp_path):
     write_sides(tmp_path / SIDES, 7, np.array([0, 1, 1, 0, 1]))
     tap, side = read_sides(tmp_path / SIDES)
     assert tap == 7 and side.tolist() == [0, 1, 1, 0, 1]
-    (tmp_path / SIDES).write_text("7\n01x1\n")
-    with pytest.raises(RunFolderError, match="a tap and a line of 0s and 1s"):
-        read_sides(tmp_path / SIDES)
+    # one line more or less, a tap that is no number, a side that is no 0 or 1
+    for damaged in ("7\n01x1\n", "7\n0101\n0101\n", "0101\n", "x7\n0101\n", "-7\n0101\n"):
+        (tmp_path / SIDES).write_text(damaged)
+        with pytest.raises(RunFolderError, match="a tap and a line of 0s and 1s"):
+            read_sides(tmp_path / SIDES)
 
 
 def test_the_first_tap_after_a_carry_counts_against_the_carried_sides(tmp_path):

@@ -52,11 +52,19 @@ def read_rows(path: Path) -> tuple[np.ndarray, dict]:
     if not lines or lines[0].split()[0] != "tap":
         raise RunFolderError(f"{path}: expected a header line 'tap PART ...'")
     parts = lines[0].split()[1:]
+    rows = [l.split() for l in lines[1:]]
+    need = f"every line needs a tap and {len(parts)} numbers"
+    # counted line by line: a reshape of all the numbers would re-chunk lines that all
+    # lack (or all have one more) number into other rows
+    short = next((words for words in rows if len(words) != len(parts) + 1), None)
+    if short is not None:
+        raise RunFolderError(f"{path}: the line '{' '.join(short)}' has {len(short)} "
+                             f"words: {need}")
     try:
-        values = np.array([[float(w) for w in l.split()] for l in lines[1:]]).reshape(
-            -1, len(parts) + 1)
+        values = np.array([[float(w) for w in words] for words in rows],
+                          dtype=float).reshape(len(rows), len(parts) + 1)
     except ValueError:
-        raise RunFolderError(f"{path}: every line needs a tap and {len(parts)} numbers") from None
+        raise RunFolderError(f"{path}: {need}") from None
     return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
 
 
@@ -109,4 +117,5 @@ def read_sides(path: Path) -> tuple[int, np.ndarray]:
     lines = [l for l in Path(path).read_text().splitlines() if l and not l.startswith("#")]
     if len(lines) != 2 or not lines[0].isdigit() or set(lines[1]) - {"0", "1"}:
         raise RunFolderError(f"{path}: expected a tap and a line of 0s and 1s")
-    return int(lines[0]), np.frombuffer(lines[1].encode(), dtype=np.uint8) - ord("0")
+    return int(lines[0]), (np.frombuffer(lines[1].encode(), dtype=np.uint8)
+                           == ord("1")).astype(np.int8)
