@@ -81,3 +81,24 @@ def test_the_hertz_time_is_the_textbook_formula():
     # grain on grain: m* = m/2, R* = R/2: (1/4) / (1/2) = 1/2 under the root, 2^(-1/5)
     assert (hertz_contact_time(DP, 2500, 5e6, 0.45, 0.34, "grain")
             / hertz_contact_time(DP, 2500, 5e6, 0.45, 0.34, "wall")) == pytest.approx(2 ** -0.2)
+
+
+def test_an_impact_file_is_read_by_its_title_and_a_damaged_one_is_named(tmp_path):
+    from tapcell.dem.impact import COLUMNS, read_impact
+    path = tmp_path / "impact.txt"
+    title = " ".join(COLUMNS) + "\n"
+    path.write_text(title + "1 " + " ".join(["0.5"] * 10) + "\n2 " + " ".join(["0.25"] * 10) + "\n")
+    data = read_impact(path)
+    assert data["step"].tolist() == [1.0, 2.0] and data["wy2"].tolist() == [0.5, 0.25]
+    (tmp_path / "title.txt").write_text(title)                # the title alone: no steps
+    assert read_impact(tmp_path / "title.txt")["x1"].shape == (0,)
+    for damaged, said in (
+            ("", "expected the title line"),
+            ("1 2 3\n", "expected the title line"),
+            (title + "1 " + " ".join(["0.5"] * 9) + "\n", "every line needs the 11 numbers"),
+            # 11 lines of 10 numbers: never re-read as 10 lines of 11
+            (title + ("1 " + " ".join(["0.5"] * 9) + "\n") * 11, "every line needs the 11"),
+            (title + "1 " + " ".join(["x"] * 10) + "\n", "every line needs the 11")):
+        path.write_text(damaged)
+        with pytest.raises(ImpactError, match=said):
+            read_impact(path)

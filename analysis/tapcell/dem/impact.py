@@ -25,9 +25,19 @@ class ImpactError(TapcellError):
 
 
 def read_impact(path) -> dict:
-    """impact.txt as columns (COLUMNS)."""
-    rows = [line.split() for line in Path(path).read_text().splitlines()[1:] if line.strip()]
-    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    """impact.txt as columns (COLUMNS): its title line, then one line of COLUMNS a step."""
+    lines = Path(path).read_text().splitlines()
+    if not lines or lines[0].lstrip("# ").split() != list(COLUMNS):
+        raise ImpactError(f"{path}: expected the title line '{' '.join(COLUMNS)}' "
+                          "(inputs/impact.in writes it)")
+    rows = [line.split() for line in lines[1:] if line.strip()]
+    try:
+        if any(len(row) != len(COLUMNS) for row in rows):
+            raise ValueError
+        data = np.array(rows, dtype=float).reshape(len(rows), len(COLUMNS))
+    except ValueError:
+        raise ImpactError(f"{path}: every line needs the {len(COLUMNS)} numbers "
+                          f"{' '.join(COLUMNS)}") from None
     return {name: data[:, k] for k, name in enumerate(COLUMNS)}
 
 
