@@ -322,10 +322,17 @@ def cosmic_ray_version() -> str:
     return version("cosmic-ray")
 
 
-def git_describe() -> str:
-    done = subprocess.run(["git", "-C", str(REPO), "describe", "--always", "--dirty"],
-                          capture_output=True, text=True)
-    return done.stdout.strip() or "unknown"
+def git_describe(repo: Path = REPO, paths=COPIED) -> str:
+    """The checkout's commit, with -dirty when a file the tests read (paths) differs from
+    it: the carries that DEM runs write meanwhile (runs/) do not count."""
+    head = subprocess.run(["git", "-C", str(repo), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True).stdout.strip()
+    if not head:
+        return "unknown"
+    changed = subprocess.run(["git", "-C", str(repo), "status", "--porcelain",
+                              "--untracked-files=no", "--", *paths],
+                             capture_output=True, text=True).stdout.strip()
+    return head + ("-dirty" if changed else "")
 
 
 def pack(module: str, out: Path, carry: Path) -> str:

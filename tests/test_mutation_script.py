@@ -5,6 +5,7 @@ import importlib.util
 import json
 import os
 import shlex
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -547,3 +548,21 @@ def test_docs_list_every_module_that_was_never_mutated():
              and str(p.relative_to(package)) != "__init__.py"]
     missing = [name for name in never if f"`{Path(name).stem}`" not in section]
     assert not missing, f"docs/testing.md does not list as never mutated: {missing}"
+
+
+def test_a_pack_is_dirty_only_for_changes_to_what_the_tests_read(tmp_path):
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+    git("init", "-q")
+    git("config", "user.email", "t@t"), git("config", "user.name", "t")
+    (tmp_path / "analysis").mkdir(), (tmp_path / "runs").mkdir()
+    (tmp_path / "analysis" / "m.py").write_text("x = 1\n")
+    (tmp_path / "runs" / "carry.txt").write_text("tap 1\n")
+    git("add", "."), git("commit", "-q", "-m", "one")
+    head = subprocess.run(["git", "-C", str(tmp_path), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True).stdout.strip()
+    (tmp_path / "runs" / "carry.txt").write_text("tap 2\n")     # a DEM carry moves on
+    assert mutation.git_describe(tmp_path, ("analysis",)) == head
+    (tmp_path / "analysis" / "m.py").write_text("x = 2\n")
+    assert mutation.git_describe(tmp_path, ("analysis",)) == head + "-dirty"
+    assert mutation.git_describe(tmp_path / "nothing", ("analysis",)) == "unknown"
