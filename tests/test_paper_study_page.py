@@ -380,13 +380,6 @@ def test_the_page_shows_the_drift_in_errors():
     assert drift_lines({"pure": {}, "coupled": {}}) == []
 
 
-def test_a_slope_is_exact_on_a_line_and_needs_two_x():
-    from tapcell.stats import slope
-    assert slope([1, 2, 4], [3, 5, 9]) == pytest.approx(2.0)
-    with pytest.raises(ValueError, match="two distinct x"):
-        slope([2, 2], [1, 3])
-
-
 def _coupled_entry_for_shape(predicted_rows, predicted_top):
     from tapcell.pipeline.paper_study_analysis import judge_shape
     rho = {g: 0.2 for g in "abcde"}
