@@ -28,8 +28,9 @@ def test_a_slope_is_the_least_squares_one_and_needs_two_distinct_x():
     assert slope([1, 2, 4], [3, 5, 9]) == pytest.approx(2.0)
     assert slope([0, 1], [7, 4]) == pytest.approx(-3.0)     # two points are enough
     x = np.array([0.0, 1.0, 2.0, 3.0, 5.0])
-    y = np.array([1.0, 2.5, 2.0, 4.5, 6.0])
+    y = np.array([1.0, 2.5, 2.0, 4.5, 7.0])
     assert slope(x, y) == pytest.approx(np.polyfit(x, y, 1)[0])
+    assert slope(x, y) == pytest.approx(17.6 / 14.8)                 # by hand, not whole
     assert slope(x + 10.0, y - 3.0) == pytest.approx(slope(x, y))   # offsets do not count
     for bad_x, bad_y in (([2, 2], [1, 3]), ([1], [1]), ([], [])):
         with pytest.raises(ValueError, match="two distinct x"):
