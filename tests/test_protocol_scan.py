@@ -178,3 +178,23 @@ def test_the_page_builder_writes_the_choice_and_refuses_a_missing_config_folder(
         ps.main(argv[:4] + ["--configs", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x")])
     assert f"--configs: no folder {tmp_path / 'nowhere'}" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_other_filling_and_the_decks_own_configs_are_no_candidates(tmp_path):
+    (tmp_path / "a.yaml").write_text("carry: runs/protocol_scan/a\n")
+    (tmp_path / "decks_to_300.yaml").write_text("carry: runs/paper_study\n")
+    (tmp_path / "decks_stripes.yaml").write_text(
+        "carry: runs/protocol_scan/decks_stripes\ndeck:\n  fill: stripes\n")
+    assert ps.candidates_of(tmp_path, "runs/paper_study") == ["a", "decks"]
+    assert ps.candidates_of(tmp_path) == ["a", "decks", "paper_study"]
+    at = ps.paper_dem_values()["0.3"][100][1]
+    stripes = _protocol({"pure_0.3": {100: [at]}})        # one realisation: never waited for
+    stripes["variables"] = {"fill": "stripes"}
+    result = {"protocols": {"a": _protocol({"pure_0.3": {100: [at + 0.01] * 2}}),
+                            "decks": _protocol({"pure_0.3": {100: [at + 0.02] * 2}}),
+                            "decks_stripes": stripes}}
+    result["protocols"]["a"]["variables"] = {"fill": "random"}
+    choice = ps.choose(result, ps.candidates_of(tmp_path, "runs/paper_study"))
+    assert choice["pending"] == {} and set(choice["scores"]) == {"a", "decks"}
+    assert choice["chosen"] == "a"
+    assert not ps.is_candidate(stripes) and ps.is_candidate(result["protocols"]["decks"])

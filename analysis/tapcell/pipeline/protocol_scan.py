@@ -201,10 +201,11 @@ def rule_ends(result: dict) -> tuple[list[int], dict]:
     """The S of the rule: those of the paper's triples that every protocol reaches with
     MIN_REALISATIONS in each of the scan's cells, and {name: why} of the protocols that
     have not reached TARGET so (the rule waits for them)."""
-    cells = sorted({c for p in result["protocols"].values() for c in p["cells"]})
+    protocols = {n: p for n, p in result["protocols"].items() if is_candidate(p)}
+    cells = sorted({c for p in protocols.values() for c in p["cells"]})
     paper_S = sorted({S for triples in paper_dem_values().values() for S in triples})
     pending, reached = {}, {}
-    for name, p in result["protocols"].items():
+    for name, p in protocols.items():
         reached[name] = {S for S in paper_S
                          if all(realisations(p, c, S) >= MIN_REALISATIONS for c in cells)}
         if TARGET not in reached[name]:
@@ -212,20 +213,31 @@ def rule_ends(result: dict) -> tuple[list[int], dict]:
                      if realisations(p, c, TARGET) < MIN_REALISATIONS]
             pending[name] = (f"short of {MIN_REALISATIONS} realisations at S = {TARGET}: "
                              + ", ".join(short))
-    complete = [reached[n] for n in result["protocols"] if n not in pending]
+    complete = [reached[n] for n in protocols if n not in pending]
     ends = sorted(set.intersection(*complete)) if complete else []
     return ends, pending
 
 
-def candidates_of(configs) -> list[str]:
+def is_candidate(protocol: dict) -> bool:
+    """A protocol the rule compares: one of the random-y filling (the other filling,
+    the paper's ordered stripes, is run at the chosen protocol, not chosen between)."""
+    return (protocol.get("variables") or {}).get("fill") in (None, "random")
+
+
+def candidates_of(configs, decks=None) -> list[str]:
     """The scan's protocols: the decks, and the carry folder of each study config in
-    configs (a config that takes a protocol on to more taps shares its folder)."""
+    configs of the random filling (a config that takes a protocol on to more taps shares
+    its folder; one whose carry is the decks' folder, decks, is the decks)."""
     names = {"decks"}
     for config in sorted(Path(configs).glob("*.yaml")):
-        carry = (yaml.safe_load(config.read_text()) or {}).get("carry")
+        text = yaml.safe_load(config.read_text()) or {}
+        carry = text.get("carry")
         if not carry:
             raise ValueError(f"{config}: no carry folder (the scan's protocols are carried)")
-        names.add(Path(carry).name)
+        if (text.get("deck") or {}).get("fill", "random") != "random":
+            continue
+        same = decks is not None and Path(carry).resolve() == Path(decks).resolve()
+        names.add("decks" if same else Path(carry).name)
     return sorted(names)
 
 
@@ -238,7 +250,7 @@ def choose(result: dict, candidates=()) -> dict:
     pending.update({name: "no runs carried yet" for name in candidates
                     if name not in result["protocols"]})
     scores = {name: rms_to_paper(p, ends) for name, p in result["protocols"].items()
-              if name not in pending}
+              if name not in pending and is_candidate(p)}
     scores = {k: v for k, v in scores.items() if math.isfinite(v[0])}
     out = {"ends": ends, "pending": pending, "scores": {}, "equal_to_best": [],
            "leading": None, "chosen": None}
@@ -345,7 +357,7 @@ def main(argv=None) -> int:
     roots = {"decks": args.decks}
     roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
     result = scan_result(roots)
-    result["choice"] = choose(result, candidates_of(args.configs))
+    result["choice"] = choose(result, candidates_of(args.configs, args.decks))
     result["chosen"] = result["choice"]["chosen"]
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
