@@ -187,6 +187,10 @@ def test_the_other_filling_and_the_decks_own_configs_are_no_candidates(tmp_path)
         "carry: runs/protocol_scan/decks_stripes\ndeck:\n  fill: stripes\n")
     assert ps.candidates_of(tmp_path, "runs/paper_study") == ["a", "decks"]
     assert ps.candidates_of(tmp_path) == ["a", "decks", "paper_study"]
+    # the random filling named, and a folder that sorts before the decks' one
+    (tmp_path / "b.yaml").write_text("carry: runs/early/b\ndeck:\n  fill: random\n")
+    assert ps.candidates_of(tmp_path, "runs/paper_study") == ["a", "b", "decks"]
+    (tmp_path / "b.yaml").unlink()
     at = ps.paper_dem_values()["0.3"][100][1]
     stripes = _protocol({"pure_0.3": {100: [at]}})        # one realisation: never waited for
     stripes["variables"] = {"fill": "stripes"}
