@@ -8,8 +8,10 @@
 # A lane is a comma-separated list of config names: bash runs/protocol_scan/scan.sh "a,b" "c".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
-lanes=("friction_0.2,restitution_0.75,kick_5dp,friction_0.15_restitution_0.75"
-       "friction_0.15,restitution_0.25,gravity_10g,friction_0.15_to_300")
+# what is left after the choice (the protocols of the scan are done: naming them again
+# only costs snakemake a minute each to find so)
+lanes=("decks_to_300,friction_0.15_to_300"
+       "decks_stripes")
 [ $# -gt 0 ] && lanes=("$@")
 
 run_protocol() {
