@@ -202,3 +202,16 @@ def test_the_other_filling_and_the_decks_own_configs_are_no_candidates(tmp_path)
     assert choice["pending"] == {} and set(choice["scores"]) == {"a", "decks"}
     assert choice["chosen"] == "a"
     assert not ps.is_candidate(stripes) and ps.is_candidate(result["protocols"]["decks"])
+
+
+def test_tapcell_dem_names_the_decks_own_protocol():
+    """The protocol `tapcell dem --help` states is the decks' defaults."""
+    from tapcell.cli.dem_commands import DEM_PROTOCOL
+    from tapcell.dem.runner import DECKS, deck_defaults
+    decks = deck_defaults(DECKS / "tap_pure.in")
+    assert float(decks["energy"]) == 3 and float(decks["gravity"]) == 9.81
+    text = " ".join(DEM_PROTOCOL.split())
+    for stated, name in (("e = 0.5", "restitution"), ("mu = 0.1", "friction"),
+                         ("E = 5e6 Pa", "youngs"), ("dt = 2e-5 s", "dt")):
+        assert stated in text and float(stated.split("= ")[1].split()[0]) == float(decks[name])
+    assert "3 d_p flight (energy 3 m g d_p) at 1 g" in text

@@ -300,11 +300,23 @@ def print_progress(result: dict) -> None:
              if result["runs_without_cost"] else ""))
 
 
+# the decks' protocol, as docs/methods.md ("The tap protocol") gives it
+DEM_PROTOCOL = (
+    "The tap: each grain is kicked up to a 3 d_p flight (energy 3 m g d_p) at 1 g and "
+    "falls back until the cell is jammed; e = 0.5, mu = 0.1, E = 5e6 Pa, dt = 2e-5 s "
+    "(--var energy, gravity, restitution, friction, youngs, dt).  The paper leaves its "
+    "lift open (1 to 10 g, 3 to 100 m g d_p, e 0.25 to 0.75, mu 0 to 0.2, E 5e6 to "
+    "5e8 Pa); the protocol scan at full size chose these defaults by their rms against "
+    "the paper's rho_a at S = 100 (docs/protocol).  A tap takes about 10 000 steps, "
+    "20 to 22 core-seconds for 6003 grains on a 2-core x86 VM.")
+
+
 def add_parsers(sub) -> None:
     json_, dem = json_parent(), dem_parent()
 
     p = sub.add_parser("dem", parents=[dem, json_],
-                       help="one DEM run of a cell: started, resumed or skipped")
+                       help="one DEM run of a cell: started, resumed or skipped",
+                       epilog=DEM_PROTOCOL)
     p.add_argument("--cell", required=True, help="pure_DELTA or coupled_DELTA1_DELTA2")
     p.add_argument("--dir", required=True, help="the run's folder")
     p.add_argument("--taps", type=int, required=True, help="taps S")
