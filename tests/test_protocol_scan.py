@@ -178,6 +178,13 @@ def test_the_page_builder_writes_the_choice_and_refuses_a_missing_config_folder(
         ps.main(argv[:4] + ["--configs", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x")])
     assert f"--configs: no folder {tmp_path / 'nowhere'}" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+    # a config without its carry, or no YAML: named, no traceback, nothing written
+    for text, said in (("out: out/c\n", "c.yaml: no carry folder"), ("carry: [\n", "--configs: ")):
+        (configs / "c.yaml").write_text(text)
+        with pytest.raises(SystemExit):
+            ps.main(argv[:6] + ["--out", str(tmp_path / "y")])
+        assert said in capsys.readouterr().err
+        assert not (tmp_path / "y").exists()
 
 
 def test_the_other_filling_and_the_decks_own_configs_are_no_candidates(tmp_path):

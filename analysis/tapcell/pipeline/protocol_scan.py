@@ -357,7 +357,11 @@ def main(argv=None) -> int:
     roots = {"decks": args.decks}
     roots.update({p.name: p for p in sorted(Path(args.scan).iterdir()) if p.is_dir()})
     result = scan_result(roots)
-    result["choice"] = choose(result, candidates_of(args.configs, args.decks))
+    try:
+        candidates = candidates_of(args.configs, args.decks)
+    except (ValueError, yaml.YAMLError) as err:
+        parser.error(f"--configs: {err}")
+    result["choice"] = choose(result, candidates)
     result["chosen"] = result["choice"]["chosen"]
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
