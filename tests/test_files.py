@@ -84,3 +84,17 @@ def test_a_figure_is_saved_in_its_suffix_format_or_not_at_all(tmp_path, monkeypa
     plt.close(fig)
     assert (tmp_path / "f.png").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png", "f.svg"]
+
+
+def test_number_rows_counts_each_line_and_never_rechunks():
+    import numpy as np
+    from tapcell.files import number_rows
+    assert number_rows([["0", "1.5"], ["1", "2"]], 2).tolist() == [[0.0, 1.5], [1.0, 2.0]]
+    assert number_rows([], 3).shape == (0, 3)
+    with pytest.raises(ValueError, match="the line '1' has 1 words"):
+        number_rows([["0"], ["1"]][1:], 2)
+    with pytest.raises(ValueError, match="the line '0' has 1 words"):
+        number_rows([["0"], ["1"], ["2"], ["3"]], 2)        # four numbers, never two rows
+    with pytest.raises(ValueError, match="a word is not a number"):
+        number_rows([["0", "x"]], 2)
+    assert isinstance(number_rows([["1", "2"]], 2), np.ndarray)

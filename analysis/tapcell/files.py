@@ -15,6 +15,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 ASIDE = ".replaced"     # the suffix of a folder set aside by replace_folder
 
 
@@ -211,3 +213,19 @@ def finite_or_null(value):
 def strict_json(value, indent: int | None = 1) -> str:
     """value as strict JSON (jq, JavaScript read it): NaN as null, numpy and paths plain."""
     return json.dumps(finite_or_null(value), indent=indent, allow_nan=False, default=_plain)
+
+
+def number_rows(rows, width: int) -> np.ndarray:
+    """Lines of a numeric table, each split into its words, as a (len(rows), width) float
+    array.  ValueError names the first line that is not `width` numbers: counted line by
+    line, since a reshape of all the numbers would re-chunk lines that all lack (or all
+    have one more) number into other rows."""
+    wrong = next((words for words in rows if len(words) != width), None)
+    if wrong is not None:
+        raise ValueError(f"the line '{' '.join(wrong)}' has {len(wrong)} words")
+    try:
+        return np.array([[float(w) for w in words] for words in rows],
+                        dtype=float).reshape(len(rows), width)
+    except ValueError:
+        raise ValueError("a word is not a number") from None
+

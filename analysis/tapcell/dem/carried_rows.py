@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TapcellError
-from ..files import write_text_atomic
+from ..files import number_rows, write_text_atomic
 
 ROWS = "rows.txt"
 TOPS = {"1": "top1", "2": "top2"}      # rows.txt's columns of the coupled halves' tops
@@ -52,19 +52,11 @@ def read_rows(path: Path) -> tuple[np.ndarray, dict]:
     if not lines or lines[0].split()[0] != "tap":
         raise RunFolderError(f"{path}: expected a header line 'tap PART ...'")
     parts = lines[0].split()[1:]
-    rows = [l.split() for l in lines[1:]]
-    need = f"every line needs a tap and {len(parts)} numbers"
-    # counted line by line: a reshape of all the numbers would re-chunk lines that all
-    # lack (or all have one more) number into other rows
-    short = next((words for words in rows if len(words) != len(parts) + 1), None)
-    if short is not None:
-        raise RunFolderError(f"{path}: the line '{' '.join(short)}' has {len(short)} "
-                             f"words: {need}")
     try:
-        values = np.array([[float(w) for w in words] for words in rows],
-                          dtype=float).reshape(len(rows), len(parts) + 1)
-    except ValueError:
-        raise RunFolderError(f"{path}: {need}") from None
+        values = number_rows([l.split() for l in lines[1:]], len(parts) + 1)
+    except ValueError as err:
+        raise RunFolderError(f"{path}: {err}: every line needs a tap and {len(parts)} "
+                             "numbers") from None
     return values[:, 0].astype(int), {p: values[:, i + 1] for i, p in enumerate(parts)}
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TapcellError
+from ..files import number_rows
 from .runner import DECKS, check_deck_variable
 
 TARGETS = ("wall", "grain")
@@ -30,13 +31,10 @@ def read_impact(path) -> dict:
     if not lines or lines[0].lstrip("# ").split() != list(COLUMNS):
         raise ImpactError(f"{path}: expected the title line '{' '.join(COLUMNS)}' "
                           "(inputs/impact.in writes it)")
-    rows = [line.split() for line in lines[1:] if line.strip()]
     try:
-        if any(len(row) != len(COLUMNS) for row in rows):
-            raise ValueError
-        data = np.array(rows, dtype=float).reshape(len(rows), len(COLUMNS))
-    except ValueError:
-        raise ImpactError(f"{path}: every line needs the {len(COLUMNS)} numbers "
+        data = number_rows([line.split() for line in lines[1:] if line.strip()], len(COLUMNS))
+    except ValueError as err:
+        raise ImpactError(f"{path}: {err}: every line needs the {len(COLUMNS)} numbers "
                           f"{' '.join(COLUMNS)}") from None
     return {name: data[:, k] for k, name in enumerate(COLUMNS)}
 
