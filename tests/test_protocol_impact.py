@@ -36,6 +36,17 @@ def test_every_config_of_the_scan_is_a_protocol_beside_the_decks():
     assert {"friction_0.15", "friction_0.2", "kick_5dp", "gravity_10g"} <= set(found)
     # friction_0.15_to_300 takes friction 0.15 on to more taps: one protocol, checked once
     assert "friction_0.15_to_300" not in found
+    # the decks' runs taken on, and the other filling at the decks: the decks' impact
+    assert "decks_to_300" not in found and "decks_stripes" not in found
+
+
+def test_a_config_of_an_impact_already_listed_is_not_checked_again(tmp_path):
+    (tmp_path / "a.yaml").write_text("deck:\n  friction: 0.2\n")
+    (tmp_path / "b.yaml").write_text("deck:\n  friction: 0.2\n  fill: stripes\n  length: 40\n")
+    (tmp_path / "c.yaml").write_text("deck:\n  energy: 3\n  restitution: 0.5\n")  # the decks'
+    (tmp_path / "d.yaml").write_text("deck:\n  energy: 5\n")
+    assert protocols(tmp_path, DEFAULTS) == {"decks": {}, "a": {"friction": 0.2},
+                                             "d": {"energy": 5}}
 
 
 def test_the_table_has_a_row_per_impact_and_a_dash_for_no_tangent():

@@ -36,16 +36,24 @@ def impact_case(deck: dict, defaults: dict) -> tuple[float, float, dict]:
     return speed, float(value["dt"]), material
 
 
-def protocols(configs: Path) -> dict:
+def scan_configs(configs: Path) -> list[tuple[Path, dict]]:
+    """(path, config) of every study config in the folder configs, in name order."""
+    return [(path, yaml.safe_load(path.read_text()) or {})
+            for path in sorted(Path(configs).glob("*.yaml"))]
+
+
+def protocols(configs: Path, defaults: dict | None = None) -> dict:
     """name -> the config's deck values: the decks' own ("decks": their defaults) and
-    every config in the folder configs; a config of the same deck values as one before
-    it (a protocol taken on to more taps) is the same protocol, checked once."""
-    found = {"decks": {}}
-    for path in sorted(Path(configs).glob("*.yaml")):
-        config = yaml.safe_load(path.read_text()) or {}
+    every config in the folder configs; a config whose impact (impact_case over the tap
+    deck's defaults) is one before it (a protocol taken on to more taps, the decks'
+    runs taken on, another filling) is the same protocol, checked once."""
+    defaults = deck_defaults(DECKS / "tap_pure.in") if defaults is None else defaults
+    found, cases = {"decks": {}}, [impact_case({}, defaults)]
+    for path, config in scan_configs(configs):
         deck = {k: v for k, v in (config.get("deck") or {}).items() if k != "length"}
-        if deck not in found.values():
-            found[path.stem] = deck
+        case = impact_case(deck, defaults)
+        if case not in cases:
+            found[path.stem], cases = deck, cases + [case]
     return found
 
 
@@ -54,7 +62,7 @@ def impact_checks(configs: Path, folder: Path, lmp: str = "lmp", decks: Path = D
     """Every protocol's impacts: name -> {speed, dt, material, impacts: [run_impact]}."""
     defaults = deck_defaults(Path(decks) / "tap_pure.in")
     out = {}
-    for name, deck in protocols(configs).items():
+    for name, deck in protocols(configs, defaults).items():
         speed, dt, material = impact_case(deck, defaults)
         impacts = [run_impact(Path(folder) / name / f"{target}_{angle:g}", target, speed,
                               angle, dt, lmp=lmp, decks=decks, **material)

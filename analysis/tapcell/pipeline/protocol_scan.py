@@ -25,7 +25,7 @@ from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
-from .protocol_impact import impact_checks, impact_lines
+from .protocol_impact import impact_checks, impact_lines, scan_configs
 from .plots import pyplot
 
 #: cell.txt words that make a protocol (the tap, the contact and the jam test)
@@ -229,8 +229,7 @@ def candidates_of(configs, decks=None) -> list[str]:
     configs of the random filling (a config that takes a protocol on to more taps shares
     its folder; one whose carry is the decks' folder, decks, is the decks)."""
     names = {"decks"}
-    for config in sorted(Path(configs).glob("*.yaml")):
-        text = yaml.safe_load(config.read_text()) or {}
+    for config, text in scan_configs(configs):
         carry = text.get("carry")
         if not carry:
             raise ValueError(f"{config}: no carry folder (the scan's protocols are carried)")
@@ -349,7 +348,10 @@ def main(argv=None) -> int:
     if not Path(args.configs).is_dir():
         parser.error(f"--configs: no folder {args.configs}")
     if args.impact:
-        checks = impact_checks(Path(args.configs), Path(args.impact_dir), lmp=args.lmp)
+        try:
+            checks = impact_checks(Path(args.configs), Path(args.impact_dir), lmp=args.lmp)
+        except yaml.YAMLError as err:
+            parser.error(f"--configs: {err}")
         out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(out / "impact.json", strict_json(checks) + "\n")
         write_text_atomic(out / "impact.md", "\n".join(impact_lines(checks)) + "\n")
