@@ -222,3 +222,14 @@ def test_tapcell_dem_names_the_decks_own_protocol():
                          ("E = 5e6 Pa", "youngs"), ("dt = 2e-5 s", "dt")):
         assert stated in text and float(stated.split("= ")[1].split()[0]) == float(decks[name])
     assert "3 d_p flight (energy 3 m g d_p) at 1 g" in text
+
+
+def test_the_impact_check_names_a_config_that_is_no_yaml(tmp_path, capsys):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "a.yaml").write_text("deck: [\n")
+    with pytest.raises(SystemExit):
+        ps.main(["--impact", "--configs", str(configs), "--out", str(tmp_path / "page"),
+                 "--impact-dir", str(tmp_path / "impacts")])
+    assert "--configs: " in capsys.readouterr().err
+    assert not (tmp_path / "page").exists() and not (tmp_path / "impacts").exists()
