@@ -5,18 +5,23 @@
 # snakemake skips what is done.  From the repository root:
 #   nohup nice bash runs/protocol_scan/scan.sh > out/protocol_scan/scan.log 2>&1 &
 #   tapcell stop --config workflow/config/protocol_scan/NAME.yaml    (stops one protocol)
-# A lane is a comma-separated list of config names: bash runs/protocol_scan/scan.sh "a,b" "c".
+# A lane is a comma-separated list of config names, each with an optional :CORES (the
+# snakemake's cores, 1 unless given): bash runs/protocol_scan/scan.sh "a,b" "c:2".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 # what is left after the choice (the protocols of the scan are done: naming them again
 # only costs snakemake a minute each to find so)
-lanes=("decks_to_300,friction_0.15_to_300"
-       "decks_stripes")
+# The stripes' two widths run side by side: a tap of the ordered filling costs about 12
+# times one of the random filling (docs/protocol/README.md), and decks_to_300 is short.
+lanes=("decks_to_300"
+       "decks_stripes:2,friction_0.15_to_300")
 [ $# -gt 0 ] && lanes=("$@")
 
 run_protocol() {
   local IFS=$' \t\n'   # lane() splits on commas
-  local name=$1 config=workflow/config/protocol_scan/$1.yaml
+  local name=${1%%:*} cores=1
+  [[ $1 == *:* ]] && cores=${1##*:}
+  local config=workflow/config/protocol_scan/$name.yaml
   # the config's out and carry (a protocol taken on to more taps shares its folders)
   local out carry
   out=$(.venv/bin/python -c 'import sys, yaml; print(yaml.safe_load(open(sys.argv[1]))["out"])' "$config") || return 1
@@ -39,7 +44,7 @@ print(" ".join(str(run.path(plan.out) / "stats.json") for run in plan.runs))
 PY
 )
   echo "scan: $name: $(date -u +%FT%TZ)"
-  snakemake $targets --cores 1 --rerun-incomplete --configfile "$config"
+  snakemake $targets --cores "$cores" --rerun-incomplete --configfile "$config"
   echo "scan: $name: snakemake rc $? $(date -u +%FT%TZ)"
 }
 
@@ -56,6 +61,7 @@ exec 9>out/protocol_scan/.scan.lock
 if flock -n 9; then
   for l in "${lanes[@]}"; do
     for name in ${l//,/ }; do
+      name=${name%%:*}
       snakemake --unlock --configfile "workflow/config/protocol_scan/$name.yaml" >/dev/null 2>&1 \
         || echo "scan: $name: could not remove a stale lock" >&2
     done

@@ -23,4 +23,6 @@ bootstrap: 20
 model: paper
 runtime_minutes: 180
 carry: runs/protocol_scan/decks_stripes
-carry_every: 25
+# a tap of this filling takes about 12 times one of the random filling (the crystal
+# rings for up to max_time): carried every 5 taps, not 25
+carry_every: 5
