@@ -86,6 +86,7 @@ MODULES = {
     "stats.py": ["tests/test_stats.py", "tests/test_study.py"],
     # the protocol scan's rule (docs/protocol): it chooses the decks' protocol
     "pipeline/protocol_scan.py": ["tests/test_protocol_scan.py"],
+    "pipeline/protocol_fillings.py": ["tests/test_protocol_scan.py"],
 }
 
 # Operators left out, a cost bound: bit and shift operators (on floats they raise

@@ -32,13 +32,15 @@ def test_steps_in_is_fix_taps():
     assert ps._steps_in(1e-9, 1e-5) == 1
 
 
-def _carry(folder, seed, friction, rho):
-    """A carried pure run with taps 0..len(rho)-1 at rho_a rho (taps.txt, cell.txt)."""
+def _carry(folder, seed, friction, rho, fill="random", unjammed=(), delta=0.3):
+    """A carried pure run with taps 0..len(rho)-1 at rho_a rho (taps.txt, cell.txt), the
+    taps of unjammed recorded as not jammed."""
     folder.mkdir(parents=True)
     (folder / "cell.txt").write_text(
-        f"cell pure delta 0.3 dp 0.002 length 23 ngrains 276 energy 3 gravity 9.81 seed {seed} "
-        f"fill random dt 2e-5 youngs 5e6 poisson 0.45 restitution 0.5 friction {friction} "
-        "density 2500 threshold 1e-5 hold_time 3e-3 sample_time 6e-5 max_time 2.4\n")
+        f"cell pure delta {delta} dp 0.002 length 23 ngrains 276 energy 3 gravity 9.81 "
+        f"seed {seed} fill {fill} dt 2e-5 youngs 5e6 poisson 0.45 restitution 0.5 "
+        f"friction {friction} density 2500 threshold 1e-5 hold_time 3e-3 sample_time 6e-5 "
+        "max_time 2.4\n")
     from tests.conftest import layout_line
     n = 14 + 6 * 9
     lines = [layout_line(9, 0),
@@ -47,7 +49,7 @@ def _carry(folder, seed, friction, rho):
     for t, r in enumerate(rho):
         values = np.zeros(n)
         values[1:6] = [r, 1 - r, 0, 0, 0]
-        lines.append(f"{t} {10000 * (t + 1)} {0.2 * t} 1 10000 30 31 0 0 2.5 "
+        lines.append(f"{t} {10000 * (t + 1)} {0.2 * t} {int(t not in unjammed)} 10000 30 31 0 0 2.5 "
                      + " ".join(f"{v:g}" for v in values))
     (folder / "taps.txt").write_text("\n".join(lines) + "\n")
     (folder / "rows.txt").write_text("tap cell\n" + "".join(f"{t} 23\n" for t in range(len(rho))))
@@ -233,3 +235,70 @@ def test_the_impact_check_names_a_config_that_is_no_yaml(tmp_path, capsys):
                  "--impact-dir", str(tmp_path / "impacts")])
     assert "--configs: " in capsys.readouterr().err
     assert not (tmp_path / "page").exists() and not (tmp_path / "impacts").exists()
+
+
+def test_a_tap_that_did_not_jam_is_counted_and_shown_in_the_cost_table(tmp_path):
+    """fix tap records a tap that reached max_time as not jammed (the ordered filling's
+    crystal rings for longer than that): the scan counts those of taps 1..done."""
+    _carry(tmp_path / "a" / "pure_0.3" / "seed1", 1, 0.1, [0.5] * 101, unjammed=(0, 3, 7))
+    _carry(tmp_path / "a" / "pure_0.3" / "seed2", 2, 0.1, [0.5] * 101)
+    result = ps.scan_result({"a": tmp_path / "a"}, cells=("pure_0.3",))
+    assert result["protocols"]["a"]["cells"]["pure_0.3"]["unjammed_taps"] == [2, 0]
+    header, _, row = ps._cost_lines(result)
+    assert header.endswith("| taps not jammed |") and row.endswith("| 2, 0 |")
+    assert header.count("|") == row.count("|") == ps._cost_lines(result)[1].count("|")
+
+
+def _protocols(**fills):
+    """A scan JSON's protocols: name -> its variables (the decks' defaults but for the
+    keyword's)."""
+    base = {"energy": 3.0, "gravity": 9.81, "friction": 0.1, "restitution": 0.5,
+            "tangential_damping": "on", "fill": "random"}
+    return {"protocols": {name: {"variables": {**base, **changes}, "cells": {}}
+                          for name, changes in fills.items()}}
+
+
+def test_the_ordered_filling_is_paired_with_the_random_one_of_the_same_physics():
+    from tapcell.pipeline.protocol_fillings import filling_pairs
+    result = _protocols(decks={"tangential_damping": None}, friction_0_15={"friction": 0.15},
+                        decks_stripes={"fill": "stripes"},
+                        stripes_e75={"fill": "stripes", "restitution": 0.75})
+    # a variable the random run does not record was the deck's default there; an ordered
+    # protocol of no random one's physics has no pair
+    assert filling_pairs(result) == [("decks", "decks_stripes")]
+    result["protocols"]["decks"]["variables"]["tangential_damping"] = "off"
+    assert filling_pairs(result) == []
+    assert filling_pairs(_protocols(a={}, b={"fill": None})) == []
+
+
+def test_the_fillings_figure_holds_every_tap_of_both_fillings(tmp_path):
+    from tapcell.pipeline.protocol_fillings import filling_series, plot_fillings
+    for seed in (1, 2):
+        _carry(tmp_path / "decks" / "pure_0.3" / f"seed{seed}", seed, 0.1,
+               np.linspace(0.3, 0.5, 31))
+    _carry(tmp_path / "stripes" / "pure_0.3" / "seed1", 1, 0.1, [1.0] * 11, fill="stripes")
+    runs = ps.find_runs({"decks": tmp_path / "decks", "stripes": tmp_path / "stripes"})
+    series = filling_series(runs, [("decks", "stripes")])
+    assert sorted(series) == ["pure_0.3"]
+    (taps, rho), = series["pure_0.3"]["stripes"]
+    assert taps.tolist() == list(range(11)) and rho.tolist() == [1.0] * 11
+    assert [r.tolist() for _, r in series["pure_0.3"]["decks"]] == \
+        [pytest.approx(np.linspace(0.3, 0.5, 31), abs=1e-6)] * 2
+    plot_fillings(series, tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_the_page_builder_draws_the_fillings_once_there_is_an_ordered_one(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "a.yaml").write_text("carry: runs/protocol_scan/a\n")
+    argv = ["--scan", str(tmp_path / "scan"), "--decks", str(tmp_path / "none"),
+            "--configs", str(configs), "--out", str(tmp_path / "page")]
+    for seed in (1, 2):
+        _carry(tmp_path / "scan" / "a" / "pure_0.3" / f"seed{seed}", seed, 0.1, [0.5] * 101)
+    assert ps.main(argv) == 0
+    assert not (tmp_path / "page" / "rho_a_fillings.png").exists()
+    _carry(tmp_path / "scan" / "a_stripes" / "pure_0.3" / "seed1", 1, 0.1, [1.0] * 51,
+           fill="stripes")
+    assert ps.main(argv) == 0
+    assert (tmp_path / "page" / "rho_a_fillings.png").stat().st_size > 0

@@ -25,6 +25,7 @@ from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
+from .protocol_fillings import filling_pairs, filling_series, plot_fillings
 from .protocol_impact import impact_checks, impact_lines, scan_configs
 from .plots import pyplot
 
@@ -102,6 +103,8 @@ def run_summary(run) -> dict:
     tapped = table["tap"] >= 1
     out["steps_per_tap"] = {k: float(v[tapped].mean()) for k, v in phases.items()}
     out["steps_per_tap"]["total"] = float(table["steps"][tapped].mean())
+    # a tap that reached max_time before its quiet spell: recorded, but not jammed
+    out["unjammed_taps"] = int((table["jammed"][tapped] == 0).sum())
     # one rank: the wall-clock seconds of a tap are its core-seconds
     out["core_seconds_per_tap"] = float(table["wall"][tapped].mean())
     return out
@@ -160,7 +163,8 @@ def scan_result(roots, cells=("pure_0.2", "pure_0.3"), chosen=None) -> dict:
                 "steps_per_tap": {k: float(np.mean([r["steps_per_tap"][k] for r in runs]))
                                   for k in ("flight", "settle", "hold", "total")},
                 "core_seconds_per_tap": float(np.mean([r["core_seconds_per_tap"]
-                                                        for r in runs]))}
+                                                        for r in runs])),
+                "unjammed_taps": [r["unjammed_taps"] for r in runs]}
         out["protocols"][name] = p
     return out
 
@@ -313,7 +317,8 @@ def plot_scan(result: dict, path) -> None:
 
 def _cost_lines(result: dict) -> list[str]:
     lines = ["| protocol | cell | R | taps | steps per tap: flight | settle | hold | total | "
-             "core-s per tap | wall switches per tap (S = 100) |", "|---" * 10 + "|"]
+             "core-s per tap | wall switches per tap (S = 100) | taps not jammed |",
+             "|---" * 11 + "|"]
     for name, p in sorted(result["protocols"].items()):
         for cell_name, c in sorted(p["cells"].items()):
             s = c["steps_per_tap"]
@@ -322,7 +327,8 @@ def _cost_lines(result: dict) -> list[str]:
                          f"{', '.join(map(str, c['taps']))} | {s['flight']:.0f} | "
                          f"{s['settle']:.0f} | {s['hold']:.0f} | {s['total']:.0f} | "
                          f"{c['core_seconds_per_tap']:.1f} | "
-                         f"{', '.join(f'{v:.0f}' for v in sw) or '—'} |")
+                         f"{', '.join(f'{v:.0f}' for v in sw) or '—'} | "
+                         f"{', '.join(map(str, c['unjammed_taps']))} |")
     return lines
 
 
@@ -368,6 +374,9 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
     plot_scan(result, out / "rho_a_S.png")
+    pairs = filling_pairs(result)
+    if pairs:
+        plot_fillings(filling_series(find_runs(roots), pairs), out / "rho_a_fillings.png")
     write_text_atomic(out / "cost.md", "\n".join(_cost_lines(result)) + "\n")
     print(f"protocol scan: {len(result['protocols'])} protocols -> {out}")
     return 0

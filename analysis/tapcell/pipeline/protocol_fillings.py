@@ -1,0 +1,85 @@
+"""The paper's two fillings at one protocol (docs/protocol/README.md, "The other
+filling"): rho_a of every tap of the ordered stripes' runs (the paper's method ii) beside
+those of the random-y filling (method i) at the same tap, friction and contact, to show
+from which side each approaches its plateau.
+
+    pairs = filling_pairs(scan_result(roots))          # [("decks", "decks_stripes")]
+    plot_fillings(filling_series(find_runs(roots), pairs), "docs/protocol/rho_a_fillings.png")
+
+(scan_result and find_runs: tapcell.pipeline.protocol_scan, which builds the page with
+these.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..dem.runfolder import RunFolder
+from ..files import save_figure
+from ..theory.calibrate import paper_dem_values
+from .plots import pyplot
+
+
+def filling_pairs(result: dict) -> list[tuple[str, str]]:
+    """(random, ordered) protocol names of the scan's JSON: each protocol of another
+    filling than the random one beside the random-filling protocol of the same physics
+    (every other protocol variable equal where both runs record it: a run without one
+    had the deck's default).  An ordered protocol without its random one is left out."""
+    protocols = result["protocols"]
+    fill = {name: (p.get("variables") or {}).get("fill") or "random"
+            for name, p in protocols.items()}
+    pairs = []
+    for ordered in sorted(n for n in protocols if fill[n] != "random"):
+        mine = protocols[ordered]["variables"]
+        same = [name for name in sorted(protocols) if fill[name] == "random"
+                and all(mine[k] == v for k, v in protocols[name]["variables"].items()
+                        if k != "fill" and v is not None and mine.get(k) is not None)]
+        if same:
+            pairs.append((same[0], ordered))
+    return pairs
+
+
+def filling_series(runs: dict, pairs, cells=("pure_0.2", "pure_0.3")) -> dict:
+    """{cell: {protocol: [(taps, rho_a) of each realisation]}} for the protocols of
+    pairs, every tap of each run from tap 0 (the settled filling).  runs: {(protocol,
+    cell): [run folders]}, as protocol_scan.find_runs gives them."""
+    out = {}
+    for cell in cells:
+        for name in dict.fromkeys(n for pair in pairs for n in pair):
+            for folder in runs.get((name, cell), []):
+                run = RunFolder.of(folder)
+                series = run.series(run.taps_done)
+                out.setdefault(cell, {}).setdefault(name, []).append(
+                    (np.asarray(series.tap, dtype=int),
+                     np.asarray(series.rho_a["cell"], dtype=float)))
+    return out
+
+
+def plot_fillings(series: dict, path) -> None:
+    """rho_a against the tap (linear axis: the approach from each side), one panel per
+    width: each realisation of each protocol as a line, the paper's published values
+    of the random filling as stars."""
+    plt = pyplot()
+    cells = sorted(series)
+    paper = paper_dem_values()
+    fig, axes = plt.subplots(1, len(cells), figsize=(5.2 * len(cells), 3.8), dpi=120,
+                             squeeze=False, sharey=True)
+    names = sorted({n for by_name in series.values() for n in by_name})
+    for ax, cell in zip(axes[0], cells):
+        longest = 0
+        for k, name in enumerate(names):
+            for i, (taps, rho) in enumerate(series[cell].get(name, [])):
+                ax.plot(taps, rho, "-", color=f"C{k % 10}", lw=0.8, alpha=0.8,
+                        label=f"{name} (R = {len(series[cell][name])})" if i == 0 else None)
+                longest = max(longest, int(taps.max()))
+        delta = cell.split("_", 1)[1]
+        shown = [S for S in sorted(paper.get(delta, {})) if S <= max(longest, 1)]
+        ax.plot(shown, [paper[delta][S][1] for S in shown], "*", color="k", ms=11,
+                label="paper (random y)", zorder=5)
+        ax.set_xlabel("tap")
+        ax.set_title(rf"pure $\delta$ = {delta}", fontsize=10)
+        ax.legend(fontsize=7, frameon=False)
+    axes[0][0].set_ylabel(r"$\rho_a$ of the jammed state")
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
