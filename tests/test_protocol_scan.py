@@ -245,14 +245,17 @@ def test_a_tap_that_did_not_jam_is_counted_and_shown_in_the_cost_table(tmp_path)
     result = ps.scan_result({"a": tmp_path / "a"}, cells=("pure_0.3",))
     assert result["protocols"]["a"]["cells"]["pure_0.3"]["unjammed_taps"] == [2, 0]
     header, _, row = ps._cost_lines(result)
-    assert header.endswith("| taps not jammed |") and row.endswith("| 2, 0 |")
+    # no wall switches carried: a dash; then the taps not jammed of each realisation
+    assert header.endswith("| taps not jammed |") and row.endswith("| — | 2, 0 |")
     assert header.count("|") == row.count("|") == ps._cost_lines(result)[1].count("|")
+    result["protocols"]["a"]["cells"]["pure_0.3"]["wall_switches_per_tap"] = {"100": [37.2, None]}
+    assert ps._cost_lines(result)[2].endswith("| 37 | 2, 0 |")
 
 
 def _protocols(**fills):
     """A scan JSON's protocols: name -> its variables (the decks' defaults but for the
     keyword's)."""
-    base = {"energy": 3.0, "gravity": 9.81, "friction": 0.1, "restitution": 0.5,
+    base = {"energy": 3.0, "gravity": 9.81, "friction": 0.1, "restitution": 0.5, "dt": 2e-5,
             "tangential_damping": "on", "fill": "random"}
     return {"protocols": {name: {"variables": {**base, **changes}, "cells": {}}
                           for name, changes in fills.items()}}
@@ -269,6 +272,11 @@ def test_the_ordered_filling_is_paired_with_the_random_one_of_the_same_physics()
     result["protocols"]["decks"]["variables"]["tangential_damping"] = "off"
     assert filling_pairs(result) == []
     assert filling_pairs(_protocols(a={}, b={"fill": None})) == []
+    # every variable compared (the flight's energy and dt sort before "fill"); of two
+    # random protocols of the same physics the first by name
+    assert filling_pairs(_protocols(decks={}, kick={"fill": "stripes", "energy": 5.0},
+                                    fine={"fill": "stripes", "dt": 1e-5})) == []
+    assert filling_pairs(_protocols(b={}, a={}, s={"fill": "stripes"})) == [("a", "s")]
 
 
 def test_the_fillings_figure_holds_every_tap_of_both_fillings(tmp_path):
@@ -302,3 +310,28 @@ def test_the_page_builder_draws_the_fillings_once_there_is_an_ordered_one(tmp_pa
            fill="stripes")
     assert ps.main(argv) == 0
     assert (tmp_path / "page" / "rho_a_fillings.png").stat().st_size > 0
+
+
+def test_the_fillings_figure_draws_each_realisation_and_the_papers_values_it_reaches():
+    from tapcell.pipeline.protocol_fillings import fillings_figure
+    taps = np.arange(301)
+    series = {"pure_0.3": {"decks": [(taps, 0.4 + 0 * taps), (taps, 0.5 + 0 * taps)],
+                           "decks_stripes": [(taps[:101], 1.0 + 0 * taps[:101])]},
+              "pure_0.2": {"decks": [(taps[:121], 0.45 + 0 * taps[:121])]}}
+    figure = fillings_figure(series)
+    narrow, wide = figure.axes[:2]
+    assert "0.2" in narrow.get_title() and "0.3" in wide.get_title()
+    assert "rho_a" in narrow.get_ylabel() and wide.get_ylabel() == ""
+    lines = {ax: [(line.get_color(), line.get_xdata().tolist(), line.get_ydata().tolist())
+                  for line in ax.lines] for ax in (narrow, wide)}
+    # three realisations in the wide panel, one colour per protocol, then the stars
+    assert [(c, x[-1], y[0]) for c, x, y in lines[wide][:3]] == \
+        [("C0", 300, 0.4), ("C0", 300, 0.5), ("C1", 100, 1.0)]
+    paper = ps.paper_dem_values()
+    assert lines[wide][3][1:] == ([100, 300], [paper["0.3"][100][1], paper["0.3"][300][1]])
+    assert lines[narrow][1][1:] == ([100], [paper["0.2"][100][1]])       # S <= 120 only
+    labels = [t.get_text() for t in wide.get_legend().get_texts()]
+    assert labels == ["decks (R = 2)", "decks_stripes (R = 1)", "paper (random y)"]
+    assert [t.get_text() for t in narrow.get_legend().get_texts()] == \
+        ["decks (R = 1)", "paper (random y)"]
+    ps.pyplot().close(figure)

@@ -56,9 +56,16 @@ def filling_series(runs: dict, pairs, cells=("pure_0.2", "pure_0.3")) -> dict:
 
 
 def plot_fillings(series: dict, path) -> None:
+    """fillings_figure, saved to path."""
+    figure = fillings_figure(series)
+    save_figure(figure, path)
+    pyplot().close(figure)
+
+
+def fillings_figure(series: dict):
     """rho_a against the tap (linear axis: the approach from each side), one panel per
-    width: each realisation of each protocol as a line, the paper's published values
-    of the random filling as stars."""
+    width: each realisation of each protocol as a line of the protocol's colour, the
+    paper's published values of the random filling up to the last tap as stars."""
     plt = pyplot()
     cells = sorted(series)
     paper = paper_dem_values()
@@ -73,7 +80,7 @@ def plot_fillings(series: dict, path) -> None:
                         label=f"{name} (R = {len(series[cell][name])})" if i == 0 else None)
                 longest = max(longest, int(taps.max()))
         delta = cell.split("_", 1)[1]
-        shown = [S for S in sorted(paper.get(delta, {})) if S <= max(longest, 1)]
+        shown = [S for S in sorted(paper.get(delta, {})) if S <= longest]
         ax.plot(shown, [paper[delta][S][1] for S in shown], "*", color="k", ms=11,
                 label="paper (random y)", zorder=5)
         ax.set_xlabel("tap")
@@ -81,5 +88,4 @@ def plot_fillings(series: dict, path) -> None:
         ax.legend(fontsize=7, frameon=False)
     axes[0][0].set_ylabel(r"$\rho_a$ of the jammed state")
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
+    return fig
