@@ -335,3 +335,42 @@ def test_the_fillings_figure_draws_each_realisation_and_the_papers_values_it_rea
     assert [t.get_text() for t in narrow.get_legend().get_texts()] == \
         ["decks (R = 1)", "paper (random y)"]
     ps.pyplot().close(figure)
+
+
+def _state(step, ids, positions, length=0.02):
+    from tapcell.dem.dump import JammedState
+    positions = np.asarray(positions, dtype=float)
+    return JammedState(step=step, ids=np.asarray(ids), positions=positions,
+                       velocities=np.zeros_like(positions), radii=np.full(len(ids), 0.001),
+                       box_lo=np.zeros(3), box_hi=np.array([length, 0.0026, 0.1]))
+
+
+def test_the_lattice_drift_is_the_largest_move_the_short_way_round_and_the_wall_changes():
+    from tapcell.pipeline.protocol_fillings import lattice_drift
+    first = _state(0, [1, 2, 3], [[0.0001, 0.0010, 0.001], [0.01, 0.0014, 0.001],
+                                  [0.005, 0.0011, 0.003]])
+    # grain 1 crosses x = 0 by 0.1 d_p, grain 3 drops 0.5 d_p and crosses the mid-plane
+    # (y = 0.0012 between the first state's extremes); listed in another order
+    moved = _state(7, [3, 1, 2], [[0.005, 0.0013, 0.002], [0.0199, 0.0010, 0.001],
+                                  [0.01, 0.0014, 0.001]])
+    same, drift = lattice_drift([first, first, moved])[1:]
+    assert same == {"step": 0, "dx_max_dp": 0.0, "dz_max_dp": 0.0, "other_wall": 0}
+    assert drift["step"] == 7 and drift["other_wall"] == 1
+    assert drift["dx_max_dp"] == pytest.approx(0.1) and drift["dz_max_dp"] == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="step 7: not the grains of step 0"):
+        lattice_drift([first, _state(7, [1, 2, 4], moved.positions)])
+
+
+def test_the_drift_command_reads_a_runs_dump_and_names_a_folder_without_one(tmp_path, capsys):
+    from tapcell.pipeline import protocol_fillings
+    from tests.test_cli import write_lattice_dump
+    write_lattice_dump(tmp_path / "jammed.dump", [(100, lambda i, j: j % 2),
+                                                  (200, lambda i, j: j % 2),
+                                                  (300, lambda i, j: i % 2)])
+    assert protocol_fillings.main([str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("state 0 (step 100): max |dx| 0.00e+00 d_p")
+    assert lines[1].endswith("on the other wall 0") and lines[2].endswith("on the other wall 48")
+    with pytest.raises(SystemExit):
+        protocol_fillings.main([str(tmp_path / "carry")])
+    assert "carry: no jammed.dump" in capsys.readouterr().err

@@ -5,15 +5,20 @@ from which side each approaches its plateau.
 
     pairs = filling_pairs(scan_result(roots))          # [("decks", "decks_stripes")]
     plot_fillings(filling_series(find_runs(roots), pairs), "docs/protocol/rho_a_fillings.png")
+    python -m tapcell.pipeline.protocol_fillings RUN_FOLDER    # does the crystal move?
 
 (scan_result and find_runs: tapcell.pipeline.protocol_scan, which builds the page with
-these.)
+these.)  The last reads a live run's jammed.dump (a carry keeps no dump): lattice_drift.
 """
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
 import numpy as np
 
+from ..dem.dump import read_jammed_states
 from ..dem.runfolder import RunFolder
 from ..files import save_figure
 from ..theory.calibrate import paper_dem_values
@@ -89,3 +94,51 @@ def fillings_figure(series: dict):
     axes[0][0].set_ylabel(r"$\rho_a$ of the jammed state")
     fig.tight_layout()
     return fig
+
+
+def lattice_drift(states) -> list[dict]:
+    """Each jammed state against the first, grains matched by id: the largest
+    displacement of a grain in x (the shorter way round the periodic box) and in z, in
+    d_p (twice the mean radius), and how many grains sit on the other wall (a grain's
+    wall: the side of the first state's mid-plane in y its centre is on)."""
+    first = states[0]
+    order0 = np.argsort(first.ids)
+    x0, y0, z0 = first.positions[order0].T
+    dp = 2.0 * float(np.mean(first.radii))
+    length = float(first.box_hi[0] - first.box_lo[0])
+    mid = 0.5 * (y0.min() + y0.max())
+    out = []
+    for state in states:
+        order = np.argsort(state.ids)
+        if not np.array_equal(state.ids[order], first.ids[order0]):
+            raise ValueError(f"step {state.step}: not the grains of step {first.step}")
+        x, y, z = state.positions[order].T
+        dx = (x - x0 + 0.5 * length) % length - 0.5 * length
+        out.append({"step": state.step, "dx_max_dp": float(np.abs(dx).max() / dp),
+                    "dz_max_dp": float(np.abs(z - z0).max() / dp),
+                    "other_wall": int(((y > mid) != (y0 > mid)).sum())})
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m tapcell.pipeline.protocol_fillings",
+        description="How far the grains of a run's jammed states moved from its first "
+                    "(lattice_drift of the run folder's jammed.dump)")
+    parser.add_argument("run", help="a run folder with its jammed.dump")
+    args = parser.parse_args(argv)
+    dump = Path(args.run) / "jammed.dump"
+    if not dump.is_file():
+        parser.error(f"{args.run}: no jammed.dump (a carry keeps none: use the live run)")
+    try:
+        drift = lattice_drift(read_jammed_states(dump))
+    except ValueError as err:
+        parser.error(f"{dump}: {err}")
+    for k, row in enumerate(drift):
+        print(f"state {k} (step {row['step']}): max |dx| {row['dx_max_dp']:.2e} d_p, "
+              f"max |dz| {row['dz_max_dp']:.2e} d_p, on the other wall {row['other_wall']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
