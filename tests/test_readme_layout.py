@@ -23,10 +23,11 @@ def test_readme_is_at_most_12_kb():
 def test_every_module_of_the_package_is_in_the_layout(layer):
     modules = sorted(p.stem for p in (REPO / "analysis" / "tapcell" / layer).glob("*.py")
                      if p.stem != "__init__" and p.stem != "__main__")
-    # paper_study's and study's parts are written as paper_study_analysis, _compare, ...
+    # paper_study's, study's and the protocol scan's parts are written as
+    # paper_study_analysis, _compare, ... and protocol_scan (_impact, _fillings)
     missing = [m for m in modules if not _named(m)
                and not any(m.startswith(f"{p}_") and _named(m[len(p):])
-                           for p in ("paper_study", "study"))]
+                           for p in ("paper_study", "study", "protocol"))]
     assert not missing, f"README's layout lacks tapcell/{layer}/: {', '.join(missing)}"
 
 
