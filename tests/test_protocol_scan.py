@@ -239,17 +239,17 @@ def test_the_impact_check_names_a_config_that_is_no_yaml(tmp_path, capsys):
 
 def test_a_tap_that_did_not_jam_is_counted_and_shown_in_the_cost_table(tmp_path):
     """fix tap records a tap that reached max_time as not jammed (the ordered filling's
-    crystal rings for longer than that): the scan counts those of taps 1..done."""
+    crystal rings for longer than that): the scan counts those of taps 0..done."""
     _carry(tmp_path / "a" / "pure_0.3" / "seed1", 1, 0.1, [0.5] * 101, unjammed=(0, 3, 7))
     _carry(tmp_path / "a" / "pure_0.3" / "seed2", 2, 0.1, [0.5] * 101)
     result = ps.scan_result({"a": tmp_path / "a"}, cells=("pure_0.3",))
-    assert result["protocols"]["a"]["cells"]["pure_0.3"]["unjammed_taps"] == [2, 0]
+    assert result["protocols"]["a"]["cells"]["pure_0.3"]["unjammed_taps"] == [3, 0]
     header, _, row = ps._cost_lines(result)
-    # no wall switches carried: a dash; then the taps not jammed of each realisation
-    assert header.endswith("| taps not jammed |") and row.endswith("| — | 2, 0 |")
+    # no wall switches carried: a dash; then the states not jammed of each realisation
+    assert header.endswith("| states not jammed (tap 0 included) |") and row.endswith("| — | 3, 0 |")
     assert header.count("|") == row.count("|") == ps._cost_lines(result)[1].count("|")
     result["protocols"]["a"]["cells"]["pure_0.3"]["wall_switches_per_tap"] = {"100": [37.2, None]}
-    assert ps._cost_lines(result)[2].endswith("| 37 | 2, 0 |")
+    assert ps._cost_lines(result)[2].endswith("| 37 | 3, 0 |")
 
 
 def _protocols(**fills):

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell
+from ..dem.taptable import summarize_taps
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
@@ -103,8 +104,9 @@ def run_summary(run) -> dict:
     tapped = table["tap"] >= 1
     out["steps_per_tap"] = {k: float(v[tapped].mean()) for k, v in phases.items()}
     out["steps_per_tap"]["total"] = float(table["steps"][tapped].mean())
-    # a tap that reached max_time before its quiet spell: recorded, but not jammed
-    out["unjammed_taps"] = int((table["jammed"][tapped] == 0).sum())
+    # a tap (or the settling, tap 0) that reached max_time before its quiet spell:
+    # recorded, but not jammed
+    out["unjammed_taps"] = summarize_taps(table)["not_jammed"]
     # one rank: the wall-clock seconds of a tap are its core-seconds
     out["core_seconds_per_tap"] = float(table["wall"][tapped].mean())
     return out
@@ -317,8 +319,8 @@ def plot_scan(result: dict, path) -> None:
 
 def _cost_lines(result: dict) -> list[str]:
     lines = ["| protocol | cell | R | taps | steps per tap: flight | settle | hold | total | "
-             "core-s per tap | wall switches per tap (S = 100) | taps not jammed |",
-             "|---" * 11 + "|"]
+             "core-s per tap | wall switches per tap (S = 100) | "
+             "states not jammed (tap 0 included) |", "|---" * 11 + "|"]
     for name, p in sorted(result["protocols"].items()):
         for cell_name, c in sorted(p["cells"].items()):
             s = c["steps_per_tap"]
