@@ -183,6 +183,26 @@ def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(m
     assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0
 
 
+@pytest.mark.parametrize("edge, below, above", [(0.01, 0.45, 0.6), (0.01, 0.25, 0.6),
+                                               (0.1, 0.4, 0.75)])
+def test_the_halving_fit_stops_at_the_first_x_within_tolerance_from_either_side(
+        monkeypatch, edge, below, above):
+    """|rho_a - target| <= tolerance ends the halving whichever side of the target rho_a
+    is, and at the tolerance itself.  Stand-in ensemble: rho_a = `above` for X < edge,
+    `below` beyond; target 0.5, tolerance 0.25.  The bracket is [1e-3, 1], and the first
+    halving, X = sqrt(1e-3) = 0.0316, is the fit: 0.05 below the target, exactly 0.25
+    below it, and exactly 0.25 above it."""
+    import tapcell.theory.edwards as edwards
+
+    def stand_in(self, X):
+        self._results = edwards.Results(rho=np.array([above if X < edge else below, 0, 0,
+                                                      0, 0]))
+        return self
+    monkeypatch.setattr(edwards.EdwardsEnsemble, "compute", stand_in)
+    assert edwards.fit_compactivity(0.3, 0.5, tolerance=0.25) == pytest.approx(
+        math.sqrt(1e-3), rel=1e-12)
+
+
 def test_the_rows_of_the_grand_sum_end_before_a_row_with_no_free_volume():
     """At delta = 0.26406039300974810, L = 20 the widest row with free volume is exactly
     L / (1 - 12 (A1 - A2) / sqrt3) = 21.0 grains in double precision, and a row of 21 has
