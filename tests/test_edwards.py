@@ -545,3 +545,22 @@ def test_a_convention_is_a_value_that_cannot_be_changed():
     assert built == Convention("built", 3.0, 0.0, "L", 1.0) and len({built, TEXT}) == 2
     with pytest.raises(dataclasses.FrozenInstanceError):
         built.pair_power = 4.0
+
+
+def test_the_bracket_gives_up_once_it_grows_beyond_x_infinite(monkeypatch):
+    """The bracket's upper end grows by 4 from X = 1 while rho_a(hi) >= target, and a hi
+    beyond X_INFINITE (1e9) is refused: 4^15 = 1.07e9 is the first.  Stand-in ensemble:
+    rho_a = 0.4 + 0.2 exp(-X / 5e8), so rho_a(X_INFINITE) = 0.427 is below the target
+    0.45 and rho_a(4^14 = 2.7e8) = 0.517 above it: the root, X = 6.9e8, lies beyond the
+    last bracket the cap allows, and the fit says so rather than use it."""
+    import tapcell.theory.edwards as edwards
+
+    def stand_in(self, X):
+        self._results = edwards.Results(rho=np.array([0.4 + 0.2 * math.exp(-X / 5e8), 0, 0,
+                                                      0, 0]))
+        return self
+    monkeypatch.setattr(edwards.EdwardsEnsemble, "compute", stand_in)
+    with pytest.raises(edwards.FitError, match="no compactivity gives rho_a = 0.45"):
+        edwards.fit_compactivity(0.3, 0.45)
+    # a root below the cap is found
+    assert edwards.fit_compactivity(0.3, 0.55) == pytest.approx(5e8 * math.log(4 / 3), rel=1e-8)
