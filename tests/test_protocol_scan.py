@@ -337,28 +337,34 @@ def test_the_fillings_figure_draws_each_realisation_and_the_papers_values_it_rea
     ps.pyplot().close(figure)
 
 
-def _state(step, ids, positions, length=0.02):
+def _state(step, ids, positions, lo=(0.0, 0.0, 0.0)):
+    """A jammed state of grains of d_p = 2 mm in a box 0.02 m long in x from lo."""
     from tapcell.dem.dump import JammedState
-    positions = np.asarray(positions, dtype=float)
+    positions = np.asarray(positions, dtype=float) + np.asarray(lo)
     return JammedState(step=step, ids=np.asarray(ids), positions=positions,
                        velocities=np.zeros_like(positions), radii=np.full(len(ids), 0.001),
-                       box_lo=np.zeros(3), box_hi=np.array([length, 0.0026, 0.1]))
+                       box_lo=np.asarray(lo, dtype=float),
+                       box_hi=np.asarray(lo) + np.array([0.02, 0.0026, 0.1]))
 
 
-def test_the_lattice_drift_is_the_largest_move_the_short_way_round_and_the_wall_changes():
+@pytest.mark.parametrize("lo", [(0.0, 0.0, 0.0), (-0.003, 0.0, 0.001)])
+def test_the_lattice_drift_is_the_largest_move_the_short_way_round_and_the_wall_changes(lo):
+    """The box's length is hi - lo in x, wherever the box starts.  A centre on the
+    first state's mid-plane in y counts as the front side."""
     from tapcell.pipeline.protocol_fillings import lattice_drift
+    mid = 0.5 * (0.0010 + 0.0014)
     first = _state(0, [1, 2, 3], [[0.0001, 0.0010, 0.001], [0.01, 0.0014, 0.001],
-                                  [0.005, 0.0011, 0.003]])
-    # grain 1 crosses x = 0 by 0.1 d_p, grain 3 drops 0.5 d_p and crosses the mid-plane
-    # (y = 0.0012 between the first state's extremes); listed in another order
-    moved = _state(7, [3, 1, 2], [[0.005, 0.0013, 0.002], [0.0199, 0.0010, 0.001],
-                                  [0.01, 0.0014, 0.001]])
+                                  [0.005, mid, 0.003]], lo)
+    # grain 1 crosses x = lo by 0.1 d_p and ends on the mid-plane (the front still),
+    # grain 3 drops 0.5 d_p and leaves the mid-plane for the rear; in another order
+    moved = _state(7, [3, 1, 2], [[0.005, 0.0013, 0.002], [0.0199, mid, 0.001],
+                                  [0.01, 0.0014, 0.001]], lo)
     same, drift = lattice_drift([first, first, moved])[1:]
     assert same == {"step": 0, "dx_max_dp": 0.0, "dz_max_dp": 0.0, "other_wall": 0}
     assert drift["step"] == 7 and drift["other_wall"] == 1
     assert drift["dx_max_dp"] == pytest.approx(0.1) and drift["dz_max_dp"] == pytest.approx(0.5)
     with pytest.raises(ValueError, match="step 7: not the grains of step 0"):
-        lattice_drift([first, _state(7, [1, 2, 4], moved.positions)])
+        lattice_drift([first, _state(7, [1, 2, 4], moved.positions - np.asarray(lo), lo)])
 
 
 def test_the_drift_command_reads_a_runs_dump_and_names_a_folder_without_one(tmp_path, capsys):
@@ -374,3 +380,9 @@ def test_the_drift_command_reads_a_runs_dump_and_names_a_folder_without_one(tmp_
     with pytest.raises(SystemExit):
         protocol_fillings.main([str(tmp_path / "carry")])
     assert "carry: no jammed.dump" in capsys.readouterr().err
+    # a dump cut short in its first frame: named, no traceback
+    (tmp_path / "cut").mkdir()
+    (tmp_path / "cut" / "jammed.dump").write_text("ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n")
+    with pytest.raises(SystemExit):
+        protocol_fillings.main([str(tmp_path / "cut")])
+    assert f"{tmp_path / 'cut' / 'jammed.dump'}: " in capsys.readouterr().err
