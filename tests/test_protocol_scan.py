@@ -386,3 +386,11 @@ def test_the_drift_command_reads_a_runs_dump_and_names_a_folder_without_one(tmp_
     with pytest.raises(SystemExit):
         protocol_fillings.main([str(tmp_path / "cut")])
     assert f"{tmp_path / 'cut' / 'jammed.dump'}: " in capsys.readouterr().err
+
+
+def test_the_drift_command_runs_as_a_module():
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, "-m", "tapcell.pipeline.protocol_fillings"],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and "the following arguments are required: run" in done.stderr
