@@ -9,9 +9,8 @@
 # snakemake's cores, 1 unless given): bash runs/protocol_scan/scan.sh "a,b" "c:2".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
-# what is left after the choice (the protocols of the scan are done: naming them again
-# only costs snakemake a minute each to find so)
-# One lane of two cores: the ordered filling's two widths side by side (a tap of it costs
+# What is left after the choice (the scan's protocols are done: naming them again only
+# costs snakemake a minute each to find so).  One lane of two cores: the ordered filling's two widths side by side (a tap of it costs
 # about 12 times one of the random filling, docs/protocol/README.md), then friction 0.15
 # to S = 300 two runs at a time (decks_to_300, the confirmation, is done).
 lanes=("decks_stripes:2,friction_0.15_to_300:2")

@@ -25,19 +25,24 @@ from ..theory.calibrate import paper_dem_values
 from .plots import pyplot
 
 
+def is_random_filling(protocol: dict) -> bool:
+    """A protocol (an entry of the scan's JSON) of the random-y filling: its runs record
+    fill random, or no fill (the deck's default, random)."""
+    return (protocol.get("variables") or {}).get("fill") in (None, "random")
+
+
 def filling_pairs(result: dict) -> list[tuple[str, str]]:
     """(random, ordered) protocol names of the scan's JSON: each protocol of another
     filling than the random one beside the random-filling protocol of the same physics
     (every other protocol variable equal where both runs record it: a run without one
     had the deck's default).  An ordered protocol without its random one is left out."""
     protocols = result["protocols"]
-    fill = {name: (p.get("variables") or {}).get("fill") or "random"
-            for name, p in protocols.items()}
+    of_random = {name for name, p in protocols.items() if is_random_filling(p)}
     pairs = []
-    for ordered in sorted(n for n in protocols if fill[n] != "random"):
+    for ordered in sorted(set(protocols) - of_random):
         mine = protocols[ordered]["variables"]
-        same = [name for name in sorted(protocols) if fill[name] == "random"
-                and all(mine[k] == v for k, v in protocols[name]["variables"].items()
+        same = [name for name in sorted(of_random)
+                if all(mine[k] == v for k, v in protocols[name]["variables"].items()
                         if k != "fill" and v is not None and mine.get(k) is not None)]
         if same:
             pairs.append((same[0], ordered))

@@ -53,7 +53,8 @@ def protocols(configs: Path, defaults: dict | None = None) -> dict:
         deck = {k: v for k, v in (config.get("deck") or {}).items() if k != "length"}
         case = impact_case(deck, defaults)
         if case not in cases:
-            found[path.stem], cases = deck, cases + [case]
+            found[path.stem] = deck
+            cases.append(case)
     return found
 
 

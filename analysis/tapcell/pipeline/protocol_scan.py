@@ -26,7 +26,8 @@ from ..dem.taptable import summarize_taps
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
-from .protocol_fillings import filling_pairs, filling_series, plot_fillings
+from .protocol_fillings import (filling_pairs, filling_series, is_random_filling,
+                                plot_fillings)
 from .protocol_impact import impact_checks, impact_lines, scan_configs
 from .plots import pyplot
 
@@ -227,7 +228,7 @@ def rule_ends(result: dict) -> tuple[list[int], dict]:
 def is_candidate(protocol: dict) -> bool:
     """A protocol the rule compares: one of the random-y filling (the other filling,
     the paper's ordered stripes, is run at the chosen protocol, not chosen between)."""
-    return (protocol.get("variables") or {}).get("fill") in (None, "random")
+    return is_random_filling(protocol)
 
 
 def candidates_of(configs, decks=None) -> list[str]:
