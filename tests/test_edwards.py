@@ -157,7 +157,8 @@ def test_grains_per_row_enter_as_in_the_grand_canonical_sum():
 
 
 def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(monkeypatch):
-    """A tolerance no X meets (and a mutant that swaps the bounds) ended in while True.
+    """A tolerance no X meets (rho_a jumps by 0.2 over 0.5, the tolerance is 0.05; and a
+    mutant that swaps the bounds) ended in while True.
     At the real HALVING_CAP (200) the fit evaluates rho_a exactly 200 times after its
     bracket, then says so.  The ensemble is a stand-in whose rho_a jumps from 0.6 to 0.4
     at X = 1, so that no X meets rho_a = 0.5 and the 200 evaluations cost nothing (each
@@ -170,9 +171,9 @@ def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(m
         self._results = edwards.Results(rho=np.array([0.6 if X < 1.0 else 0.4, 0, 0, 0, 0]))
         return self
     monkeypatch.setattr(edwards.EdwardsEnsemble, "compute", stand_in)
-    with pytest.raises(edwards.FitError, match=r"did not come within 0.0 in 200 steps "
+    with pytest.raises(edwards.FitError, match=r"did not come within 0.05 in 200 steps "
                                                r"\(X between 1 and 1\)"):
-        edwards.fit_compactivity(0.3, 0.5, tolerance=0.0)
+        edwards.fit_compactivity(0.3, 0.5, tolerance=0.05)
     # the bracket's evaluations, then one per halving
     assert evaluations[:3] == [edwards.X_INFINITE, 1e-3, 1.0] and len(evaluations) == 203
     evaluations.clear()
@@ -181,6 +182,15 @@ def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(m
     assert len(evaluations) == 4
     monkeypatch.undo()
     assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -0.1, math.nan, math.inf])
+def test_the_halving_fit_refuses_a_tolerance_that_is_no_positive_number(tolerance):
+    """A tolerance <= 0 or NaN is never met (the fit ran its 200 halvings and then said it
+    "did not come within -0.1"), and an infinite one takes the first X of all."""
+    with pytest.raises(ValueError, match=rf"tolerance must be a number > 0, or None for "
+                                         rf"full precision, got {tolerance}"):
+        fit_compactivity(0.3, 0.565, tolerance=tolerance)
 
 
 @pytest.mark.parametrize("edge, below, above", [(0.01, 0.45, 0.6), (0.01, 0.25, 0.6),

@@ -157,7 +157,7 @@ def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None 
     target_rho_a : float
         Measured rho_a, in (0, 1).
     tolerance : float, optional
-        None solves to full precision (brentq); a number halves the interval in log X
+        None solves to full precision (brentq); a number > 0 halves the interval in log X
         until |rho_a - target| <= tolerance, as the paper does (PAPER_FIT_TOLERANCE).
     **kwargs
         M, L, model, areas of EdwardsEnsemble.
@@ -175,6 +175,10 @@ def fit_compactivity(delta: float, target_rho_a: float, tolerance: float | None 
     ensemble = EdwardsEnsemble(delta, **kwargs)    # checks delta; built once for every X
     if not (0.0 < target_rho_a < 1.0):
         raise FitError(f"rho_a must be in (0, 1), got {target_rho_a}")
+    # a tolerance <= 0 (or NaN) is never met: the halving would end in FitError after its cap
+    if tolerance is not None and not (0.0 < tolerance < math.inf):
+        raise ValueError(f"tolerance must be a number > 0, or None for full precision, "
+                         f"got {tolerance}")
 
     def rho_at(X):
         return float(ensemble.compute(X).rho[0])
