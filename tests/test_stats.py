@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from tapcell.files import strict_json
-from tapcell.stats import (bootstrap_means, mean_and_error, nan_for_null, slope, spread,
-                           summary)
+from tapcell.stats import (bootstrap_means, mean_and_error, nan_for_null, resampling_stream,
+                           slope, spread, summary)
 
 
 def test_mean_and_error_leave_out_nan_and_need_two_values():
@@ -44,6 +44,22 @@ def test_bootstrap_resamples_the_realisations_uniformly():
     # each pick is one of the 4 values with probability 1/4: mean 0.25, sd 0.2165 / 200
     assert means.mean() == pytest.approx(0.25, abs=0.005)
     assert set(np.round(means * 4).astype(int)) <= {0, 1, 2, 3, 4}
+
+
+def test_each_cell_and_window_resamples_from_its_own_stream():
+    """The same seed and keys give the same draws (a window as a number or as JSON's text);
+    another cell, window or seed gives others, and the draws of one stream do not depend
+    on how many were drawn from another."""
+    def draws(seed, *keys):
+        return resampling_stream(seed, *keys).integers(0, 2**62, size=4).tolist()
+    one = draws(15485863, "pure_0.2", 100)
+    assert draws(15485863, "pure_0.2", "100") == one
+    assert len({tuple(d) for d in (one, draws(15485863, "pure_0.3", 100),
+                                   draws(15485863, "pure_0.2", 300),
+                                   draws(32452843, "pure_0.2", 100))}) == 4
+    other = resampling_stream(15485863, "pure_0.3", 100)
+    other.integers(0, 10, size=1000)
+    assert draws(15485863, "pure_0.2", 100) == one
 
 
 def test_a_spread_of_fewer_than_two_resamples_is_nan():

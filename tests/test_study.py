@@ -76,6 +76,23 @@ def test_fits_recover_the_compactivity_and_identical_realisations_have_no_spread
     assert coupled["couplings"]["independent"]["stderr"]["1"] == pytest.approx([0.0] * 5, abs=1e-9)
 
 
+def test_a_realisation_added_to_one_cell_leaves_the_bootstrap_of_another_as_it_was():
+    """Each (cell, window) resamples from its own stream: a fifth realisation of the 0.2
+    cell (more draws from one shared stream) leaves the 0.3 cell's X and its bootstrap
+    error the same numbers, and the 0.2 cell's change."""
+    def realisations(delta, Xs):
+        return [_pure_run(11 + 2 * k, EdwardsEnsemble(delta).compute(X).rho,
+                          cell=f"pure_{delta:g}") for k, X in enumerate(Xs)]
+    pure_3 = realisations(0.3, (0.2, 0.25, 0.3))
+    before = predictions(realisations(0.2, (0.1, 0.15, 0.2, 0.25)) + pure_3, [0.2, 0.3], [],
+                         resamples=5)["pure"]
+    after = predictions(realisations(0.2, (0.1, 0.15, 0.2, 0.25, 0.3)) + pure_3, [0.2, 0.3],
+                        [], resamples=5)["pure"]
+    assert after["pure_0.3"][10] == before["pure_0.3"][10]
+    assert before["pure_0.3"][10]["stderr"] > 0
+    assert after["pure_0.2"][10]["stderr"] != before["pure_0.2"][10]["stderr"]
+
+
 def test_a_coupled_cell_without_its_pure_cells_says_so():
     runs = [_pure_run(11, [0.4, 0.3, 0.2, 0.1, 0.0], cell="pure_0.2")]
     pred = predictions(runs, [0.2], [(0.2, 0.3)], resamples=2)

@@ -4,6 +4,7 @@ windows of one run and the realisations of a study."""
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 
@@ -27,6 +28,15 @@ def summary(values) -> dict:
     return {"mean": np.atleast_1d(mean).tolist() if np.ndim(mean) else float(mean),
             "stderr": np.atleast_1d(err).tolist() if np.ndim(err) else float(err),
             "realisations": int(np.asarray(values).shape[0])}
+
+
+def resampling_stream(seed: int, *keys) -> np.random.Generator:
+    """The random stream of one resampling, named by its keys (a cell's name, a window):
+    its own for each, so that the draws of one cell's bootstrap do not move when another
+    cell gets a realisation.  A key is read as its text, so the window 100 and "100"
+    (JSON's key) are one stream."""
+    words = [zlib.crc32(str(key).encode()) for key in keys]
+    return np.random.default_rng(np.random.SeedSequence([int(seed), *words]))
 
 
 def bootstrap_means(values, resamples: int, rng) -> np.ndarray:

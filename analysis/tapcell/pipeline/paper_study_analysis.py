@@ -21,7 +21,7 @@ from ..dem.runfolder import RunFolder, RunFolderError, Window, read_cell, taps_d
 from ..dem.cell import Cell
 from ..dem.runner import DECKS, deck_defaults
 from ..dem.windows import triangle_window, window_rows
-from ..stats import bootstrap_means, mean_and_error, slope, spread
+from ..stats import bootstrap_means, mean_and_error, resampling_stream, slope, spread
 from ..theory.calibrate import paper_dem_values
 from ..theory.configurations import GROUPS
 from ..theory.edwards import EdwardsEnsemble, rho_dict
@@ -346,7 +346,6 @@ def analyse(out: Path, plan, runs=None, resamples: int = 200,
     coupled = sorted(c.deltas for c in cells if c.kind == "coupled")
     pred = predictions(records, pure, coupled, resamples=resamples, seed=seed, M=M, L=L,
                        model=model, jobs=jobs)
-    rng = np.random.default_rng(seed)
     extras, series = {}, {}
     for run in runs:
         (cell, seed_), folder = run.key, folders[run.key]
@@ -385,6 +384,7 @@ def analyse(out: Path, plan, runs=None, resamples: int = 200,
                 continue
             if kind == "pure":
                 runs_here = [e for e in runs_here if e.get("rho_a") is not None]
+                rng = resampling_stream(seed, cell, S)     # the workflow's draws
                 done = pure_entry(float(deltas[0]), window, runs_here, resamples, rng,
                                   model=model, M=M, L=L, jobs=jobs)
                 if S in paper.get(key, {}):

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..defaults import GRAINS, LENGTH, SEED
 from ..dem.cell import Cell
-from ..stats import bootstrap_means, spread
+from ..stats import bootstrap_means, resampling_stream, spread
 from ..theory.edwards import fit_compactivity
 from ..theory.joint_ensemble import COUPLINGS, joint_prediction_at
 from .study_statistics import windows_of
@@ -72,7 +72,6 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
     (CoupledEnsemble's; the saddle point is milliseconds, and its offset from the
     histogram sums, under 1e-3 in rho at M = 6000, cancels in the spread)."""
     couplings = list(couplings or COUPLINGS)
-    rng = np.random.default_rng(seed)
     ok = [r for r in runs if r.get("status") == "ok"]
     rho_a = {}           # delta -> window -> per-realisation rho_a
     for delta in pure:
@@ -87,6 +86,7 @@ def predictions(runs: list[dict], pure: list[float], coupled: list, resamples: i
     for delta, per_window in rho_a.items():
         entry = {}
         for S, values in per_window.items():
+            rng = resampling_stream(seed, Cell.pure(delta).name, S)
             mean, boot = np.nanmean(values), bootstrap_means(values, resamples, rng)
             X_boot = fit_each(delta, boot, jobs=jobs, M=M, L=L, model=model)
             X = fit_or_nan(delta, mean, M=M, L=L, model=model)
