@@ -184,10 +184,11 @@ def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(m
     assert edwards.fit_compactivity(0.3, 0.565, tolerance=0.005) > 0
 
 
-@pytest.mark.parametrize("tolerance", [0.0, -0.1, math.nan, math.inf])
+@pytest.mark.parametrize("tolerance", [0.0, -0.1, math.nan, math.inf, float("inf")])
 def test_the_halving_fit_refuses_a_tolerance_that_is_no_positive_number(tolerance):
     """A tolerance <= 0 or NaN is never met (the fit ran its 200 halvings and then said it
-    "did not come within -0.1"), and an infinite one takes the first X of all."""
+    "did not come within -0.1"), and an infinite one takes the first X of all (an inf
+    read from text is another object than math.inf)."""
     with pytest.raises(ValueError, match=rf"tolerance must be a number > 0, or None for "
                                          rf"full precision, got {tolerance}"):
         fit_compactivity(0.3, 0.565, tolerance=tolerance)
