@@ -157,12 +157,11 @@ def test_grains_per_row_enter_as_in_the_grand_canonical_sum():
 
 
 def test_the_halving_fit_gives_up_after_its_cap_of_halvings_instead_of_looping(monkeypatch):
-    """A tolerance no X meets (rho_a jumps by 0.2 over 0.5, the tolerance is 0.05; and a
-    mutant that swaps the bounds) ended in while True.
+    """A tolerance no X meets (and a mutant that swaps the bounds) ended in while True.
     At the real HALVING_CAP (200) the fit evaluates rho_a exactly 200 times after its
     bracket, then says so.  The ensemble is a stand-in whose rho_a jumps from 0.6 to 0.4
-    at X = 1, so that no X meets rho_a = 0.5 and the 200 evaluations cost nothing (each
-    is a full sum in the model)."""
+    at X = 1, so that no X comes within 0.05 of rho_a = 0.5 and the 200 evaluations
+    cost nothing (each is a full sum in the model)."""
     import tapcell.theory.edwards as edwards
     evaluations = []
 
