@@ -296,6 +296,24 @@ def test_the_fillings_figure_holds_every_tap_of_both_fillings(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 0
 
 
+def test_the_fillings_table_has_a_row_per_realisation_of_both_fillings(tmp_path):
+    from tapcell.pipeline.protocol_fillings import fillings_lines
+    rising = np.linspace(0.3, 0.5, 31)
+    for seed in (1, 2):
+        _carry(tmp_path / "decks" / "pure_0.3" / f"seed{seed}", seed, 0.1, rising)
+    _carry(tmp_path / "stripes" / "pure_0.3" / "seed7", 7, 0.1, [1.0] * 6 + [0.9] * 5,
+           fill="stripes")
+    runs = ps.find_runs({"decks": tmp_path / "decks", "stripes": tmp_path / "stripes"})
+    lines = fillings_lines(runs, [("decks", "stripes")])
+    assert lines[0].startswith("| cell | protocol | run | taps | rho_a at tap 0 |")
+    last_10 = rising[-10:].mean()             # 0.470: taps 21..30
+    assert lines[2:] == [
+        f"| pure_0.3 | `decks` | seed{seed} | 30 | 0.300 | 0.300 | 0.500 | {last_10:.3f} |"
+        for seed in (1, 2)] + ["| pure_0.3 | `stripes` | seed7 | 10 | 1.000 | 0.900 | 1.000 "
+                               "| 0.950 |"]
+    assert len(fillings_lines(runs, [("decks", "stripes")], cells=("pure_0.2",))) == 2
+
+
 def test_the_page_builder_draws_the_fillings_once_there_is_an_ordered_one(tmp_path):
     configs = tmp_path / "configs"
     configs.mkdir()
@@ -306,10 +324,14 @@ def test_the_page_builder_draws_the_fillings_once_there_is_an_ordered_one(tmp_pa
         _carry(tmp_path / "scan" / "a" / "pure_0.3" / f"seed{seed}", seed, 0.1, [0.5] * 101)
     assert ps.main(argv) == 0
     assert not (tmp_path / "page" / "rho_a_fillings.png").exists()
+    assert not (tmp_path / "page" / "fillings.md").exists()
     _carry(tmp_path / "scan" / "a_stripes" / "pure_0.3" / "seed1", 1, 0.1, [1.0] * 51,
            fill="stripes")
     assert ps.main(argv) == 0
     assert (tmp_path / "page" / "rho_a_fillings.png").stat().st_size > 0
+    table = (tmp_path / "page" / "fillings.md").read_text().splitlines()
+    assert [row.split(" | ")[1:4] for row in table[2:]] == [
+        ["`a`", "seed1", "100"], ["`a`", "seed2", "100"], ["`a_stripes`", "seed1", "50"]]
 
 
 def test_the_fillings_figure_draws_each_realisation_and_the_papers_values_it_reaches():

@@ -26,8 +26,8 @@ from ..dem.taptable import summarize_taps
 from ..files import save_figure, strict_json, write_text_atomic
 from ..stats import mean_and_error
 from ..theory.calibrate import paper_dem_values
-from .protocol_fillings import (filling_pairs, filling_series, is_random_filling,
-                                plot_fillings)
+from .protocol_fillings import (filling_pairs, filling_series, fillings_lines,
+                                is_random_filling, plot_fillings)
 from .protocol_impact import impact_checks, impact_lines, scan_configs
 from .plots import pyplot
 
@@ -343,7 +343,7 @@ def main(argv=None) -> int:
     parser.add_argument("--decks", default="runs/paper_study",
                         help="the decks' own runs (the paper study's carries)")
     parser.add_argument("--out", default="docs/protocol", help="where scan.json, the "
-                        "figure and the cost table go")
+                        "figures and the cost and fillings tables go")
     parser.add_argument("--impact", action="store_true",
                         help="the impact check at every protocol instead (tapcell impact; "
                              "impact.json and impact.md in --out)")
@@ -379,7 +379,9 @@ def main(argv=None) -> int:
     plot_scan(result, out / "rho_a_S.png")
     pairs = filling_pairs(result)
     if pairs:
-        plot_fillings(filling_series(find_runs(roots), pairs), out / "rho_a_fillings.png")
+        runs = find_runs(roots)
+        plot_fillings(filling_series(runs, pairs), out / "rho_a_fillings.png")
+        write_text_atomic(out / "fillings.md", "\n".join(fillings_lines(runs, pairs)) + "\n")
     write_text_atomic(out / "cost.md", "\n".join(_cost_lines(result)) + "\n")
     print(f"protocol scan: {len(result['protocols'])} protocols -> {out}")
     return 0
