@@ -652,6 +652,39 @@ def test_a_stopped_lmp_that_does_not_end_is_killed_after_the_grace(stand_in, tmp
     assert _ended(int((tmp_path / "lmp.pid").read_text()), seconds=2.0)
 
 
+def test_a_stopped_lmp_has_the_real_grace_of_30_s_before_it_is_killed():
+    """STOP_GRACE at its real value: once stopped, lmp is asked to end (SIGTERM), waited
+    for 30 s, then killed.  The process is a stand-in that records what it is asked and
+    never ends, so no 30 s are spent."""
+    import os
+    import signal
+    import subprocess
+    from tapcell.dem.runner import _stopping_with
+
+    class NeverEnds:
+        def __init__(self):
+            self.calls = []
+
+        def poll(self):
+            return None
+
+        def terminate(self):
+            self.calls.append("terminate")
+
+        def kill(self):
+            self.calls.append("kill")
+
+        def wait(self, timeout=None):
+            self.calls.append(("wait", timeout))
+            if timeout is not None:
+                raise subprocess.TimeoutExpired("lmp", timeout)
+    process = NeverEnds()
+    with _stopping_with(process) as stopped:
+        os.kill(os.getpid(), signal.SIGTERM)
+    assert stopped == [signal.SIGTERM]
+    assert process.calls == ["terminate", ("wait", 30.0), "kill", ("wait", None)]
+
+
 def test_an_lmp_that_ends_well_before_its_taps_is_a_failed_run(stand_in, tmp_path):
     # code 0, but the table stops at tap 2 of 3 (a deck that ends its loop early)
     exe = tmp_path / "bin" / "lmp"
