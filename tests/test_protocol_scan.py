@@ -279,6 +279,21 @@ def test_the_ordered_filling_is_paired_with_the_random_one_of_the_same_physics()
     assert filling_pairs(_protocols(b={}, a={}, s={"fill": "stripes"})) == [("a", "s")]
 
 
+def test_the_scan_figure_draws_the_random_fillings_protocols_only():
+    """The ordered filling starts at rho_a = 1 (its own figure, protocol_fillings): drawn
+    here it would stretch the axis the protocols are compared on."""
+    result = _protocols(decks={}, friction_0_15={"friction": 0.15},
+                        decks_stripes={"fill": "stripes"}, unnamed={"fill": None})
+    for name, rho in (("decks", 0.55), ("friction_0_15", 0.59), ("decks_stripes", 1.0),
+                      ("unnamed", 0.5)):
+        result["protocols"][name]["cells"] = _protocol({"pure_0.3": {50: [rho, rho]}})["cells"]
+    figure = ps.scan_figure(result)
+    labels = [t.get_text() for t in figure.legends[0].get_texts()]
+    assert labels == ["decks", "friction_0_15", "unnamed", "paper"]
+    assert figure.axes[0].get_ylim()[1] < 0.7
+    ps.pyplot().close(figure)
+
+
 def test_the_fillings_figure_holds_every_tap_of_both_fillings(tmp_path):
     from tapcell.pipeline.protocol_fillings import filling_series, plot_fillings
     for seed in (1, 2):

@@ -6,7 +6,7 @@ A protocol is the physics a run's cell.txt records (PROTOCOL_VARIABLES): runs of
 protocol are averaged, runs of two are never.  The runs are read from their carries
 (runs/protocol_scan/NAME/CELL/seedP, and the decks' own runs in runs/paper_study) or
 from live run folders; `scan_result` gives the JSON the page shows, `plot_scan` its
-figure.
+figure (the random filling's protocols; protocol_fillings draws the other filling).
 
     python -m tapcell.pipeline.protocol_scan --out docs/protocol
     python -m tapcell.pipeline.protocol_scan --impact --out docs/protocol   # impact check
@@ -277,16 +277,25 @@ def choose(result: dict, candidates=()) -> dict:
 
 
 def plot_scan(result: dict, path) -> None:
-    """rho_a against S (log axis) for every protocol, one panel per width: the mean over
-    realisations with a band of +- one standard error, each realisation as a dot, the
-    paper's published triples as stars."""
+    """scan_figure, saved to path."""
+    figure = scan_figure(result)
+    save_figure(figure, path)
+    pyplot().close(figure)
+
+
+def scan_figure(result: dict):
+    """rho_a against S (log axis) for every protocol of the random filling, one panel
+    per width: the mean over realisations with a band of +- one standard error, each
+    realisation as a dot, the paper's published triples as stars.  The other fillings
+    start at rho_a = 1 and have a figure of their own (protocol_fillings)."""
     plt = pyplot()
-    cells = sorted({c for p in result["protocols"].values() for c in p["cells"]})
+    protocols = {name: p for name, p in result["protocols"].items() if is_random_filling(p)}
+    cells = sorted({c for p in protocols.values() for c in p["cells"]})
     paper = paper_dem_values()
     fig, axes = plt.subplots(1, len(cells), figsize=(5.2 * len(cells) + 1.5, 4), dpi=120,
                              squeeze=False, sharey=True)
     for ax, cell_name in zip(axes[0], cells):
-        for k, (name, p) in enumerate(sorted(result["protocols"].items())):
+        for k, (name, p) in enumerate(sorted(protocols.items())):
             c = p["cells"].get(cell_name)
             if not c:
                 continue
@@ -314,8 +323,7 @@ def plot_scan(result: dict, path) -> None:
     fig.legend(dict(zip(labels, handles)).values(), dict(zip(labels, handles)).keys(),
                loc="center right", fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0, 1 - 1.5 / (5.2 * len(cells) + 1.5), 1))
-    save_figure(fig, path)
-    plt.close(fig)
+    return fig
 
 
 def _cost_lines(result: dict) -> list[str]:
