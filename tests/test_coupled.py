@@ -919,3 +919,28 @@ def test_nearly_equal_halves_need_a_tilt_within_the_first_step_of_the_search(wid
     assert np.sign(tau) == (1.0 if wide > 0.3 else -1.0)
     p1, p2 = tilted_peak(weights[0], k1, tau), tilted_peak(weights[1], k2, -tau)
     assert p1.u == pytest.approx(p2.u, rel=1e-9)
+
+
+@pytest.mark.parametrize("M, refused", [(1_999_999, False), (2_000_000, True)])
+def test_the_narrow_groups_box_is_summed_up_to_2_000_000_integer_points_and_refused_beyond(
+        monkeypatch, M, refused):
+    """MAX_INTEGER_POINTS at its real value.  A stand-in saddle point (the constant is
+    not touched): group 0 is narrow (it reaches n = 0 within WIDTH standard deviations)
+    and spans every integer 0..M, groups 1-3 are wide, group 4 is the dependent one.  Its
+    box holds M + 1 points: 2 000 000 are summed, 2 000 001 refused."""
+    import tapcell.theory.joint_partition as jp
+    n_star = np.array([0.2 * M, 1000.0, 1000.0, 1000.0, 0.8 * M - 3000.0])
+    sigma = np.array([float(M), 10.0, 10.0, 10.0])
+    hess5 = -np.diag(np.append(1.0 / sigma**2, 0.0))   # precision diag(1/sigma^2)
+
+    class StandIn:
+        pass
+    weight = StandIn()
+    weight.M = M
+    monkeypatch.setattr(jp, "saddle_point", lambda w: (n_star, hess5))
+    if refused:
+        with pytest.raises(ArithmeticError, match="more than 2000000 integer points"):
+            _frame(weight, WIDTH)
+    else:
+        _, _, _, narrow, box = _frame(weight, WIDTH)
+        assert narrow == [0] and box.shape == (2_000_000, 1)
