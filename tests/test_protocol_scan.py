@@ -312,21 +312,22 @@ def test_the_fillings_figure_holds_every_tap_of_both_fillings(tmp_path):
 
 
 def test_the_fillings_table_has_a_row_per_realisation_of_both_fillings(tmp_path):
-    from tapcell.pipeline.protocol_fillings import fillings_lines
+    from tapcell.pipeline.protocol_fillings import filling_series, fillings_lines
     rising = np.linspace(0.3, 0.5, 31)
     for seed in (1, 2):
         _carry(tmp_path / "decks" / "pure_0.3" / f"seed{seed}", seed, 0.1, rising)
     _carry(tmp_path / "stripes" / "pure_0.3" / "seed7", 7, 0.1, [1.0] * 6 + [0.9] * 5,
            fill="stripes")
     runs = ps.find_runs({"decks": tmp_path / "decks", "stripes": tmp_path / "stripes"})
-    lines = fillings_lines(runs, [("decks", "stripes")])
+    lines = fillings_lines(runs, filling_series(runs, [("decks", "stripes")]))
     assert lines[0].startswith("| cell | protocol | run | taps | rho_a at tap 0 |")
     last_10 = rising[-10:].mean()             # 0.470: taps 21..30
     assert lines[2:] == [
         f"| pure_0.3 | `decks` | seed{seed} | 30 | 0.300 | 0.300 | 0.500 | {last_10:.3f} |"
         for seed in (1, 2)] + ["| pure_0.3 | `stripes` | seed7 | 10 | 1.000 | 0.900 | 1.000 "
                                "| 0.950 |"]
-    assert len(fillings_lines(runs, [("decks", "stripes")], cells=("pure_0.2",))) == 2
+    assert len(fillings_lines(runs, filling_series(runs, [("decks", "stripes")],
+                                                   cells=("pure_0.2",)))) == 2
 
 
 def test_the_page_builder_draws_the_fillings_once_there_is_an_ordered_one(tmp_path):

@@ -4,8 +4,10 @@ those of the random-y filling (method i) at the same tap, friction and contact, 
 from which side each approaches its plateau.
 
     pairs = filling_pairs(scan_result(roots))          # [("decks", "decks_stripes")]
-    plot_fillings(filling_series(find_runs(roots), pairs), "docs/protocol/rho_a_fillings.png")
-    fillings_lines(find_runs(roots), pairs)            # their table, docs/protocol/fillings.md
+    runs = find_runs(roots)
+    series = filling_series(runs, pairs)
+    plot_fillings(series, "docs/protocol/rho_a_fillings.png")
+    fillings_lines(runs, series)                       # their table, docs/protocol/fillings.md
     python -m tapcell.pipeline.protocol_fillings RUN_FOLDER    # does the crystal move?
 
 (scan_result and find_runs: tapcell.pipeline.protocol_scan, which builds the page with
@@ -66,17 +68,16 @@ def filling_series(runs: dict, pairs, cells=("pure_0.2", "pure_0.3")) -> dict:
     return out
 
 
-def fillings_lines(runs: dict, pairs, cells=("pure_0.2", "pure_0.3")) -> list[str]:
-    """A Markdown table of the runs of pairs (runs as filling_series takes them), a row
-    per realisation: its taps, rho_a at tap 0, its lowest and highest, and the mean of
-    its last 10 taps (fewer where it has fewer)."""
-    series = filling_series(runs, pairs, cells)
+def fillings_lines(runs: dict, series: dict) -> list[str]:
+    """A Markdown table of filling_series(runs, ...), a row per realisation: its run
+    folder, taps, rho_a at tap 0, its lowest and highest, and the mean of its last 10
+    taps (fewer where it has fewer)."""
     lines = ["| cell | protocol | run | taps | rho_a at tap 0 | lowest | highest | "
              "last 10 taps |", "|---|---|---|---|---|---|---|---|"]
-    for cell in cells:
-        for name in dict.fromkeys(n for pair in pairs for n in pair):
-            folders = runs.get((name, cell), [])
-            for folder, (taps, rho) in zip(folders, series.get(cell, {}).get(name, [])):
+    for cell, by_name in series.items():
+        for name, realisations in by_name.items():
+            # filling_series took the folders in this order, one realisation each
+            for folder, (taps, rho) in zip(runs[(name, cell)], realisations):
                 lines.append(f"| {cell} | `{name}` | {Path(folder).name} | {taps.max()} | "
                              f"{rho[0]:.3f} | {rho.min():.3f} | {rho.max():.3f} | "
                              f"{rho[-10:].mean():.3f} |")

@@ -388,8 +388,9 @@ def main(argv=None) -> int:
     pairs = filling_pairs(result)
     if pairs:
         runs = find_runs(roots)
-        plot_fillings(filling_series(runs, pairs), out / "rho_a_fillings.png")
-        write_text_atomic(out / "fillings.md", "\n".join(fillings_lines(runs, pairs)) + "\n")
+        series = filling_series(runs, pairs)           # read once, for figure and table
+        plot_fillings(series, out / "rho_a_fillings.png")
+        write_text_atomic(out / "fillings.md", "\n".join(fillings_lines(runs, series)) + "\n")
     write_text_atomic(out / "cost.md", "\n".join(_cost_lines(result)) + "\n")
     print(f"protocol scan: {len(result['protocols'])} protocols -> {out}")
     return 0
