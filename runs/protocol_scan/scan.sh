@@ -10,10 +10,10 @@
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 # What is left after the choice (the scan's protocols are done: naming them again only
-# costs snakemake a minute each to find so).  One lane of two cores: the ordered filling's two widths side by side (a tap of it costs
-# about 12 times one of the random filling, docs/protocol/README.md), then friction 0.15
-# to S = 300 two runs at a time (decks_to_300, the confirmation, is done).
-lanes=("decks_stripes:2,friction_0.15_to_300:2")
+# costs snakemake a minute each to find so).  One lane of two cores: friction 0.15 to
+# S = 300, two runs at a time (decks_to_300, the confirmation, and decks_stripes, the
+# ordered filling, are done).
+lanes=("friction_0.15_to_300:2")
 [ $# -gt 0 ] && lanes=("$@")
 
 run_protocol() {
