@@ -143,6 +143,63 @@ def test_the_rule_takes_the_s_every_protocol_reaches():
     assert ps.rms_to_paper(long, [100, 300])[0] == pytest.approx(0.2 / math.sqrt(2))
 
 
+def test_the_widened_rule_scores_only_the_protocols_that_reach_the_longest_s():
+    paper = ps.paper_dem_values()
+    at = {(d, S): paper[d][S][1] for d in ("0.2", "0.3") for S in (100, 300)}
+    def runs(offset_100, offset_300=None, r_300=2):
+        cells = {}
+        for d in ("0.2", "0.3"):
+            by_S = {100: [at[(d, 100)] + offset_100] * 2}
+            if offset_300 is not None:
+                by_S[300] = [at[(d, 300)] + offset_300] * r_300
+            cells[f"pure_{d}"] = by_S
+        return _protocol(cells)
+    result = {"protocols": {"short": runs(0.0), "near": runs(0.01, 0.02),
+                            "far": runs(0.005, -0.05)}}
+    assert ps.reached_ends(result) == {"short": {100}, "near": {100, 300},
+                                       "far": {100, 300}}
+    choice, wide = ps.choose(result), ps.widened(result)
+    assert choice["ends"] == [100] and choice["chosen"] == "short"   # the rule as before
+    assert wide["longest"] == 300 and wide["ends"] == [100, 300]
+    assert set(wide["scores"]) == {"near", "far"} and wide["best"] == "near"
+    assert wide["scores"]["near"]["rms"] == pytest.approx(math.sqrt((0.01**2 + 0.02**2) / 2))
+    assert wide["scores"]["far"]["compared"] == [("0.2", 100), ("0.2", 300),
+                                                 ("0.3", 100), ("0.3", 300)]
+    # one realisation short at S = 300, or a filling not compared: one protocol is left
+    # there, and one protocol alone is widened to nothing
+    for protocols in ({"short": runs(0.0), "near": runs(0.01, 0.02),
+                       "far": runs(0.005, -0.05, r_300=1)},
+                      {"short": runs(0.0), "near": runs(0.01, 0.02),
+                       "far": dict(runs(0.005, -0.05), variables={"fill": "stripes"})}):
+        assert ps.widened({"protocols": protocols}) == {"longest": None, "ends": [],
+                                                        "scores": {}, "best": None}
+    # a third protocol there, and two realisations apart: its error is the one choose gives
+    result["protocols"]["third"] = runs(0.0, 0.03)
+    result["protocols"]["third"]["cells"]["pure_0.3"]["rho_a"]["300"] = [at[("0.3", 300)],
+                                                                         at[("0.3", 300)] + 0.02]
+    wide = ps.widened(result)
+    assert set(wide["scores"]) == {"near", "far", "third"}
+    rms, err, _ = ps.rms_to_paper(result["protocols"]["third"], [100, 300])
+    assert err > 0 and wide["scores"]["third"]["rms_err"] == err
+    assert wide["scores"]["third"]["rms"] == rms
+    # S = 600 reached by two of them: the longest, and only those two are scored
+    for name in ("near", "third"):
+        for d in ("0.2", "0.3"):
+            result["protocols"][name]["cells"][f"pure_{d}"]["rho_a"]["600"] = \
+                [paper[d][600][1]] * 2
+    wide = ps.widened(result)
+    assert wide["longest"] == 600 and wide["ends"] == [100, 300, 600]
+    assert set(wide["scores"]) == {"near", "third"}
+    # every protocol at S = 300: the rule itself compares there, 600 is beyond it
+    result["protocols"]["short"] = runs(0.0, 0.0)
+    assert ps.choose(result)["ends"] == [100, 300]
+    assert ps.widened(result)["longest"] == 600
+    for name in ("near", "third"):
+        for d in ("0.2", "0.3"):
+            del result["protocols"][name]["cells"][f"pure_{d}"]["rho_a"]["600"]
+    assert ps.widened(result)["longest"] is None
+
+
 def test_a_configured_protocol_without_runs_keeps_the_rule_waiting(tmp_path):
     (tmp_path / "a.yaml").write_text("carry: runs/protocol_scan/a\n")
     (tmp_path / "a_to_300.yaml").write_text("carry: runs/protocol_scan/a\n")
@@ -175,6 +232,7 @@ def test_the_page_builder_writes_the_choice_and_refuses_a_missing_config_folder(
     assert scan["choice"]["pending"] == {"b": "no runs carried yet",
                                          "decks": "no runs carried yet"}
     assert scan["choice"]["leading"] == "a" and scan["chosen"] is None
+    assert scan["widened"] == {"longest": None, "ends": [], "scores": {}, "best": None}
     assert (tmp_path / "page" / "rho_a_S.png").stat().st_size > 0
     with pytest.raises(SystemExit):
         ps.main(argv[:4] + ["--configs", str(tmp_path / "nowhere"), "--out", str(tmp_path / "x")])

@@ -6,7 +6,8 @@ A protocol is the physics a run's cell.txt records (PROTOCOL_VARIABLES): runs of
 protocol are averaged, runs of two are never.  The runs are read from their carries
 (runs/protocol_scan/NAME/CELL/seedP, and the decks' own runs in runs/paper_study) or
 from live run folders; `scan_result` gives the JSON the page shows, `plot_scan` its
-figure (the random filling's protocols; protocol_fillings draws the other filling).
+figure (the random filling's protocols; protocol_fillings draws the other filling),
+`choose` the rule's choice and `widened` the rule taken to the longest runs beside it.
 
     python -m tapcell.pipeline.protocol_scan --out docs/protocol
     python -m tapcell.pipeline.protocol_scan --impact --out docs/protocol   # impact check
@@ -204,17 +205,26 @@ def realisations(protocol: dict, cell: str, S: int) -> int:
     return len(protocol["cells"].get(cell, {}).get("rho_a", {}).get(str(S), []))
 
 
+def reached_ends(result: dict) -> dict[str, set[int]]:
+    """{candidate: the S of the paper's triples it reaches with MIN_REALISATIONS in each
+    of the scan's cells (those of every candidate)}."""
+    protocols = {n: p for n, p in result["protocols"].items() if is_candidate(p)}
+    cells = sorted({c for p in protocols.values() for c in p["cells"]})
+    paper_S = sorted({S for triples in paper_dem_values().values() for S in triples})
+    return {name: {S for S in paper_S
+                   if all(realisations(p, c, S) >= MIN_REALISATIONS for c in cells)}
+            for name, p in protocols.items()}
+
+
 def rule_ends(result: dict) -> tuple[list[int], dict]:
     """The S of the rule: those of the paper's triples that every protocol reaches with
     MIN_REALISATIONS in each of the scan's cells, and {name: why} of the protocols that
     have not reached TARGET so (the rule waits for them)."""
     protocols = {n: p for n, p in result["protocols"].items() if is_candidate(p)}
     cells = sorted({c for p in protocols.values() for c in p["cells"]})
-    paper_S = sorted({S for triples in paper_dem_values().values() for S in triples})
-    pending, reached = {}, {}
+    reached = reached_ends(result)
+    pending = {}
     for name, p in protocols.items():
-        reached[name] = {S for S in paper_S
-                         if all(realisations(p, c, S) >= MIN_REALISATIONS for c in cells)}
         if TARGET not in reached[name]:
             short = [f"{c} R = {realisations(p, c, TARGET)}" for c in cells
                      if realisations(p, c, TARGET) < MIN_REALISATIONS]
@@ -273,6 +283,30 @@ def choose(result: dict, candidates=()) -> dict:
                        for k, v in scores.items()},
                equal_to_best=equal, leading=leading,
                chosen=None if pending else leading)
+    return out
+
+
+def widened(result: dict) -> dict:
+    """The rule widened to the longest runs, beside the choice (never instead of it):
+    `longest`, the largest S of the paper's triples that at least two candidates reach
+    (reached_ends) beyond the rule's S, or None; `ends`, the S all of those reach; their
+    `scores` over these S (as choose gives them) and the `best` of them."""
+    reached = reached_ends(result)
+    rule = rule_ends(result)[0]
+    beyond = sorted({S for ends in reached.values() for S in ends
+                     if S > max(rule, default=0)
+                     and sum(S in e for e in reached.values()) >= 2})
+    out = {"longest": None, "ends": [], "scores": {}, "best": None}
+    if not beyond:
+        return out
+    longest = beyond[-1]
+    names = sorted(n for n, ends in reached.items() if longest in ends)
+    ends = sorted(set.intersection(*(reached[n] for n in names)))
+    scores = {n: rms_to_paper(result["protocols"][n], ends) for n in names}
+    out.update(longest=longest, ends=ends,
+               scores={n: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
+                       for n, v in scores.items()},
+               best=min(scores, key=lambda n: scores[n][0]))
     return out
 
 
@@ -382,6 +416,7 @@ def main(argv=None) -> int:
         parser.error(f"--configs: {err}")
     result["choice"] = choose(result, candidates)
     result["chosen"] = result["choice"]["chosen"]
+    result["widened"] = widened(result)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "scan.json", strict_json(result) + "\n")
     plot_scan(result, out / "rho_a_S.png")
