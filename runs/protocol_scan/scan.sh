@@ -9,10 +9,9 @@
 # snakemake's cores, 1 unless given): bash runs/protocol_scan/scan.sh "a,b" "c:2".
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
-# What is left after the choice (the scan's protocols are done: naming them again only
-# costs snakemake a minute each to find so).  One lane of two cores: friction 0.15 to
-# S = 300, two runs at a time (decks_to_300, the confirmation, and decks_stripes, the
-# ordered filling, are done).
+# The last config of the scan: friction 0.15 to S = 300 in one lane of two cores.  Every
+# config is done (the protocols, decks_to_300, decks_stripes and this one): run again, it
+# only costs snakemake a minute to find so.
 lanes=("friction_0.15_to_300:2")
 [ $# -gt 0 ] && lanes=("$@")
 
