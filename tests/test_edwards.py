@@ -542,6 +542,22 @@ def test_free_volume_just_below_zero_has_no_weight_and_just_above_it_has():
     assert values[0] == pytest.approx(weight.continuous(n[0])[0], rel=1e-12)
 
 
+def test_a_free_volume_of_exactly_zero_has_no_weight():
+    """Rows longer than the cell (N = 8 > L = 6) give a negative offset; group a's area
+    coefficient chosen as -offset / M makes u = M c_a + offset exactly 0.0 for all-a
+    (M = 8: the products by 8 are exact).  Zero free volume is no weight in both forms."""
+    M = 8
+    rows = LogWeight(0.3, 0.4, M=M, L=6.0, row_length=8.0)
+    assert rows.c_offset < 0
+    c_a = -rows.c_offset / M
+    weight = LogWeight(0.3, 0.4, M=M, L=6.0, row_length=8.0,
+                       coefficients=(c_a, 4.5, 3.8, 3.0, 1.5))
+    n = np.array([[8.0, 0, 0, 0, 0]])
+    assert n[0] @ weight.c + weight.c_offset == 0.0
+    assert weight(n)[0] == -np.inf
+    assert weight.continuous(n[0])[0] == -np.inf
+
+
 def test_model_names_given_at_run_time_are_the_presets():
     from tapcell.theory.model import convention
     text, paper = "".join(["te", "xt"]), "".join(["pa", "per"])    # not interned
