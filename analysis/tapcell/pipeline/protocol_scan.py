@@ -279,9 +279,7 @@ def choose(result: dict, candidates=()) -> dict:
     cost = {k: np.mean([c["steps_per_tap"]["total"]
                         for c in result["protocols"][k]["cells"].values()]) for k in equal}
     leading = min(cost, key=cost.get)
-    out.update(scores={k: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
-                       for k, v in scores.items()},
-               equal_to_best=equal, leading=leading,
+    out.update(scores=_scores_json(scores), equal_to_best=equal, leading=leading,
                chosen=None if pending else leading)
     return out
 
@@ -303,11 +301,15 @@ def widened(result: dict) -> dict:
     names = sorted(n for n, ends in reached.items() if longest in ends)
     ends = sorted(set.intersection(*(reached[n] for n in names)))
     scores = {n: rms_to_paper(result["protocols"][n], ends) for n in names}
-    out.update(longest=longest, ends=ends,
-               scores={n: {"rms": v[0], "rms_err": v[1], "compared": v[2]}
-                       for n, v in scores.items()},
+    out.update(longest=longest, ends=ends, scores=_scores_json(scores),
                best=min(scores, key=lambda n: scores[n][0]))
     return out
+
+
+def _scores_json(scores: dict) -> dict:
+    """{name: rms_to_paper's (rms, error, compared)} as scan.json gives them."""
+    return {name: {"rms": rms, "rms_err": err, "compared": compared}
+            for name, (rms, err, compared) in scores.items()}
 
 
 def plot_scan(result: dict, path) -> None:
