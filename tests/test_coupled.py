@@ -447,6 +447,7 @@ def test_whole_number_cells_and_a_length_of_zero():
     assert CoupledEnsemble(0.2, 0.3, L=1.0).half_L == 0.5          # any length > 0
     for bad, message in (({"M": 6000.5}, "M must be an integer >= 2, got 6000.5"),
                          ({"M": 1}, "M must be an integer >= 2, got 1"),
+                         ({"M": "10"}, "M must be an integer >= 2, got 10"),   # text
                          ({"L": 0.0}, "L must be > 0, got 0.0"),
                          ({"L": -5.0}, "L must be > 0, got -5.0")):
         with pytest.raises(ValueError, match=message):

@@ -558,6 +558,12 @@ def test_a_free_volume_of_exactly_zero_has_no_weight():
     assert weight.continuous(n[0])[0] == -np.inf
 
 
+def test_a_grain_count_given_as_text_is_refused_by_name():
+    # int("10") is 10, and 10 != "10": named, not a TypeError from comparing the two
+    with pytest.raises(ValueError, match="M must be a positive integer"):
+        LogWeight(0.3, 0.4, M="10")
+
+
 def test_model_names_given_at_run_time_are_the_presets():
     from tapcell.theory.model import convention
     text, paper = "".join(["te", "xt"]), "".join(["pa", "per"])    # not interned
